@@ -1,0 +1,64 @@
+# fbpf — the PX4 convention: `make <target>` sets up, configures and builds as needed.
+#   make demo     the main job (see README)
+#   make test     the whole suite: release build, then ASan+UBSan unit tests, then TSan thread tests
+#   make build    release build only          make bench    run every benchmark program
+#   make debug    debug build                 make format   clang-format every source file
+# Variables: JOBS (parallel build jobs, default nproc).
+
+JOBS ?= $(shell nproc)
+SETUP := scripts/setup.sh -q
+FBPF := build/release/daemon/fbpf/fbpf
+
+.PHONY: all setup build release debug asan tsan test test-release test-asan test-tsan demo bench \
+        format format-check clean
+
+all: build
+
+setup:
+	@$(SETUP)
+
+build release: setup
+	@cmake --preset release >/dev/null
+	@cmake --build --preset release -j $(JOBS)
+
+debug: setup
+	@cmake --preset debug >/dev/null
+	@cmake --build --preset debug -j $(JOBS)
+
+asan: setup
+	@cmake --preset asan >/dev/null
+	@cmake --build --preset asan -j $(JOBS)
+
+tsan: setup
+	@cmake --preset tsan >/dev/null
+	@cmake --build --preset tsan -j $(JOBS)
+
+test-release: release
+	@echo "== release suite"
+	@ctest --preset release
+
+test-asan: asan
+	@echo "== ASan+UBSan unit suite"
+	@ctest --preset asan
+
+test-tsan: tsan
+	@echo "== TSan thread suite"
+	@ctest --preset tsan
+
+test: test-release test-asan test-tsan
+	@echo "== all suites passed"
+
+demo: release
+	@$(FBPF) demo --out out/demo
+
+bench: release
+	@for b in build/release/bench/bench_*; do echo "== $$b"; $$b || exit 1; done
+
+format:
+	@git ls-files '*.cpp' '*.hpp' | xargs clang-format -i
+
+format-check:
+	@git ls-files '*.cpp' '*.hpp' | xargs clang-format --dry-run -Werror
+
+clean:
+	rm -rf build

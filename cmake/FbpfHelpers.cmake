@@ -1,0 +1,111 @@
+# Helpers that keep every target of fbpf alike: warnings on our code only, sanitizers from the
+# preset, `fbpf::` aliases, tests with labels.
+
+add_library(fbpf_build_flags INTERFACE)
+add_library(fbpf::build_flags ALIAS fbpf_build_flags)
+if(PROJECT_IS_TOP_LEVEL)
+  target_compile_options(fbpf_build_flags INTERFACE
+    -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion -Wnon-virtual-dtor
+    -Wold-style-cast -Wcast-align -Woverloaded-virtual -Wdouble-promotion
+    -Wformat=2 -Wimplicit-fallthrough
+    # Designated initializers leave defaulted members out on purpose.
+    -Wno-missing-field-initializers)
+  if(FBPF_WERROR)
+    target_compile_options(fbpf_build_flags INTERFACE -Werror)
+  endif()
+endif()
+if(FBPF_SANITIZE)
+  target_compile_options(fbpf_build_flags INTERFACE -fsanitize=${FBPF_SANITIZE} -fno-omit-frame-pointer
+                                                    -fno-sanitize-recover=all)
+  target_link_options(fbpf_build_flags INTERFACE -fsanitize=${FBPF_SANITIZE})
+endif()
+
+# fbpf_library(NAME <name> [SOURCES ...] [PUBLIC ...] [PRIVATE ...])
+# Builds target fbpf_<name> with alias fbpf::<name>. Headers are included as
+# "core/fbpf/potential_field.hpp" etc.: the project root is the include root.
+function(fbpf_library)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  if(ARG_SOURCES)
+    add_library(fbpf_${ARG_NAME} STATIC ${ARG_SOURCES})
+    target_include_directories(fbpf_${ARG_NAME} PUBLIC ${PROJECT_SOURCE_DIR})
+    target_link_libraries(fbpf_${ARG_NAME} PUBLIC ${ARG_PUBLIC} PRIVATE fbpf::build_flags ${ARG_PRIVATE})
+  else()
+    add_library(fbpf_${ARG_NAME} INTERFACE)
+    target_include_directories(fbpf_${ARG_NAME} INTERFACE ${PROJECT_SOURCE_DIR})
+    target_link_libraries(fbpf_${ARG_NAME} INTERFACE ${ARG_PUBLIC})
+  endif()
+  add_library(fbpf::${ARG_NAME} ALIAS fbpf_${ARG_NAME})
+endfunction()
+
+# fbpf_executable(NAME <name> SOURCES ... [LIBS ...])
+function(fbpf_executable)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;LIBS" ${ARGN})
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  target_link_libraries(${ARG_NAME} PRIVATE fbpf::build_flags ${ARG_LIBS})
+endfunction()
+
+# fbpf_test(NAME <name> SOURCES ... [LIBS ...] [LABELS unit|integration|slow|threads|umockdev ...]
+#           [WRAPPER cmd...] [TIMEOUT s] [ENVIRONMENT K=V ...] [DEPENDS target ...])
+# DEPENDS names executables the test runs (for example the `fbpf` tool), so that building a
+# suite's aggregate target builds them too.
+# One GoogleTest executable; each TEST becomes a CTest test carrying the labels.
+# Label `threads` marks tests that the TSan build runs; `unit` ones run under ASan+UBSan.
+function(fbpf_test)
+  cmake_parse_arguments(ARG "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS;WRAPPER;ENVIRONMENT;DEPENDS" ${ARGN})
+  if(NOT ARG_LABELS)
+    set(ARG_LABELS unit)
+  endif()
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  target_link_libraries(${ARG_NAME} PRIVATE fbpf::build_flags GTest::gtest GTest::gmock GTest::gtest_main
+                                            ${ARG_LIBS})
+  target_compile_definitions(${ARG_NAME} PRIVATE
+    FBPF_SOURCE_DIR="${PROJECT_SOURCE_DIR}" FBPF_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  set(env ${ARG_ENVIRONMENT})
+  list(APPEND env "FBPF_BINARY_DIR=${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${ARG_NAME}
+    DISCOVERY_MODE PRE_TEST
+    DISCOVERY_TIMEOUT 60
+    TEST_PREFIX "${ARG_NAME}."
+    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT} ENVIRONMENT "${env}")
+  if(ARG_DEPENDS)
+    add_dependencies(${ARG_NAME} ${ARG_DEPENDS})
+  endif()
+  if(ARG_WRAPPER)
+    # Run under a wrapper (for example umockdev-wrapper): discovery and tests alike.
+    set_property(TARGET ${ARG_NAME} PROPERTY CROSSCOMPILING_EMULATOR ${ARG_WRAPPER})
+  endif()
+  foreach(label IN LISTS ARG_LABELS)
+    set_property(GLOBAL APPEND PROPERTY FBPF_TESTS_${label} ${ARG_NAME})
+  endforeach()
+  set_property(GLOBAL APPEND PROPERTY FBPF_TESTS_all ${ARG_NAME})
+endfunction()
+
+# fbpf_bench(NAME <name> SOURCES ... [LIBS ...]): a Google Benchmark program. Every benchmark
+# program ends its output with one `summary: key=value ...` line (bench/summary.hpp).
+function(fbpf_bench)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;LIBS" ${ARGN})
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  target_link_libraries(${ARG_NAME} PRIVATE fbpf::build_flags benchmark::benchmark ${ARG_LIBS})
+  target_include_directories(${ARG_NAME} PRIVATE ${PROJECT_SOURCE_DIR})
+  set_property(GLOBAL APPEND PROPERTY FBPF_BENCHES ${ARG_NAME})
+endfunction()
+
+# Aggregate targets: `tests_unit`, `tests_threads`, `tests_all`, `benches` build only what a
+# suite needs (the sanitizer presets build just their test executables).
+function(fbpf_finish_test_targets)
+  foreach(label unit integration slow threads umockdev all)
+    get_property(targets GLOBAL PROPERTY FBPF_TESTS_${label})
+    add_custom_target(tests_${label})
+    if(targets)
+      add_dependencies(tests_${label} ${targets})
+    endif()
+  endforeach()
+  get_property(benches GLOBAL PROPERTY FBPF_BENCHES)
+  add_custom_target(benches)
+  if(benches)
+    add_dependencies(benches ${benches})
+  endif()
+endfunction()

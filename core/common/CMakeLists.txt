@@ -1,0 +1,1 @@
+fbpf_library(NAME core_common)

@@ -1,0 +1,26 @@
+// fbpf's configuration: one TOML file, one table per component (DESIGN.md §3), loaded into
+// typed structs. Unknown tables and keys, wrong types and out-of-range values are rejected
+// with the file, the line and the key. config/fbpf.toml documents every key.
+// Thread context: thread-bound (start-up and tools).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "core/common/expected.hpp"
+#include "core/fbpf/params.hpp"
+
+namespace fbpf::config {
+
+struct Config {
+  core::pf::FieldParams fbpf;  // [fbpf]
+};
+
+// Parses TOML text; `source` names it in errors (a path, or "<command line>").
+[[nodiscard]] Expected<Config> parse_config(std::string_view text, std::string_view source);
+
+// Reads and parses a file. A missing or unreadable file is an error that says so.
+[[nodiscard]] Expected<Config> load_config(const std::filesystem::path& path);
+
+}  // namespace fbpf::config

@@ -1,0 +1,234 @@
+#include "daemon/common/toml_reader.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace fbpf::config {
+
+namespace {
+
+std::string range_text(const Range& range) {
+  if (!range.text.empty()) {
+    return std::string(range.text);
+  }
+  std::ostringstream text;
+  text << "in " << (range.min_open ? '(' : '[') << range.min << ", " << range.max
+       << (range.max_open ? ')' : ']');
+  return text.str();
+}
+
+bool in_range(double value, const Range& range) {
+  if (!std::isfinite(value)) {
+    return false;
+  }
+  const bool above = range.min_open ? value > range.min : value >= range.min;
+  const bool below = range.max_open ? value < range.max : value <= range.max;
+  return above && below;
+}
+
+std::optional<double> as_number(const toml::node& node) {
+  if (const auto* f = node.as_floating_point()) {
+    return f->get();
+  }
+  if (const auto* i = node.as_integer()) {
+    return static_cast<double>(i->get());
+  }
+  return std::nullopt;
+}
+
+const char* type_name(const toml::node& node) {
+  switch (node.type()) {
+    case toml::node_type::table:
+      return "a table";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a float";
+    case toml::node_type::boolean:
+      return "a boolean";
+    default:
+      return "a date or time";
+  }
+}
+
+}  // namespace
+
+TableReader::TableReader(const toml::table* table, std::string name, std::string file)
+    : table_(table), name_(std::move(name)), file_(std::move(file)) {}
+
+const toml::node* TableReader::find(std::string_view key) {
+  known_.emplace(key);
+  return table_ ? table_->get(key) : nullptr;
+}
+
+std::string TableReader::where(std::string_view key) const {
+  std::ostringstream text;
+  text << file_;
+  const toml::node* node = table_ ? table_->get(key) : nullptr;
+  if (node && node->source().begin.line > 0) {
+    text << ':' << node->source().begin.line;
+  } else if (table_ && table_->source().begin.line > 0) {
+    text << ':' << table_->source().begin.line;
+  }
+  text << ": " << name_;
+  if (!key.empty()) {
+    text << '.' << key;
+  }
+  return text.str();
+}
+
+void TableReader::record(std::string_view key, std::string_view message) {
+  if (!error_) {
+    error_ = Error{where(key) + ": " + std::string(message), std::string(key)};
+  }
+}
+
+void TableReader::fail(std::string_view key, std::string_view message) {
+  record(key, message);
+}
+
+void TableReader::check(const Expected<void>& validated) {
+  if (validated) {
+    return;
+  }
+  record(validated.error().field, validated.error().message);
+}
+
+void TableReader::number(std::string_view key, double& out, const Range& range) {
+  const toml::node* node = find(key);
+  if (!node) {
+    return;
+  }
+  const auto value = as_number(*node);
+  if (!value) {
+    record(key, std::string("expected a number, found ") + type_name(*node));
+    return;
+  }
+  if (!in_range(*value, range)) {
+    std::ostringstream text;
+    text << *value << " is out of range: must be " << range_text(range);
+    record(key, text.str());
+    return;
+  }
+  out = *value;
+}
+
+void TableReader::integer(std::string_view key, std::int64_t& out, std::int64_t min,
+                          std::int64_t max) {
+  const toml::node* node = find(key);
+  if (!node) {
+    return;
+  }
+  const auto* value = node->as_integer();
+  if (!value) {
+    record(key, std::string("expected an integer, found ") + type_name(*node));
+    return;
+  }
+  if (value->get() < min || value->get() > max) {
+    std::ostringstream text;
+    text << value->get() << " is out of range: must be in [" << min << ", " << max << ']';
+    record(key, text.str());
+    return;
+  }
+  out = value->get();
+}
+
+void TableReader::boolean(std::string_view key, bool& out) {
+  const toml::node* node = find(key);
+  if (!node) {
+    return;
+  }
+  const auto* value = node->as_boolean();
+  if (!value) {
+    record(key, std::string("expected true or false, found ") + type_name(*node));
+    return;
+  }
+  out = value->get();
+}
+
+void TableReader::string(std::string_view key, std::string& out) {
+  const toml::node* node = find(key);
+  if (!node) {
+    return;
+  }
+  const auto* value = node->as_string();
+  if (!value) {
+    record(key, std::string("expected a string, found ") + type_name(*node));
+    return;
+  }
+  out = value->get();
+}
+
+void TableReader::choice(std::string_view key, std::string& out,
+                         const std::vector<std::string_view>& choices) {
+  std::string value = out;
+  string(key, value);
+  for (std::string_view c : choices) {
+    if (c == value) {
+      out = value;
+      return;
+    }
+  }
+  std::string list;
+  for (std::string_view c : choices) {
+    list += (list.empty() ? "" : ", ") + std::string(c);
+  }
+  record(key, "\"" + value + "\" is not one of: " + list);
+}
+
+void TableReader::numbers(std::string_view key, std::vector<double>& out, std::size_t size,
+                          const Range& range) {
+  const toml::node* node = find(key);
+  if (!node) {
+    return;
+  }
+  const auto* array = node->as_array();
+  if (!array || array->size() != size) {
+    record(key, "expected an array of " + std::to_string(size) + " numbers");
+    return;
+  }
+  std::vector<double> values;
+  values.reserve(size);
+  for (const toml::node& element : *array) {
+    const auto value = as_number(element);
+    if (!value || !in_range(*value, range)) {
+      record(key, "every element must be a number " + range_text(range));
+      return;
+    }
+    values.push_back(*value);
+  }
+  out = std::move(values);
+}
+
+TableReader TableReader::table(std::string_view key) {
+  const toml::node* node = find(key);
+  const toml::table* child = node ? node->as_table() : nullptr;
+  if (node && !child) {
+    record(key, std::string("expected a table, found ") + type_name(*node));
+  }
+  return TableReader(child, name_ + "." + std::string(key), file_);
+}
+
+Expected<void> TableReader::finish() {
+  if (!error_ && table_) {
+    for (const auto& [key, node] : *table_) {
+      if (!known_.contains(key.str())) {
+        std::ostringstream text;
+        text << file_ << ':' << key.source().begin.line << ": " << name_ << '.' << key.str()
+             << ": unknown key";
+        error_ = Error{text.str(), std::string(key.str())};
+        break;
+      }
+    }
+  }
+  if (error_) {
+    return Unexpected(*error_);
+  }
+  return {};
+}
+
+}  // namespace fbpf::config

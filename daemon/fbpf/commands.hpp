@@ -1,0 +1,11 @@
+// The subcommands of the `fbpf` tool. Each add_*_command() registers its subcommand on `app`
+// and sets `exit_code` when the subcommand runs. Thread context: main thread.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace fbpf::tool {
+
+void add_field_command(CLI::App& app, int& exit_code);
+
+}  // namespace fbpf::tool

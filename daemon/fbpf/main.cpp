@@ -1,0 +1,37 @@
+// fbpf — offline and bench-side tools (DESIGN.md §3).
+#include <cstdlib>
+#include <exception>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "daemon/fbpf/commands.hpp"
+
+int main(int argc, char** argv) {
+  // Logs go to stderr: stdout carries the tools' results (JSON, tables).
+  spdlog::set_default_logger(spdlog::stderr_color_mt("fbpf"));
+  CLI::App app{
+      "fbpf: offline and bench-side tools of the Feature Based Potential Field flight stack"};
+  app.set_version_flag("--version", "fbpf 0.1.0");
+  app.require_subcommand(1);
+  int verbosity = 0;
+  app.add_flag("-v,--verbose", verbosity, "More log output (-v debug, -vv trace)");
+  int exit_code = EXIT_SUCCESS;
+  fbpf::tool::add_field_command(app, exit_code);
+  app.parse_complete_callback([&] {
+    spdlog::set_level(verbosity >= 2   ? spdlog::level::trace
+                      : verbosity == 1 ? spdlog::level::debug
+                                       : spdlog::level::info);
+  });
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::cerr << "fbpf: " << e.what() << '\n';
+    return EXIT_FAILURE;
+  }
+  return exit_code;
+}

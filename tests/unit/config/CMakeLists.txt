@@ -1,0 +1,1 @@
+fbpf_test(NAME test_config SOURCES config_test.cpp LIBS fbpf::app_config)

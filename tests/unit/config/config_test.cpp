@@ -1,0 +1,83 @@
+#include "daemon/common/config.hpp"
+
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+namespace fbpf::config {
+namespace {
+
+TEST(Config, EmptyFileGivesDefaults) {
+  const auto c = parse_config("", "empty.toml");
+  ASSERT_TRUE(c.has_value()) << c.error().message;
+  EXPECT_DOUBLE_EQ(c->fbpf.lambda, 0.45);
+  EXPECT_FALSE(c->fbpf.pc_px.has_value());
+}
+
+TEST(Config, ReadsEveryFbpfKey) {
+  const auto c = parse_config(R"(
+[fbpf]
+lambda = 0.1
+theta_cs_deg = 10
+r_px = 40
+s_px = 120.5
+pc_px = [100, 200.5]
+repulsive_weight = 0.25
+)",
+                              "t.toml");
+  ASSERT_TRUE(c.has_value()) << c.error().message;
+  EXPECT_DOUBLE_EQ(c->fbpf.lambda, 0.1);
+  EXPECT_NEAR(c->fbpf.theta_cs_hat_rad, 10.0 * core::pf::kDegToRad, 1e-15);
+  EXPECT_DOUBLE_EQ(c->fbpf.r_px, 40.0);
+  EXPECT_DOUBLE_EQ(c->fbpf.s_px, 120.5);
+  ASSERT_TRUE(c->fbpf.pc_px.has_value());
+  EXPECT_DOUBLE_EQ(c->fbpf.pc_px->y(), 200.5);
+  EXPECT_DOUBLE_EQ(c->fbpf.repulsive_weight, 0.25);
+}
+
+void expect_error(const std::string& text, const std::string& expected) {
+  const auto c = parse_config(text, "cfg.toml");
+  ASSERT_FALSE(c.has_value()) << text;
+  EXPECT_EQ(c.error().message, expected);
+}
+
+TEST(Config, ErrorsNameFileLineAndKey) {
+  expect_error("[fbpf]\nlambda = 1.5\n",
+               "cfg.toml:2: fbpf.lambda: 1.5 is out of range: must be in [0, 1]");
+  expect_error("[fbpf]\n\nlamda = 0.5\n", "cfg.toml:3: fbpf.lamda: unknown key");
+  expect_error("[fbpf]\nr_px = \"fifty\"\n",
+               "cfg.toml:2: fbpf.r_px: expected a number, found a string");
+  expect_error("[fbpf]\ns_px = 0\n",
+               "cfg.toml:2: fbpf.s_px: 0 is out of range: must be in (0, inf]");
+  expect_error("[fbpf]\ntheta_cs_deg = 360\n",
+               "cfg.toml:2: fbpf.theta_cs_deg: 360 is out of range: must be in (0, 360)");
+  expect_error("[fbpf]\npc_px = [1]\n", "cfg.toml:2: fbpf.pc_px: expected an array of 2 numbers");
+  expect_error("[fbfp]\nlambda = 0.5\n", "cfg.toml:1: fbfp: unknown table");
+  expect_error("fbpf = 3\n", "cfg.toml:1: fbpf: expected a table");
+}
+
+TEST(Config, SyntaxErrorsNameLineAndColumn) {
+  const auto c = parse_config("[fbpf]\nlambda = = 2\n", "bad.toml");
+  ASSERT_FALSE(c.has_value());
+  EXPECT_EQ(c.error().message.rfind("bad.toml:2:", 0), 0U) << c.error().message;
+}
+
+TEST(Config, ShippedDefaultFileLoadsAndMatchesDefaults) {
+  const auto c = load_config(std::filesystem::path(FBPF_SOURCE_DIR) / "config" / "fbpf.toml");
+  ASSERT_TRUE(c.has_value()) << c.error().message;
+  const core::pf::FieldParams defaults;
+  EXPECT_DOUBLE_EQ(c->fbpf.lambda, defaults.lambda);
+  EXPECT_NEAR(c->fbpf.theta_cs_hat_rad, defaults.theta_cs_hat_rad, 1e-15);
+  EXPECT_DOUBLE_EQ(c->fbpf.r_px, defaults.r_px);
+  EXPECT_DOUBLE_EQ(c->fbpf.s_px, defaults.s_px);
+}
+
+TEST(Config, MissingFileSaysSo) {
+  const auto c = load_config("/nonexistent/fbpf.toml");
+  ASSERT_FALSE(c.has_value());
+  EXPECT_NE(c.error().message.find("cannot read"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace fbpf::config
