@@ -10,6 +10,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(FBPF_BUILD_TESTS "Build the test suite" ON)
 option(FBPF_BUILD_BENCH "Build the benchmarks" ON)
 option(FBPF_WERROR "Treat warnings in fbpf's own code as errors" ON)
+option(FBPF_FUZZ "Build the libFuzzer targets (clang)" OFF)
 set(FBPF_SANITIZE "" CACHE STRING "Sanitizers to build with: '', 'address,undefined' or 'thread'")
 
 find_program(FBPF_CCACHE ccache)

@@ -1,6 +1,7 @@
 # fbpf — the PX4 convention: `make <target>` sets up, configures and builds as needed.
 #   make demo     the main job (see README)
-#   make test     the whole suite: release build, then ASan+UBSan unit tests, then TSan thread tests
+#   make test     the whole suite: release build and tests, ASan+UBSan unit tests, TSan thread tests,
+#                 short libFuzzer runs of the parsers
 #   make build    release build only          make bench    run every benchmark program
 #   make debug    debug build                 make format   clang-format every source file
 # Variables: JOBS (parallel build jobs, default nproc).
@@ -9,7 +10,7 @@ JOBS ?= $(shell nproc)
 SETUP := scripts/setup.sh -q
 FBPF := build/release/daemon/fbpf/fbpf
 
-.PHONY: all setup build release debug asan tsan test test-release test-asan test-tsan demo bench \
+.PHONY: all setup build release debug asan tsan fuzz test test-release test-asan test-tsan test-fuzz demo bench \
         format format-check clean
 
 all: build
@@ -45,7 +46,15 @@ test-tsan: tsan
 	@echo "== TSan thread suite"
 	@ctest --preset tsan
 
-test: test-release test-asan test-tsan
+fuzz: setup
+	@cmake --preset fuzz >/dev/null
+	@cmake --build --preset fuzz -j $(JOBS)
+
+test-fuzz: fuzz
+	@echo "== libFuzzer short runs"
+	@ctest --preset fuzz
+
+test: test-release test-asan test-tsan test-fuzz
 	@echo "== all suites passed"
 
 demo: release

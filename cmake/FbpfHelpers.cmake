@@ -14,6 +14,10 @@ if(PROJECT_IS_TOP_LEVEL)
     target_compile_options(fbpf_build_flags INTERFACE -Werror)
   endif()
 endif()
+if(FBPF_FUZZ)
+  # Every library of the fuzz build carries coverage for libFuzzer; the targets link the driver.
+  target_compile_options(fbpf_build_flags INTERFACE -fsanitize=fuzzer-no-link)
+endif()
 if(FBPF_SANITIZE)
   target_compile_options(fbpf_build_flags INTERFACE -fsanitize=${FBPF_SANITIZE} -fno-omit-frame-pointer
                                                     -fno-sanitize-recover=all)
@@ -93,10 +97,36 @@ function(fbpf_bench)
   set_property(GLOBAL APPEND PROPERTY FBPF_BENCHES ${ARG_NAME})
 endfunction()
 
+# fbpf_fuzz(NAME <name> SOURCES ... [LIBS ...] [CORPUS dir] [RUNS n])
+# A libFuzzer target (clang only: the `fuzz` preset). A CTest test (label `fuzz`) runs it for
+# RUNS inputs (default 20000) from the seed CORPUS; outside the fuzz preset nothing is built.
+function(fbpf_fuzz)
+  cmake_parse_arguments(ARG "" "NAME;CORPUS;RUNS" "SOURCES;LIBS" ${ARGN})
+  if(NOT FBPF_FUZZ)
+    return()
+  endif()
+  if(NOT ARG_RUNS)
+    set(ARG_RUNS 20000)
+  endif()
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  target_link_libraries(${ARG_NAME} PRIVATE fbpf::build_flags ${ARG_LIBS})
+  target_link_options(${ARG_NAME} PRIVATE -fsanitize=fuzzer)
+  set(corpus_args "")
+  if(ARG_CORPUS)
+    # libFuzzer writes new inputs into the first corpus directory: give it a scratch one first.
+    set(scratch ${CMAKE_CURRENT_BINARY_DIR}/${ARG_NAME}_corpus)
+    file(MAKE_DIRECTORY ${scratch})
+    set(corpus_args ${scratch} ${ARG_CORPUS})
+  endif()
+  add_test(NAME ${ARG_NAME} COMMAND ${ARG_NAME} -runs=${ARG_RUNS} -max_total_time=120 ${corpus_args})
+  set_tests_properties(${ARG_NAME} PROPERTIES LABELS fuzz TIMEOUT 300)
+  set_property(GLOBAL APPEND PROPERTY FBPF_TESTS_fuzz ${ARG_NAME})
+endfunction()
+
 # Aggregate targets: `tests_unit`, `tests_threads`, `tests_all`, `benches` build only what a
 # suite needs (the sanitizer presets build just their test executables).
 function(fbpf_finish_test_targets)
-  foreach(label unit integration slow threads umockdev all)
+  foreach(label unit integration slow threads umockdev fuzz all)
     get_property(targets GLOBAL PROPERTY FBPF_TESTS_${label})
     add_custom_target(tests_${label})
     if(targets)
