@@ -52,7 +52,7 @@ endfunction()
 #           [WRAPPER cmd...] [TIMEOUT s] [ENVIRONMENT K=V ...] [DEPENDS target ...])
 # DEPENDS names executables the test runs (for example the `fbpf` tool), so that building a
 # suite's aggregate target builds them too.
-# One GoogleTest executable; each TEST becomes a CTest test carrying the labels.
+# One GoogleTest executable, run as one CTest test carrying the labels.
 # Label `threads` marks tests that the TSan build runs; `unit` ones run under ASan+UBSan.
 function(fbpf_test)
   cmake_parse_arguments(ARG "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS;WRAPPER;ENVIRONMENT;DEPENDS" ${ARGN})
@@ -67,19 +67,14 @@ function(fbpf_test)
                                             ${ARG_LIBS})
   target_compile_definitions(${ARG_NAME} PRIVATE
     FBPF_SOURCE_DIR="${PROJECT_SOURCE_DIR}" FBPF_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  set(env ${ARG_ENVIRONMENT})
-  list(APPEND env "FBPF_BINARY_DIR=${PROJECT_BINARY_DIR}")
-  gtest_discover_tests(${ARG_NAME}
-    DISCOVERY_MODE PRE_TEST
-    DISCOVERY_TIMEOUT 60
-    TEST_PREFIX "${ARG_NAME}."
-    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT} ENVIRONMENT "${env}")
+  # One CTest test per executable: the labels and the environment stay proper lists, and a
+  # failing case is named in the GoogleTest output that --output-on-failure prints.
+  add_test(NAME ${ARG_NAME} COMMAND ${ARG_WRAPPER} $<TARGET_FILE:${ARG_NAME}>)
+  set(env "FBPF_BINARY_DIR=${PROJECT_BINARY_DIR}" ${ARG_ENVIRONMENT})
+  set_tests_properties(${ARG_NAME} PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
+                       ENVIRONMENT "${env}")
   if(ARG_DEPENDS)
     add_dependencies(${ARG_NAME} ${ARG_DEPENDS})
-  endif()
-  if(ARG_WRAPPER)
-    # Run under a wrapper (for example umockdev-wrapper): discovery and tests alike.
-    set_property(TARGET ${ARG_NAME} PROPERTY CROSSCOMPILING_EMULATOR ${ARG_WRAPPER})
   endif()
   foreach(label IN LISTS ARG_LABELS)
     set_property(GLOBAL APPEND PROPERTY FBPF_TESTS_${label} ${ARG_NAME})

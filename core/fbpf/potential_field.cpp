@@ -70,7 +70,9 @@ Expected<PotentialField> PotentialField::create(const FieldParams& params) {
 PotentialField::PotentialField(const FieldParams& params)
     : params_(params),
       theta_cs_rad_(core::pf::theta_cs_rad(params)),
-      cos_theta_cs_(std::cos(theta_cs_rad_)) {}
+      cos_theta_cs_(std::cos(theta_cs_rad_)),
+      inv_theta_cs_(1.0 / theta_cs_rad_),
+      inv_s_(1.0 / params.s_px) {}
 
 FieldResult PotentialField::evaluate(std::span<const Feature> features, const Vec2& goal_image,
                                      const Vec2& pc_px, std::span<Charge> charges) const {
@@ -104,21 +106,23 @@ FieldResult PotentialField::evaluate(std::span<const Feature> features, const Ve
     const double d2 = p_hat.squaredNorm();
     const std::size_t index = result.charged++;
     if (!record) {
-      // Fast path: terms that are exactly zero are skipped before the arccos.
+      // Fast path: terms that are exactly zero are skipped before the arccos, and divisions
+      // become products with reciprocals (equal to the recorded path within a few ulp).
       if (d2 < r * r || d2 == 0.0) {
         continue;  // dead zone (eq. 5)
       }
-      const double d = std::sqrt(d2);
+      const double inv_d = 1.0 / std::sqrt(d2);
+      const double d = d2 * inv_d;
       double q = -params_.repulsive_weight;
       if (feature.inlier) {
-        const double cos_theta = std::clamp(p_hat.dot(g) / d, -1.0, 1.0);
+        const double cos_theta = std::clamp(p_hat.dot(g) * inv_d, -1.0, 1.0);
         if (cos_theta < cos_theta_cs_) {
           continue;  // θ > θ_cs: neutral
         }
-        q = attractive_charge(std::acos(cos_theta), theta_cs_rad_);
+        q = 1.0 - std::acos(cos_theta) * inv_theta_cs_;  // eq. (4)
       }
-      const double ramp = d <= r + s ? (d - r) / s : 1.0;
-      force += (ramp * q / d) * p_hat;  // u_i = p̂_i / d_i, see charge_force()
+      const double ramp = d <= r + s ? (d - r) * inv_s_ : 1.0;
+      force += (ramp * q * inv_d) * p_hat;  // u_i = p̂_i / d_i, see charge_force()
       continue;
     }
     Charge& c = charges[index];

@@ -74,6 +74,8 @@ class PotentialField {
   FieldParams params_;
   double theta_cs_rad_;
   double cos_theta_cs_;
+  double inv_theta_cs_;
+  double inv_s_;
 };
 
 }  // namespace fbpf::core::pf
