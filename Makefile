@@ -54,8 +54,9 @@ test-fuzz: fuzz
 	@echo "== libFuzzer short runs"
 	@ctest --preset fuzz
 
-test: test-release test-asan test-tsan test-fuzz
-	@echo "== all suites passed"
+# Every suite runs even when an earlier one fails; the last line counts them all.
+test: setup
+	@scripts/test-suites.sh release asan tsan fuzz
 
 demo: release
 	@$(FBPF) demo --out out/demo
