@@ -11,10 +11,14 @@ quiet=0
 
 mapfile -t wanted < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' "$here"/deps/*.txt | grep -v '^$' | sort -u)
 
+# One dpkg-query for all of them: "name installed" for each package dpkg knows.
+declare -A state=()
+while read -r name status; do
+  state[${name%%:*}]=$status
+done < <(dpkg-query -W -f='${Package} ${db:Status-Status}\n' "${wanted[@]}" 2>/dev/null || true)
 missing=()
 for pkg in "${wanted[@]}"; do
-  status=$(dpkg-query -W -f='${db:Status-Status}' "$pkg" 2>/dev/null || true)
-  [[ "$status" == "installed" ]] || missing+=("$pkg")
+  [[ "${state[$pkg]:-}" == "installed" ]] || missing+=("$pkg")
 done
 
 if ((${#missing[@]} == 0)); then
