@@ -59,7 +59,7 @@ test: setup
 	@scripts/test-suites.sh release asan tsan fuzz
 
 demo: release
-	@$(FBPF) demo --out out/demo
+	@$(FBPF) field --synthetic --goal-deg 35 --lambda 0.1 --theta-cs-deg 10 -o out/demo/fig3.png
 
 bench: release
 	@for b in build/release/bench/bench_*; do echo "== $$b"; $$b || exit 1; done
