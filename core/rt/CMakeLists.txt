@@ -1,0 +1,6 @@
+# Real-time plumbing: lock-free primitives, RT threads, latency histograms, traces, RT event log.
+# The one part of core/ that reads clocks and starts threads: it is what the daemon's threads
+# are built from (DESIGN.md §1, §2).
+fbpf_library(NAME core_rt
+  SOURCES frame_pool.cpp
+  PUBLIC fbpf::core_common Threads::Threads)

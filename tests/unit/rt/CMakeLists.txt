@@ -1,0 +1,8 @@
+fbpf_test(NAME test_rt
+  SOURCES primitives_test.cpp
+  LIBS fbpf::core_rt)
+# Multi-thread stress tests: TSan runs label `threads` (release runs every label).
+fbpf_test(NAME test_rt_stress
+  SOURCES stress_test.cpp
+  LIBS fbpf::core_rt
+  LABELS threads)
