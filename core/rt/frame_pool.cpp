@@ -11,10 +11,10 @@
 #include <sys/syscall.h>
 #include <unistd.h>
 
+#include "core/rt/clock.hpp"
+
 namespace fbpf::core::rt {
 namespace {
-
-constexpr std::int64_t kNsPerSecond = 1'000'000'000;
 
 std::size_t round_up_to_cache_line(std::size_t bytes) {
   return (bytes + kCacheLineBytes - 1) / kCacheLineBytes * kCacheLineBytes;
@@ -23,9 +23,7 @@ std::size_t round_up_to_cache_line(std::size_t bytes) {
 // The futex word is the 32-bit atomic itself (std::atomic<uint32_t> is lock-free and has the
 // layout of uint32_t on Linux).
 void futex_wait(std::atomic<std::uint32_t>& word, std::uint32_t expected, std::int64_t timeout_ns) {
-  timespec timeout{};
-  timeout.tv_sec = static_cast<time_t>(timeout_ns / kNsPerSecond);
-  timeout.tv_nsec = static_cast<long>(timeout_ns % kNsPerSecond);
+  const timespec timeout = to_timespec(timeout_ns);  // FUTEX_WAIT's timeout is relative
   // EAGAIN (the word changed), EINTR and ETIMEDOUT all just return: the caller looks again.
   syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&word), FUTEX_WAIT_PRIVATE, expected,
           &timeout, nullptr, 0);
@@ -114,7 +112,7 @@ FrameHandle FramePool::acquire() noexcept {
   if (spare_count_ == 0) {
     std::uint32_t index = kNoFrame;
     if (!returned_.try_pop(index)) {
-      starved_.fetch_add(1, std::memory_order_relaxed);  // a counter: no ordering needed
+      starved_.add();
       return {};
     }
     return {this, index, FrameHandle::Side::kProducer};
@@ -131,9 +129,9 @@ void FramePool::publish(FrameHandle&& frame) noexcept {
   // take_newest(). A frame we get back was last written by this thread and never taken, so it is
   // ours again at once; acquire keeps that hand-back as strong as the consumer's.
   const std::uint32_t older = mailbox_.exchange(index, std::memory_order_acq_rel);
-  published_.fetch_add(1, std::memory_order_relaxed);
+  published_.add();
   if (older != kNoFrame) {
-    dropped_.fetch_add(1, std::memory_order_relaxed);
+    dropped_.add();
     spare_[spare_count_++] = older;
   }
   // Sequentially consistent pair with take_newest_wait(): either this thread sees the waiter
@@ -150,7 +148,7 @@ FrameHandle FramePool::take_newest() noexcept {
   if (index == kNoFrame) {
     return {};
   }
-  taken_.fetch_add(1, std::memory_order_relaxed);
+  taken_.add();
   return {this, index, FrameHandle::Side::kConsumer};
 }
 
@@ -169,8 +167,7 @@ FrameHandle FramePool::take_newest_wait(std::int64_t timeout_ns) noexcept {
 
 FramePoolStats FramePool::stats() const noexcept {
   // Independent counters: each is exact, the set is a snapshot taken a few loads apart.
-  return {published_.load(std::memory_order_relaxed), taken_.load(std::memory_order_relaxed),
-          dropped_.load(std::memory_order_relaxed), starved_.load(std::memory_order_relaxed)};
+  return {published_.load(), taken_.load(), dropped_.load(), starved_.load()};
 }
 
 void FramePool::give_back(std::uint32_t index, FrameHandle::Side side) noexcept {

@@ -28,6 +28,7 @@
 
 #include "core/common/expected.hpp"
 #include "core/rt/cache_line.hpp"
+#include "core/rt/counter.hpp"
 #include "core/rt/spsc_ring.hpp"
 
 namespace fbpf::core::rt {
@@ -143,10 +144,11 @@ class FramePool {
   alignas(kCacheLineBytes) std::atomic<std::uint32_t> publish_count_{0};
   std::atomic<std::uint32_t> waiters_{0};
 
-  alignas(kCacheLineBytes) std::atomic<std::uint64_t> published_{0};
-  std::atomic<std::uint64_t> dropped_{0};
-  std::atomic<std::uint64_t> starved_{0};
-  alignas(kCacheLineBytes) std::atomic<std::uint64_t> taken_{0};
+  // Producer-written counters, then the consumer's.
+  alignas(kCacheLineBytes) Counter published_;
+  Counter dropped_;
+  Counter starved_;
+  alignas(kCacheLineBytes) Counter taken_;
 };
 
 }  // namespace fbpf::core::rt

@@ -1,5 +1,5 @@
 fbpf_test(NAME test_rt
-  SOURCES primitives_test.cpp
+  SOURCES primitives_test.cpp histogram_test.cpp thread_test.cpp
   LIBS fbpf::core_rt)
 # Multi-thread stress tests: TSan runs label `threads` (release runs every label).
 fbpf_test(NAME test_rt_stress

@@ -12,6 +12,7 @@
 #include "core/rt/frame_pool.hpp"
 #include "core/rt/latest_cell.hpp"
 #include "core/rt/spsc_ring.hpp"
+#include "tests/unit/rt/sanitizers.hpp"
 
 namespace {
 
@@ -22,17 +23,7 @@ using fbpf::core::rt::LatestReader;
 using fbpf::core::rt::ReadStatus;
 using fbpf::core::rt::SpscRing;
 
-#if defined(__SANITIZE_THREAD__)
-constexpr std::uint64_t kScale = 2;
-#elif defined(__has_feature)
-#if __has_feature(thread_sanitizer)
-constexpr std::uint64_t kScale = 2;
-#else
-constexpr std::uint64_t kScale = 8;
-#endif
-#else
-constexpr std::uint64_t kScale = 8;
-#endif
+constexpr std::uint64_t kScale = fbpf::test::kThreadSanitizer ? 2 : 8;
 
 // 64-bit mix (splitmix64's finaliser): every payload word depends on the sequence number.
 constexpr std::uint64_t mix(std::uint64_t x) {
