@@ -2,5 +2,5 @@
 # The one part of core/ that reads clocks and starts threads: it is what the daemon's threads
 # are built from (DESIGN.md §1, §2).
 fbpf_library(NAME core_rt
-  SOURCES frame_pool.cpp latency_histogram.cpp rt_thread.cpp
-  PUBLIC fbpf::core_common Threads::Threads)
+  SOURCES frame_pool.cpp latency_histogram.cpp rt_thread.cpp trace_buffer.cpp event_log.cpp
+  PUBLIC fbpf::core_common Threads::Threads spdlog::spdlog)

@@ -43,8 +43,8 @@ struct Tick {
 
 struct LoopStats {
   std::uint64_t cycles = 0;
-  std::uint64_t overruns = 0;
-  std::uint64_t skipped_periods = 0;
+  std::uint64_t overruns = 0;         // cycles whose body finished at or after the next deadline
+  std::uint64_t skipped_periods = 0;  // grid points skipped between cycles that ran (kSkip)
 };
 
 // The next deadline after a cycle due at `deadline_ns` whose body finished at `now_ns` (pure: the
@@ -81,10 +81,12 @@ class PeriodicLoop {
   template <class Body>
   void run(std::stop_token stop, Body&& body) {
     std::int64_t deadline_ns = now_ns() + options_.period_ns;
+    std::uint64_t skipped_before_next = 0;  // counted once the next cycle runs
     for (std::uint64_t cycle = 0; !stop.stop_requested(); ++cycle) {
       sleep_until_ns(deadline_ns);
       const Tick tick{cycle, deadline_ns, now_ns()};
       wake_latency_.record(tick.latency_ns());
+      skipped_periods_.add(skipped_before_next);
       const bool keep_going = body(tick);
       const std::int64_t done_ns = now_ns();
       work_time_.record(done_ns - tick.wake_ns);
@@ -93,8 +95,8 @@ class PeriodicLoop {
       cycles_.add();
       if (next.overrun) {
         overruns_.add();
-        skipped_periods_.add(next.skipped_periods);
       }
+      skipped_before_next = next.skipped_periods;
       deadline_ns = next.deadline_ns;
       if (!keep_going) {
         break;

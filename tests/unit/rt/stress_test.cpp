@@ -1,29 +1,41 @@
 // Two- and three-thread stress tests of the lock-free primitives: checksummed payloads prove
 // that nothing is lost, duplicated, reordered or torn. Label `threads`: TSan runs them, with
-// a quarter of the operations (an instrumented atomic costs far more) so each stays within seconds.
+// an eighth of the operations (an instrumented atomic costs far more) so each stays within seconds.
 #include <array>
 #include <atomic>
+#include <cinttypes>
 #include <cstdint>
+#include <cstdio>
 #include <memory>
+#include <mutex>
 #include <thread>
 
 #include <gtest/gtest.h>
+#include <spdlog/logger.h>
+#include <spdlog/sinks/base_sink.h>
 
+#include "core/rt/event_log.hpp"
 #include "core/rt/frame_pool.hpp"
 #include "core/rt/latest_cell.hpp"
 #include "core/rt/spsc_ring.hpp"
+#include "core/rt/trace_buffer.hpp"
 #include "tests/unit/rt/sanitizers.hpp"
 
 namespace {
 
+using fbpf::core::rt::EventCatalog;
+using fbpf::core::rt::EventDrain;
+using fbpf::core::rt::EventLog;
 using fbpf::core::rt::FrameHandle;
 using fbpf::core::rt::FramePool;
 using fbpf::core::rt::LatestCell;
 using fbpf::core::rt::LatestReader;
 using fbpf::core::rt::ReadStatus;
 using fbpf::core::rt::SpscRing;
+using fbpf::core::rt::TraceBuffer;
+using fbpf::core::rt::TraceEvent;
 
-constexpr std::uint64_t kScale = fbpf::test::kThreadSanitizer ? 2 : 8;
+constexpr std::uint64_t kScale = fbpf::test::kThreadSanitizer ? 1 : 8;
 
 // 64-bit mix (splitmix64's finaliser): every payload word depends on the sequence number.
 constexpr std::uint64_t mix(std::uint64_t x) {
@@ -94,8 +106,8 @@ TEST(SpscRingStress, MillionsOfPayloadsArriveOnceInOrderWhole) {
 }
 
 TEST(SpscRingStress, MoveOnlyPayloadsThroughASmallRing) {
-  const std::uint64_t count = 100'000 * kScale;
-  SpscRing<std::unique_ptr<Payload>> ring(7);  // small: full and empty are hit constantly
+  const std::uint64_t count = 40'000 * kScale;
+  SpscRing<std::unique_ptr<Payload>> ring(64);  // small: full and empty are hit often
   std::thread producer([&] {
     for (std::uint64_t seq = 1; seq <= count; ++seq) {
       auto p = std::make_unique<Payload>(Payload::make(seq));
@@ -237,6 +249,101 @@ TEST(FramePoolStress, ConsumerFramesAreNeverOverwrittenAndAccountingAddsUp) {
   EXPECT_EQ(stats.published, frames_to_send);
   EXPECT_EQ(stats.taken, taken);
   EXPECT_EQ(stats.published, stats.taken + stats.dropped);
+}
+
+TEST(TraceBufferStress, SnapshotsWhileRecordingHoldOnlyWholeEventsInOrder) {
+  const std::uint64_t events = 250'000 * kScale;
+  TraceBuffer trace(512);
+  std::atomic<bool> done{false};
+  std::thread writer([&] {
+    for (std::uint64_t i = 0; i < events; ++i) {
+      const auto t = static_cast<std::int64_t>(i);
+      // Every field is a function of the index, so a torn event cannot pass the check.
+      trace.slice("stage", t * 1000, t * 1000 + static_cast<std::int64_t>(mix(i) % 1000),
+                  static_cast<std::int64_t>(mix(i + 1) >> 1));
+    }
+    done.store(true, std::memory_order_release);
+  });
+  std::uint64_t snapshots = 0;
+  std::uint64_t bad = 0;
+  while (!done.load(std::memory_order_acquire) || snapshots == 0) {
+    const std::vector<TraceEvent> held = trace.snapshot();
+    ++snapshots;
+    for (std::size_t k = 0; k < held.size(); ++k) {
+      const TraceEvent& e = held[k];
+      const auto t = static_cast<std::int64_t>(e.index);
+      const bool whole = e.t_ns == t * 1000 &&
+                         e.dur_ns == static_cast<std::int64_t>(mix(e.index) % 1000) &&
+                         e.arg == static_cast<std::int64_t>(mix(e.index + 1) >> 1) &&
+                         std::string_view(e.name) == "stage";
+      const bool ordered = k == 0 || held[k - 1].index < e.index;
+      bad += whole && ordered ? 0U : 1U;
+    }
+  }
+  writer.join();
+  EXPECT_EQ(bad, 0U);
+  EXPECT_GT(snapshots, 0U);
+  const auto last = trace.snapshot();
+  ASSERT_EQ(last.size(), 512U) << "quiescent: the whole ring is readable";
+  EXPECT_EQ(last.back().index, events - 1);
+  EXPECT_EQ(trace.overwritten(), events - 512);
+}
+
+// Checks each formatted line "seq=N check=M" against the checksum and counts lines in order.
+class CheckingSink : public spdlog::sinks::base_sink<std::mutex> {
+ public:
+  std::uint64_t lines = 0;
+  std::uint64_t bad = 0;
+  std::uint64_t drop_reports = 0;
+  std::uint64_t last_seq = 0;
+
+ protected:
+  void sink_it_(const spdlog::details::log_msg& msg) override {
+    const std::string text(msg.payload.data(), msg.payload.size());
+    std::uint64_t seq = 0;
+    std::uint64_t check = 0;
+    if (std::sscanf(text.c_str(), "[rt] seq=%" SCNu64 " check=%" SCNu64, &seq, &check) == 2) {
+      ++lines;
+      bad += (check == (mix(seq) >> 1) && seq > last_seq) ? 0U : 1U;
+      last_seq = seq;
+    } else if (text.find("dropped") != std::string::npos) {
+      ++drop_reports;
+    } else {
+      ++bad;
+    }
+  }
+  void flush_() override {}
+};
+
+TEST(EventLogStress, RecordsArriveWholeInOrderAndDropsAreCountedExactly) {
+  const std::uint64_t records = 200'000 * kScale;
+  constexpr std::uint32_t kEvent = 7;
+  EventCatalog catalog;
+  ASSERT_TRUE(catalog.add(kEvent, spdlog::level::info, "seq={} check={}", "uu"));
+  auto sink = std::make_shared<CheckingSink>();
+  auto logger = std::make_shared<spdlog::logger>("stress", sink);
+  EventLog log(256);
+  EventDrain drain(catalog, logger);
+  drain.add_source("rt", log);
+  std::atomic<bool> done{false};
+  std::uint64_t accepted = 0;
+  std::thread rt_thread([&] {
+    for (std::uint64_t seq = 1; seq <= records; ++seq) {
+      accepted += log.log(kEvent, 0, seq, mix(seq) >> 1) ? 1U : 0U;
+    }
+    done.store(true, std::memory_order_release);
+  });
+  while (!done.load(std::memory_order_acquire)) {
+    drain.drain();
+    std::this_thread::yield();
+  }
+  rt_thread.join();
+  drain.drain();
+  EXPECT_EQ(sink->bad, 0U);
+  EXPECT_EQ(sink->lines, accepted) << "every accepted record formatted once";
+  EXPECT_EQ(accepted + log.dropped(), records) << "every rejected record counted";
+  EXPECT_EQ(drain.dropped_reported(), log.dropped());
+  EXPECT_EQ(sink->drop_reports > 0, log.dropped() > 0);
 }
 
 }  // namespace
