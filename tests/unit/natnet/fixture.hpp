@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -10,8 +11,17 @@
 
 namespace fbpf::test {
 
+// FBPF_SOURCE_DIR/../shared/fixtures (the CI clone has ../shared beside it); the environment
+// variable FBPF_FIXTURES_DIR overrides it (a git worktree elsewhere).
+inline std::filesystem::path fixtures_dir() {
+  if (const char* dir = std::getenv("FBPF_FIXTURES_DIR"); dir != nullptr && *dir != '\0') {
+    return dir;
+  }
+  return FBPF_SOURCE_DIR "/../shared/fixtures";
+}
+
 inline std::filesystem::path natnet_fixture_dir() {
-  return std::filesystem::path(FBPF_SOURCE_DIR "/../shared/fixtures/natnet/motive-2.1_natnet-3.0");
+  return fixtures_dir() / "natnet/motive-2.1_natnet-3.0";
 }
 
 inline std::vector<std::uint8_t> read_bytes(const std::filesystem::path& path) {
