@@ -338,11 +338,20 @@ DecodeResult decode_response(Bytes datagram, Response& out) {
   if (!cursor) {
     return Unexpected(cursor.error());
   }
-  if (cursor->remaining() == 4) {
-    out.is_value = true;
+  const std::size_t start = cursor->offset();
+  const std::size_t bytes = cursor->remaining();
+  out.raw = datagram.subspan(start, bytes);
+  if (bytes == 4) {
+    out.form = Response::Form::kValue;
     out.value_bits = cursor->u32("response.value");
-  } else {
+  } else if (bytes > 0 && datagram[start + bytes - 1] == 0 &&
+             std::memchr(datagram.data() + start, 0, bytes) ==
+                 datagram.data() + start + bytes - 1) {
+    out.form = Response::Form::kText;
     out.text = cursor->cstr("response.text");
+  } else {
+    out.form = Response::Form::kBinary;
+    (void)cursor->skip(bytes, "response.bytes");
   }
   return detail::finish(*cursor, "response.end");
 }

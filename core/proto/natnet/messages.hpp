@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <string_view>
 
 #include "core/proto/natnet/types.hpp"
@@ -50,11 +51,15 @@ struct ServerInfo {
   std::uint8_t multicast_group[4] = {0, 0, 0, 0};  // dotted quad in order
 };
 
-// NAT_RESPONSE: exactly 4 bytes (an i32 code or f32 value, same bits) or a string.
+// NAT_RESPONSE: exactly 4 bytes (an i32 code or f32 value, same bits), a NUL-terminated
+// string that ends the payload, or anything else as opaque bytes (Motive 2.1 answers its own
+// "service20" request with 9 binary bytes).
 struct Response {
-  bool is_value = false;
+  enum class Form : std::uint8_t { kValue, kText, kBinary };
+  Form form = Form::kBinary;
   std::uint32_t value_bits = 0;
   std::string_view text;
+  std::span<const std::uint8_t> raw;  // the whole payload
   [[nodiscard]] std::int32_t as_int() const { return static_cast<std::int32_t>(value_bits); }
   [[nodiscard]] float as_float() const;
 };

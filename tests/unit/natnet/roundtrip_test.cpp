@@ -290,12 +290,17 @@ TEST(NatNetSmallMessages, RoundTrip) {
   Response response;
   ASSERT_TRUE(encode_response_value(d, 0x42F00000U));
   ASSERT_TRUE(decode_response(d, response));
-  EXPECT_TRUE(response.is_value);
+  EXPECT_EQ(response.form, Response::Form::kValue);
   EXPECT_FLOAT_EQ(response.as_float(), 120.0F);
   ASSERT_TRUE(encode_response_text(d, "Bitstream,4.1.0"));
   ASSERT_TRUE(decode_response(d, response));
-  EXPECT_FALSE(response.is_value);
+  EXPECT_EQ(response.form, Response::Form::kText);
   EXPECT_EQ(response.text, "Bitstream,4.1.0");
+  // Motive 2.1's answer to "service20": 9 bytes, the first a NUL.
+  Datagram binary = {3, 0, 9, 0, 0, 0x3c, 0x7f, 0x5e, 0x2e, 0x9f, 0xae, 0x9f, 0x6b};
+  ASSERT_TRUE(decode_response(binary, response));
+  EXPECT_EQ(response.form, Response::Form::kBinary);
+  EXPECT_EQ(response.raw.size(), 9U);
 
   std::uint64_t stamp = 0;
   ASSERT_TRUE(encode_echo_request(d, 0x0123456789ABCDEFULL));

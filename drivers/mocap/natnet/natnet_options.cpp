@@ -1,0 +1,155 @@
+#include "drivers/mocap/natnet/natnet_options.hpp"
+
+#include <charconv>
+#include <string>
+
+namespace fbpf::drivers::mocap::natnet {
+
+namespace {
+
+bool parse_port(std::string_view text, std::uint16_t& out) {
+  unsigned value = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || end != text.data() + text.size() || value == 0 || value > 65535) {
+    return false;
+  }
+  out = static_cast<std::uint16_t>(value);
+  return true;
+}
+
+}  // namespace
+
+bool parse_ipv4(std::string_view text, std::uint32_t& out) {
+  std::uint32_t ip = 0;
+  const char* p = text.data();
+  const char* end = text.data() + text.size();
+  for (int part = 0; part < 4; ++part) {
+    if (part > 0) {
+      if (p == end || *p != '.') {
+        return false;
+      }
+      ++p;
+    }
+    unsigned value = 0;
+    const auto [next, ec] = std::from_chars(p, end, value);
+    if (ec != std::errc() || value > 255 || next - p > 3) {
+      return false;
+    }
+    ip = (ip << 8) | value;
+    p = next;
+  }
+  if (p != end) {
+    return false;
+  }
+  out = ip;
+  return true;
+}
+
+Expected<void> apply_natnet_uri(std::string_view uri, NatNetOptions& options) {
+  constexpr std::string_view kScheme = "natnet://";
+  if (uri.substr(0, kScheme.size()) != kScheme) {
+    return make_error("mocap URI must start with natnet://, got \"" + std::string(uri) + "\"",
+                      "uri");
+  }
+  std::string_view rest = uri.substr(kScheme.size());
+  const std::size_t query_at = rest.find('?');
+  std::string_view authority = rest.substr(0, query_at);
+  std::string_view query = query_at == std::string_view::npos ? "" : rest.substr(query_at + 1);
+  if (!authority.empty() && authority.back() == '/') {
+    authority.remove_suffix(1);
+  }
+  if (!authority.empty()) {
+    const std::size_t colon = authority.find(':');
+    const std::string_view host = authority.substr(0, colon);
+    std::uint32_t ip = 0;
+    if (!parse_ipv4(host, ip)) {
+      return make_error(
+          "mocap URI: server must be an IPv4 address, got \"" + std::string(host) + "\"", "uri");
+    }
+    options.server_ip = std::string(host);
+    if (colon != std::string_view::npos &&
+        !parse_port(authority.substr(colon + 1), options.command_port)) {
+      return make_error("mocap URI: bad command port in \"" + std::string(authority) + "\"", "uri");
+    }
+  }
+  while (!query.empty()) {
+    const std::size_t amp = query.find('&');
+    const std::string_view pair = query.substr(0, amp);
+    query = amp == std::string_view::npos ? "" : query.substr(amp + 1);
+    if (pair.empty()) {
+      continue;
+    }
+    const std::size_t eq = pair.find('=');
+    const std::string_view key = pair.substr(0, eq);
+    const std::string_view value = eq == std::string_view::npos ? "" : pair.substr(eq + 1);
+    const std::string where = "mocap URI: " + std::string(key) + ": ";
+    std::uint32_t ip = 0;
+    if (key == "local") {
+      if (!parse_ipv4(value, ip)) {
+        return make_error(where + "expected an IPv4 address, got \"" + std::string(value) + "\"",
+                          "uri");
+      }
+      options.local_ip = std::string(value);
+    } else if (key == "multicast") {
+      if (!parse_ipv4(value, ip) || (ip >> 28) != 0xE) {
+        return make_error(where + "expected an IPv4 multicast group (224.0.0.0/4), got \"" +
+                              std::string(value) + "\"",
+                          "uri");
+      }
+      options.multicast_group = std::string(value);
+    } else if (key == "unicast") {
+      if (value != "0" && value != "1") {
+        return make_error(where + "expected 0 or 1, got \"" + std::string(value) + "\"", "uri");
+      }
+      options.unicast = value == "1";
+    } else if (key == "body") {
+      options.body = std::string(value);
+    } else if (key == "data_port") {
+      std::uint16_t port = 0;
+      if (!parse_port(value, port)) {
+        return make_error(where + "expected a port 1..65535, got \"" + std::string(value) + "\"",
+                          "uri");
+      }
+      options.data_port = port;
+    } else {
+      return make_error(where + "unknown key (known: local, multicast, unicast, body, data_port)",
+                        "uri");
+    }
+  }
+  return {};
+}
+
+Expected<void> validate(const NatNetOptions& o) {
+  std::uint32_t ip = 0;
+  if (!parse_ipv4(o.server_ip, ip)) {
+    return make_error("server: expected an IPv4 address, got \"" + o.server_ip + "\"", "uri");
+  }
+  if (!parse_ipv4(o.local_ip, ip) || ip == 0) {
+    return make_error("local: expected the IPv4 address of an interface (not 0.0.0.0), got \"" +
+                          o.local_ip + "\"",
+                      "uri");
+  }
+  if (o.multicast_group && (!parse_ipv4(*o.multicast_group, ip) || (ip >> 28) != 0xE)) {
+    return make_error("multicast: not an IPv4 multicast group: \"" + *o.multicast_group + "\"",
+                      "uri");
+  }
+  if (o.forced_version.known() && !o.forced_version.at_least(2, 0)) {
+    return make_error("natnet_version: fbpf parses NatNet 2.0 and later", "natnet_version");
+  }
+  if (o.server_info_timeout_ns <= 0 || o.server_info_attempts < 1) {
+    return make_error("server_info_timeout_ms and attempts must be positive",
+                      "server_info_timeout_ms");
+  }
+  if (o.keepalive_period_ns <= 0) {
+    return make_error("keepalive_period_ms must be positive", "keepalive_period_ms");
+  }
+  if (o.echo_period_ns < 0) {
+    return make_error("echo_period_ms must be >= 0", "echo_period_ms");
+  }
+  if (o.capacity.rigid_bodies == 0) {
+    return make_error("max_rigid_bodies must be positive", "max_rigid_bodies");
+  }
+  return {};
+}
+
+}  // namespace fbpf::drivers::mocap::natnet

@@ -1,0 +1,274 @@
+// The client against the project's NatNet server through real sockets on loopback: multicast
+// pinned to lo (IP_MULTICAST_IF 127.0.0.1, group joined on 127.0.0.1) and unicast with
+// connect and keep-alive. Poses arrive; skipped frame numbers count as drops; malformed
+// datagrams are counted; model definitions are re-requested when a frame says so.
+//
+// Multicast on lo: this sandbox's lo lacks the MULTICAST flag, yet Linux delivers looped-back
+// multicast to a socket that joined the group on 127.0.0.1 (checked: without the join nothing
+// arrives). Tests use a pid-derived data port and their own group, so that parallel runs and
+// other programs do not see each other's frames.
+#include <atomic>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include "core/rt/latest_cell.hpp"
+#include "drivers/mocap/natnet/natnet_client.hpp"
+#include "drivers/mocap/natnet/natnet_server.hpp"
+
+namespace fbpf::drivers::mocap::natnet {
+namespace {
+
+namespace proto = core::proto::natnet;
+
+constexpr std::int64_t kMs = 1'000'000;
+// Generous bound on loops that wait for a datagram to cross loopback: not a timing assertion,
+// only a way to fail instead of hanging.
+constexpr int kMaxIterations = 5000;
+
+std::uint16_t test_port(int salt) {
+  return static_cast<std::uint16_t>(20000 + (getpid() * 7 + salt * 101) % 20000);
+}
+
+struct Names {
+  std::string wand = "Wand";
+  std::string quad = "Crazyflie";
+};
+
+proto::ModelDefinitions models(const Names& names) {
+  proto::ModelDefinitions m;
+  proto::RigidBodyDescription wand;
+  wand.name = names.wand;
+  wand.id = 1;
+  proto::RigidBodyDescription quad;
+  quad.name = names.quad;
+  quad.id = 7;
+  m.rigid_bodies.push_back(wand);
+  m.rigid_bodies.push_back(quad);
+  m.order.push_back(proto::DescriptionRef{proto::DescriptionType::kRigidBody, 0});
+  m.order.push_back(proto::DescriptionRef{proto::DescriptionType::kRigidBody, 1});
+  return m;
+}
+
+proto::FrameOfData frame(std::int32_t number, std::uint64_t ticks, std::int16_t params = 0) {
+  proto::FrameOfData f;
+  f.frame_number = number;
+  proto::RigidBody wand;
+  wand.id = 1;
+  wand.params = 1;
+  proto::RigidBody quad;
+  quad.id = 7;
+  quad.position_m = proto::Vec3{0.5F, 1.2F, -0.3F};  // Y-up
+  quad.orientation = proto::Quat{0.0F, 0.0F, 0.0F, 1.0F};
+  quad.mean_error_m = 0.0004F;
+  quad.params = proto::kRigidBodyTrackingValid;
+  f.rigid_bodies.push_back(wand);
+  f.rigid_bodies.push_back(quad);
+  f.has_high_res_stamps = true;
+  f.mid_exposure_ticks = ticks - 50'000;  // 5 ms at 10 MHz
+  f.data_received_ticks = ticks - 10'000;
+  f.transmit_ticks = ticks;
+  f.params = params;
+  return f;
+}
+
+struct EventLog {
+  int malformed = 0;
+  int models = 0;
+  std::int64_t last_body = -2;
+};
+
+void record(void* context, const NatNetEvent& event) {
+  auto* log = static_cast<EventLog*>(context);
+  if (event.kind == NatNetEvent::Kind::kMalformed) {
+    ++log->malformed;
+  } else if (event.kind == NatNetEvent::Kind::kModelDefinitions) {
+    ++log->models;
+    log->last_body = event.value;
+  }
+}
+
+// Runs the server's command loop on a thread while the client starts up (connect blocks until
+// the server info arrives).
+std::unique_ptr<NatNetClient> connect_with_server(NatNetServer& server, const NatNetOptions& o,
+                                                  core::rt::LatestCell<MocapPose>& cell,
+                                                  EventLog& log) {
+  std::atomic<bool> done{false};
+  std::thread serving([&] {
+    while (!done.load(std::memory_order_acquire)) {
+      server.poll_commands(5 * kMs);
+    }
+  });
+  auto client = NatNetClient::connect(o, cell, &record, &log);
+  done.store(true, std::memory_order_release);
+  serving.join();
+  EXPECT_TRUE(client) << client.error().message;
+  return client ? std::move(*client) : nullptr;
+}
+
+// Pumps both sides until `condition` holds.
+template <class Condition>
+bool pump(NatNetServer& server, NatNetClient& client, Condition condition) {
+  for (int i = 0; i < kMaxIterations && !condition(); ++i) {
+    server.poll_commands(0);
+    client.poll(1 * kMs);
+  }
+  return condition();
+}
+
+NatNetOptions client_options(const NatNetServer& server, const std::string& body) {
+  NatNetOptions o;
+  o.server_ip = "127.0.0.1";
+  o.local_ip = "127.0.0.1";
+  o.command_port = server.command_endpoint().port;
+  o.body = body;
+  o.echo_period_ns = 20 * kMs;
+  return o;
+}
+
+TEST(NatNetLoopback, MulticastOnLoPosesDropsAndModelChanges) {
+  NatNetServerOptions so;
+  so.command_port = 0;
+  so.multicast = true;
+  so.multicast_group = "239.255.77.11";
+  so.multicast_interface = "127.0.0.1";
+  so.data_port = test_port(1);
+  so.version = proto::Version{4, 2, 0, 0};
+  auto server = NatNetServer::open(so);
+  ASSERT_TRUE(server) << server.error().message;
+  const Names names;
+  ASSERT_TRUE((*server)->set_models(models(names)));
+
+  core::rt::LatestCell<MocapPose> cell;
+  EventLog log;
+  auto client = connect_with_server(**server, client_options(**server, "Crazyflie"), cell, log);
+  ASSERT_NE(client, nullptr);
+  const NatNetSession& session = client->session();
+  EXPECT_TRUE(session.server_answered);
+  EXPECT_EQ(session.version, (proto::Version{4, 2, 0, 0}));
+  EXPECT_EQ(session.data_port, so.data_port);
+  EXPECT_EQ(session.multicast_group, "239.255.77.11");
+  EXPECT_EQ(session.clock_frequency_hz, 10'000'000U);
+  EXPECT_GE(session.receive_buffer_bytes, 65536);
+
+  // Model definitions map the name to id 7.
+  ASSERT_TRUE(pump(**server, *client, [&] { return client->body_id() == 7; }));
+  EXPECT_EQ(log.last_body, 7);
+  // Echo exchanges synchronize the clock.
+  ASSERT_TRUE(pump(**server, *client, [&] { return client->clock().synchronized(); }));
+
+  // Frames 1, 2, 3, 5, 6, 10: four drops.
+  std::uint64_t published = 0;
+  for (const std::int32_t number : {1, 2, 3, 5, 6, 10}) {
+    ASSERT_TRUE((*server)->send_frame(frame(number, (*server)->ticks_now())));
+    ++published;
+    ASSERT_TRUE(pump(
+        **server, *client,
+        [&] { return client->stats().published.load(std::memory_order_relaxed) == published; }))
+        << "frame " << number;
+    MocapPose pose;
+    ASSERT_NE(cell.read(pose), 0U);
+    EXPECT_EQ(pose.frame_number, number);
+    EXPECT_EQ(pose.body_id, 7);
+    EXPECT_TRUE(pose.tracking_valid);
+    EXPECT_FLOAT_EQ(pose.mean_error_m, 0.0004F);
+    // Y-up (0.5, 1.2, −0.3) → Z-up (0.5, 0.3, 1.2).
+    EXPECT_NEAR(pose.p_world_m[0], 0.5, 1e-6);
+    EXPECT_NEAR(pose.p_world_m[1], 0.3, 1e-6);
+    EXPECT_NEAR(pose.p_world_m[2], 1.2, 1e-6);
+    EXPECT_GT(pose.t_receive_ns, 0);
+    ASSERT_TRUE(pose.has_system_latency);
+    EXPECT_NEAR(pose.system_latency_s, 0.005F, 1e-6F);
+    ASSERT_TRUE(pose.has_mid_exposure);
+    // The server's clock is this host's CLOCK_MONOTONIC: the mapped mid-exposure is 5 ms before
+    // the send within the echo round trip's bound, and before the receive.
+    EXPECT_LT(pose.t_mid_exposure_ns, pose.t_receive_ns);
+  }
+  EXPECT_EQ(client->stats().drops.load(std::memory_order_relaxed), 4U);
+  EXPECT_EQ(client->stats().frames.load(std::memory_order_relaxed), 6U);
+
+  // A malformed datagram on the data path is counted and reported, not trusted.
+  const std::uint8_t junk[] = {7, 0, 8, 0, 1, 2, 3, 4, 0xFF, 0xFF, 0xFF, 0xFF};
+  (*server)->send_raw(junk);
+  ASSERT_TRUE(pump(**server, *client,
+                   [&] { return client->stats().malformed.load(std::memory_order_relaxed) == 1; }));
+  EXPECT_EQ(log.malformed, 1);
+
+  // A frame saying the model list changed makes the client ask again.
+  const std::uint64_t requests = (*server)->stats().model_requests;
+  ASSERT_TRUE(
+      (*server)->send_frame(frame(11, (*server)->ticks_now(), proto::kFrameModelListChanged)));
+  ASSERT_TRUE(
+      pump(**server, *client, [&] { return (*server)->stats().model_requests > requests; }));
+  ASSERT_TRUE(pump(**server, *client, [&] { return log.models >= 2; }));
+  EXPECT_EQ(client->body_id(), 7);
+}
+
+TEST(NatNetLoopback, UnicastConnectKeepAliveAndDisconnect) {
+  NatNetServerOptions so;
+  so.command_port = 0;
+  so.multicast = false;
+  so.data_port = test_port(2);
+  so.version = proto::Version{3, 0, 0, 0};
+  auto server = NatNetServer::open(so);
+  ASSERT_TRUE(server) << server.error().message;
+  const Names names;
+  ASSERT_TRUE((*server)->set_models(models(names)));
+
+  core::rt::LatestCell<MocapPose> cell;
+  EventLog log;
+  NatNetOptions o = client_options(**server, "7");  // by id
+  o.unicast = true;
+  o.keepalive_period_ns = 10 * kMs;
+  o.up_axis = UpAxis::kZUp;
+  auto client = connect_with_server(**server, o, cell, log);
+  ASSERT_NE(client, nullptr);
+  EXPECT_FALSE(client->session().server_multicast);
+  EXPECT_EQ((*server)->unicast_clients(), 1U);
+  EXPECT_EQ(client->body_id(), 7);
+
+  ASSERT_TRUE(pump(**server, *client, [&] { return (*server)->stats().keepalives >= 3; }));
+  EXPECT_GE(client->stats().keepalives_sent.load(std::memory_order_relaxed), 3U);
+
+  ASSERT_TRUE((*server)->send_frame(frame(100, (*server)->ticks_now())));
+  ASSERT_TRUE((*server)->send_frame(frame(103, (*server)->ticks_now())));
+  ASSERT_TRUE(pump(**server, *client,
+                   [&] { return client->stats().published.load(std::memory_order_relaxed) == 2; }));
+  MocapPose pose;
+  ASSERT_NE(cell.read(pose), 0U);
+  EXPECT_EQ(pose.frame_number, 103);
+  EXPECT_NEAR(pose.p_world_m[1], 1.2, 1e-6);  // Z-up: unchanged
+  EXPECT_EQ(client->stats().drops.load(std::memory_order_relaxed), 2U);
+
+  client.reset();  // sends NAT_DISCONNECT
+  for (int i = 0; i < kMaxIterations && (*server)->stats().disconnects == 0; ++i) {
+    (*server)->poll_commands(1 * kMs);
+  }
+  EXPECT_EQ((*server)->stats().disconnects, 1U);
+  EXPECT_EQ((*server)->unicast_clients(), 0U);
+}
+
+TEST(NatNetLoopback, ForcedVersionWhenTheServerNeverAnswers) {
+  // A bound socket that never answers stands in for a silent server.
+  auto silent = UdpSocket::open(Endpoint{0x7F000001, 0}, false);
+  ASSERT_TRUE(silent);
+  NatNetOptions o;
+  o.command_port = silent->local().port;
+  o.data_port = test_port(3);
+  o.multicast_group = "239.255.77.12";
+  o.server_info_timeout_ns = 20 * kMs;
+  o.server_info_attempts = 2;
+  core::rt::LatestCell<MocapPose> cell;
+  auto refused = NatNetClient::connect(o, cell);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().field, "natnet_version");
+  o.forced_version = proto::Version{3, 0, 0, 0};
+  auto client = NatNetClient::connect(o, cell);
+  ASSERT_TRUE(client) << client.error().message;
+  EXPECT_FALSE((*client)->session().server_answered);
+  EXPECT_EQ((*client)->session().version, o.forced_version);
+}
+
+}  // namespace
+}  // namespace fbpf::drivers::mocap::natnet
