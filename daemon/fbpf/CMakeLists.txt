@@ -1,5 +1,6 @@
 fbpf_executable(NAME fbpf
   SOURCES main.cpp field_command.cpp field_figure.cpp demo_frame.cpp
+  natnet_command.cpp
   LIBS fbpf::core_fbpf fbpf::app_config fbpf::opencv spdlog::spdlog nlohmann_json::nlohmann_json
-       CLI11::CLI11)
+       CLI11::CLI11 fbpf::drivers_mocap_natnet)
 target_include_directories(fbpf PRIVATE ${PROJECT_SOURCE_DIR})
