@@ -30,6 +30,49 @@ void read_fbpf(TableReader& t, core::pf::FieldParams& p) {
   t.check(core::pf::validate(p));
 }
 
+void read_mocap(TableReader& t, drivers::mocap::natnet::NatNetOptions& o) {
+  constexpr std::int64_t kNsPerMs = 1'000'000;
+  std::string uri = "natnet://" + o.server_ip + "?local=" + o.local_ip;
+  t.string("uri", uri);
+  if (auto ok = drivers::mocap::natnet::apply_natnet_uri(uri, o); !ok) {
+    t.fail("uri", ok.error().message);
+  }
+  std::string version;
+  t.string("natnet_version", version);
+  if (!version.empty() && !core::proto::natnet::parse_version(version, o.forced_version)) {
+    t.fail("natnet_version", "expected a NatNet version a.b[.c.d], got \"" + version + "\"");
+  }
+  std::string up_axis = o.up_axis == drivers::mocap::natnet::UpAxis::kYUp ? "y" : "z";
+  t.choice("up_axis", up_axis, {"y", "z"});
+  o.up_axis =
+      up_axis == "y" ? drivers::mocap::natnet::UpAxis::kYUp : drivers::mocap::natnet::UpAxis::kZUp;
+  auto milliseconds = [&](std::string_view key, std::int64_t& ns, std::int64_t min,
+                          std::int64_t max) {
+    std::int64_t ms = ns / kNsPerMs;
+    t.integer(key, ms, min, max);
+    ns = ms * kNsPerMs;
+  };
+  milliseconds("server_info_timeout_ms", o.server_info_timeout_ns, 1, 60'000);
+  std::int64_t attempts = o.server_info_attempts;
+  t.integer("server_info_attempts", attempts, 1, 100);
+  o.server_info_attempts = static_cast<int>(attempts);
+  milliseconds("keepalive_period_ms", o.keepalive_period_ns, 10, 60'000);
+  milliseconds("echo_period_ms", o.echo_period_ns, 0, 60'000);
+  milliseconds("malformed_log_interval_ms", o.malformed_log_interval_ns, 0, 3'600'000);
+  std::int64_t receive_buffer = o.receive_buffer_bytes;
+  t.integer("receive_buffer_bytes", receive_buffer, 65'536, 64 << 20);
+  o.receive_buffer_bytes = static_cast<int>(receive_buffer);
+  auto capacity = [&](std::string_view key, std::size_t& n, std::int64_t min, std::int64_t max) {
+    auto value = static_cast<std::int64_t>(n);
+    t.integer(key, value, min, max);
+    n = static_cast<std::size_t>(value);
+  };
+  capacity("max_rigid_bodies", o.capacity.rigid_bodies, 1, 1024);
+  capacity("max_markers", o.capacity.markers, 0, 65'536);
+  capacity("max_model_rigid_bodies", o.model_capacity.rigid_bodies, 1, 4096);
+  t.check(drivers::mocap::natnet::validate(o));
+}
+
 // The component tables, each read by its own function. A component adds its line here.
 struct Component {
   std::string_view table;
@@ -39,6 +82,7 @@ struct Component {
 const std::vector<Component>& components() {
   static const std::vector<Component> list = {
       {"fbpf", [](TableReader& t, Config& c) { read_fbpf(t, c.fbpf); }},
+      {"mocap", [](TableReader& t, Config& c) { read_mocap(t, c.mocap); }},
   };
   return list;
 }

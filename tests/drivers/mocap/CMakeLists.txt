@@ -6,3 +6,6 @@ fbpf_test(NAME test_natnet_loopback
   SOURCES loopback_test.cpp
   LIBS fbpf::drivers_mocap_natnet
   LABELS unit threads)
+fbpf_test(NAME test_mocap_config
+  SOURCES mocap_config_test.cpp
+  LIBS fbpf::app_config)
