@@ -2,8 +2,8 @@
 // own server info, and the latencies match what the vendor's SampleClient printed.
 #include <fstream>
 #include <map>
-#include <regex>
 #include <string>
+#include <string_view>
 
 #include <gtest/gtest.h>
 
@@ -28,17 +28,17 @@ std::map<int, Printed> read_sample_client_output(const std::filesystem::path& pa
   std::map<int, Printed> out;
   std::string line;
   int frame = -1;
-  const std::regex id(R"(^FrameID : (\d+))");
-  const std::regex software(R"(^Software latency : ([0-9.]+) milliseconds)");
-  const std::regex system(R"(^System latency : ([0-9.]+) milliseconds)");
-  std::smatch m;
+  // "FrameID : 162734", "Software latency : 0.88 milliseconds", "System latency : 5.50 ...".
+  const auto value_after = [&](std::string_view prefix) {
+    return std::stod(line.substr(prefix.size()));
+  };
   while (std::getline(file, line)) {
-    if (std::regex_search(line, m, id)) {
-      frame = std::stoi(m[1]);
-    } else if (frame >= 0 && std::regex_search(line, m, software)) {
-      out[frame].software_ms = std::stod(m[1]);
-    } else if (frame >= 0 && std::regex_search(line, m, system)) {
-      out[frame].system_ms = std::stod(m[1]);
+    if (line.rfind("FrameID : ", 0) == 0) {
+      frame = static_cast<int>(value_after("FrameID : "));
+    } else if (frame >= 0 && line.rfind("Software latency : ", 0) == 0) {
+      out[frame].software_ms = value_after("Software latency : ");
+    } else if (frame >= 0 && line.rfind("System latency : ", 0) == 0) {
+      out[frame].system_ms = value_after("System latency : ");
     }
   }
   return out;

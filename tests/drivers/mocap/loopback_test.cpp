@@ -117,6 +117,18 @@ bool pump(NatNetServer& server, NatNetClient& client, Condition condition) {
   return condition();
 }
 
+// A server on an ephemeral command port, serving the two-body model definitions.
+std::unique_ptr<NatNetServer> open_server(NatNetServerOptions so, const Names& names) {
+  so.command_port = 0;
+  auto server = NatNetServer::open(so);
+  if (!server) {
+    ADD_FAILURE() << server.error().message;
+    return nullptr;
+  }
+  EXPECT_TRUE((*server)->set_models(models(names)));
+  return std::move(*server);
+}
+
 NatNetOptions client_options(const NatNetServer& server, const std::string& body) {
   NatNetOptions o;
   o.server_ip = "127.0.0.1";
@@ -129,20 +141,18 @@ NatNetOptions client_options(const NatNetServer& server, const std::string& body
 
 TEST(NatNetLoopback, MulticastOnLoPosesDropsAndModelChanges) {
   NatNetServerOptions so;
-  so.command_port = 0;
   so.multicast = true;
   so.multicast_group = "239.255.77.11";
   so.multicast_interface = "127.0.0.1";
   so.data_port = test_port(1);
   so.version = proto::Version{4, 2, 0, 0};
-  auto server = NatNetServer::open(so);
-  ASSERT_TRUE(server) << server.error().message;
   const Names names;
-  ASSERT_TRUE((*server)->set_models(models(names)));
+  auto server = open_server(so, names);
+  ASSERT_NE(server, nullptr);
 
   core::rt::LatestCell<MocapPose> cell;
   EventLog log;
-  auto client = connect_with_server(**server, client_options(**server, "Crazyflie"), cell, log);
+  auto client = connect_with_server(*server, client_options(*server, "Crazyflie"), cell, log);
   ASSERT_NE(client, nullptr);
   const NatNetSession& session = client->session();
   EXPECT_TRUE(session.server_answered);
@@ -153,18 +163,18 @@ TEST(NatNetLoopback, MulticastOnLoPosesDropsAndModelChanges) {
   EXPECT_GE(session.receive_buffer_bytes, 65536);
 
   // Model definitions map the name to id 7.
-  ASSERT_TRUE(pump(**server, *client, [&] { return client->body_id() == 7; }));
+  ASSERT_TRUE(pump(*server, *client, [&] { return client->body_id() == 7; }));
   EXPECT_EQ(log.last_body, 7);
   // Echo exchanges synchronize the clock.
-  ASSERT_TRUE(pump(**server, *client, [&] { return client->clock().synchronized(); }));
+  ASSERT_TRUE(pump(*server, *client, [&] { return client->clock().synchronized(); }));
 
   // Frames 1, 2, 3, 5, 6, 10: four drops.
   std::uint64_t published = 0;
   for (const std::int32_t number : {1, 2, 3, 5, 6, 10}) {
-    ASSERT_TRUE((*server)->send_frame(frame(number, (*server)->ticks_now())));
+    ASSERT_TRUE(server->send_frame(frame(number, server->ticks_now())));
     ++published;
     ASSERT_TRUE(pump(
-        **server, *client,
+        *server, *client,
         [&] { return client->stats().published.load(std::memory_order_relaxed) == published; }))
         << "frame " << number;
     MocapPose pose;
@@ -190,50 +200,46 @@ TEST(NatNetLoopback, MulticastOnLoPosesDropsAndModelChanges) {
 
   // A malformed datagram on the data path is counted and reported, not trusted.
   const std::uint8_t junk[] = {7, 0, 8, 0, 1, 2, 3, 4, 0xFF, 0xFF, 0xFF, 0xFF};
-  (*server)->send_raw(junk);
-  ASSERT_TRUE(pump(**server, *client,
+  server->send_raw(junk);
+  ASSERT_TRUE(pump(*server, *client,
                    [&] { return client->stats().malformed.load(std::memory_order_relaxed) == 1; }));
   EXPECT_EQ(log.malformed, 1);
 
   // A frame saying the model list changed makes the client ask again.
-  const std::uint64_t requests = (*server)->stats().model_requests;
-  ASSERT_TRUE(
-      (*server)->send_frame(frame(11, (*server)->ticks_now(), proto::kFrameModelListChanged)));
-  ASSERT_TRUE(
-      pump(**server, *client, [&] { return (*server)->stats().model_requests > requests; }));
-  ASSERT_TRUE(pump(**server, *client, [&] { return log.models >= 2; }));
+  const std::uint64_t requests = server->stats().model_requests;
+  ASSERT_TRUE(server->send_frame(frame(11, server->ticks_now(), proto::kFrameModelListChanged)));
+  ASSERT_TRUE(pump(*server, *client, [&] { return server->stats().model_requests > requests; }));
+  ASSERT_TRUE(pump(*server, *client, [&] { return log.models >= 2; }));
   EXPECT_EQ(client->body_id(), 7);
 }
 
 TEST(NatNetLoopback, UnicastConnectKeepAliveAndDisconnect) {
   NatNetServerOptions so;
-  so.command_port = 0;
   so.multicast = false;
   so.data_port = test_port(2);
   so.version = proto::Version{3, 0, 0, 0};
-  auto server = NatNetServer::open(so);
-  ASSERT_TRUE(server) << server.error().message;
   const Names names;
-  ASSERT_TRUE((*server)->set_models(models(names)));
+  auto server = open_server(so, names);
+  ASSERT_NE(server, nullptr);
 
   core::rt::LatestCell<MocapPose> cell;
   EventLog log;
-  NatNetOptions o = client_options(**server, "7");  // by id
+  NatNetOptions o = client_options(*server, "7");  // by id
   o.unicast = true;
   o.keepalive_period_ns = 10 * kMs;
   o.up_axis = UpAxis::kZUp;
-  auto client = connect_with_server(**server, o, cell, log);
+  auto client = connect_with_server(*server, o, cell, log);
   ASSERT_NE(client, nullptr);
   EXPECT_FALSE(client->session().server_multicast);
-  EXPECT_EQ((*server)->unicast_clients(), 1U);
+  EXPECT_EQ(server->unicast_clients(), 1U);
   EXPECT_EQ(client->body_id(), 7);
 
-  ASSERT_TRUE(pump(**server, *client, [&] { return (*server)->stats().keepalives >= 3; }));
+  ASSERT_TRUE(pump(*server, *client, [&] { return server->stats().keepalives >= 3; }));
   EXPECT_GE(client->stats().keepalives_sent.load(std::memory_order_relaxed), 3U);
 
-  ASSERT_TRUE((*server)->send_frame(frame(100, (*server)->ticks_now())));
-  ASSERT_TRUE((*server)->send_frame(frame(103, (*server)->ticks_now())));
-  ASSERT_TRUE(pump(**server, *client,
+  ASSERT_TRUE(server->send_frame(frame(100, server->ticks_now())));
+  ASSERT_TRUE(server->send_frame(frame(103, server->ticks_now())));
+  ASSERT_TRUE(pump(*server, *client,
                    [&] { return client->stats().published.load(std::memory_order_relaxed) == 2; }));
   MocapPose pose;
   ASSERT_NE(cell.read(pose), 0U);
@@ -242,11 +248,11 @@ TEST(NatNetLoopback, UnicastConnectKeepAliveAndDisconnect) {
   EXPECT_EQ(client->stats().drops.load(std::memory_order_relaxed), 2U);
 
   client.reset();  // sends NAT_DISCONNECT
-  for (int i = 0; i < kMaxIterations && (*server)->stats().disconnects == 0; ++i) {
-    (*server)->poll_commands(1 * kMs);
+  for (int i = 0; i < kMaxIterations && server->stats().disconnects == 0; ++i) {
+    server->poll_commands(1 * kMs);
   }
-  EXPECT_EQ((*server)->stats().disconnects, 1U);
-  EXPECT_EQ((*server)->unicast_clients(), 0U);
+  EXPECT_EQ(server->stats().disconnects, 1U);
+  EXPECT_EQ(server->unicast_clients(), 0U);
 }
 
 TEST(NatNetLoopback, ForcedVersionWhenTheServerNeverAnswers) {

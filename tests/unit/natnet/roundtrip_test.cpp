@@ -28,7 +28,7 @@ FrameOfData make_frame(const Version& v) {
     body.position_m = Vec3{0.1F * static_cast<float>(i), 1.5F, -0.7F};
     body.orientation = Quat{0.0F, 0.6F, 0.0F, -0.8F};
     body.mean_error_m = v.at_least(2, 0) ? 0.001F * static_cast<float>(i + 1) : 0.0F;
-    body.params = v.at_least(2, 6) ? static_cast<std::int16_t>(i % 2) : 0;
+    body.params = static_cast<std::int16_t>(v.at_least(2, 6) ? i % 2 : 0);
     if (pre3) {
       body.first_marker = static_cast<std::uint32_t>(f.rigid_body_markers.size());
       body.marker_count = 2;
@@ -49,7 +49,7 @@ FrameOfData make_frame(const Version& v) {
       bone.id = (7 << 16) | (b + 1);
       bone.position_m = Vec3{0.0F, 1.0F + static_cast<float>(b), 0.0F};
       bone.mean_error_m = v.at_least(2, 0) ? 0.002F : 0.0F;
-      bone.params = v.at_least(2, 6) ? 1 : 0;
+      bone.params = static_cast<std::int16_t>(v.at_least(2, 6) ? 1 : 0);
       if (pre3) {
         bone.first_marker = static_cast<std::uint32_t>(f.rigid_body_markers.size());
         bone.marker_count = 1;
@@ -73,7 +73,7 @@ FrameOfData make_frame(const Version& v) {
       m.id = (2 << 16) | (i + 1);
       m.position_m = Vec3{0.3F, 0.2F, 0.1F * static_cast<float>(i)};
       m.size_m = 0.021F;
-      m.params = v.at_least(2, 6) ? 0x0A : 0;
+      m.params = static_cast<std::int16_t>(v.at_least(2, 6) ? 0x0A : 0);
       m.residual_m = v.at_least(3, 0) ? 0.0002F : 0.0F;
       f.labeled_markers.push_back(m);
     }
@@ -110,7 +110,8 @@ FrameOfData make_frame(const Version& v) {
     f.precision_seconds = 1700000000;
     f.precision_fraction = 123456789;
   }
-  f.params = v.at_least(2, 6) ? (kFrameModelListChanged | kFrameRecording) : 0;
+  f.params =
+      static_cast<std::int16_t>(v.at_least(2, 6) ? (kFrameModelListChanged | kFrameRecording) : 0);
   return f;
 }
 
