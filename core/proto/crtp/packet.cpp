@@ -1,0 +1,142 @@
+#include "core/proto/crtp/packet.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cassert>
+#include <cmath>
+#include <limits>
+
+namespace fbpf::core::proto::crtp {
+
+static_assert(std::endian::native == std::endian::little,
+              "CRTP is little-endian; the field writers copy native bytes");
+
+const char* to_string(DecodeError error) {
+  switch (error) {
+    case DecodeError::kEmpty:
+      return "empty";
+    case DecodeError::kOversize:
+      return "oversize";
+    case DecodeError::kTooShort:
+      return "too short";
+    case DecodeError::kWrongPort:
+      return "wrong port or channel";
+    case DecodeError::kWrongType:
+      return "wrong type";
+    case DecodeError::kBadValue:
+      return "bad value";
+  }
+  return "unknown";
+}
+
+std::size_t Packet::write_frame(std::span<std::uint8_t> out) const {
+  assert(out.size() >= frame_size() && size <= kMaxDataBytes);
+  out[0] = header;
+  std::memcpy(out.data() + 1, data.data(), size);
+  return frame_size();
+}
+
+Decoded<Packet> packet_from_frame(std::span<const std::uint8_t> frame) {
+  if (frame.empty()) {
+    return decode_error(DecodeError::kEmpty);
+  }
+  if (frame.size() > kMaxFrameBytes) {
+    return decode_error(DecodeError::kOversize);
+  }
+  Packet packet;
+  packet.header = frame[0];
+  packet.size = static_cast<std::uint8_t>(frame.size() - 1);
+  std::memcpy(packet.data.data(), frame.data() + 1, packet.size);
+  return packet;
+}
+
+Decoded<void> expect_typed(const Packet& p, Port port, std::uint8_t channel, std::uint8_t type) {
+  if (!p.is(port, channel)) {
+    return decode_error(DecodeError::kWrongPort);
+  }
+  if (p.size == 0) {
+    return decode_error(DecodeError::kEmpty);
+  }
+  if (p.data[0] != type) {
+    return decode_error(DecodeError::kWrongType);
+  }
+  return {};
+}
+
+void PayloadWriter::bytes(std::span<const std::uint8_t> v) {
+  assert(packet_.size + v.size() <= kMaxDataBytes && "encoder layout exceeds 30 bytes");
+  std::memcpy(packet_.data.data() + packet_.size, v.data(), v.size());
+  packet_.size = static_cast<std::uint8_t>(packet_.size + v.size());
+}
+
+void PayloadWriter::u8(std::uint8_t v) {
+  bytes({&v, 1});
+}
+
+void PayloadWriter::u16(std::uint16_t v) {
+  bytes({reinterpret_cast<const std::uint8_t*>(&v), sizeof v});
+}
+
+void PayloadWriter::i16(std::int16_t v) {
+  u16(static_cast<std::uint16_t>(v));
+}
+
+void PayloadWriter::u32(std::uint32_t v) {
+  bytes({reinterpret_cast<const std::uint8_t*>(&v), sizeof v});
+}
+
+void PayloadWriter::f32(float v) {
+  u32(std::bit_cast<std::uint32_t>(v));
+}
+
+bool PayloadReader::take(void* out, std::size_t n) {
+  if (failed_ || remaining() < n) {
+    failed_ = true;
+    std::memset(out, 0, n);
+    return false;
+  }
+  std::memcpy(out, bytes_.data() + offset_, n);
+  offset_ += n;
+  return true;
+}
+
+std::uint8_t PayloadReader::u8() {
+  std::uint8_t v = 0;
+  take(&v, sizeof v);
+  return v;
+}
+
+std::uint16_t PayloadReader::u16() {
+  std::uint16_t v = 0;
+  take(&v, sizeof v);
+  return v;
+}
+
+std::int16_t PayloadReader::i16() {
+  return static_cast<std::int16_t>(u16());
+}
+
+std::uint32_t PayloadReader::u32() {
+  std::uint32_t v = 0;
+  take(&v, sizeof v);
+  return v;
+}
+
+std::int32_t PayloadReader::i32() {
+  return static_cast<std::int32_t>(u32());
+}
+
+float PayloadReader::f32() {
+  return std::bit_cast<float>(u32());
+}
+
+std::int16_t saturate_i16(double value) {
+  if (!std::isfinite(value)) {
+    return 0;
+  }
+  constexpr double kMin = std::numeric_limits<std::int16_t>::min();
+  constexpr double kMax = std::numeric_limits<std::int16_t>::max();
+  return static_cast<std::int16_t>(std::lround(std::clamp(value, kMin, kMax)));
+}
+
+}  // namespace fbpf::core::proto::crtp
