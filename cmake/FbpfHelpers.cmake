@@ -67,6 +67,11 @@ function(fbpf_test)
                                             ${ARG_LIBS})
   target_compile_definitions(${ARG_NAME} PRIVATE
     FBPF_SOURCE_DIR="${PROJECT_SOURCE_DIR}" FBPF_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  if(ARG_WRAPPER)
+    # Run under a wrapper (for example umockdev-wrapper): discovery and tests alike.
+    # Set before gtest_discover_tests(), which reads the property when it is called.
+    set_property(TARGET ${ARG_NAME} PROPERTY CROSSCOMPILING_EMULATOR ${ARG_WRAPPER})
+  endif()
   set(env ${ARG_ENVIRONMENT})
   list(APPEND env "FBPF_BINARY_DIR=${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${ARG_NAME}
@@ -76,10 +81,6 @@ function(fbpf_test)
     PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT} ENVIRONMENT "${env}")
   if(ARG_DEPENDS)
     add_dependencies(${ARG_NAME} ${ARG_DEPENDS})
-  endif()
-  if(ARG_WRAPPER)
-    # Run under a wrapper (for example umockdev-wrapper): discovery and tests alike.
-    set_property(TARGET ${ARG_NAME} PROPERTY CROSSCOMPILING_EMULATOR ${ARG_WRAPPER})
   endif()
   foreach(label IN LISTS ARG_LABELS)
     set_property(GLOBAL APPEND PROPERTY FBPF_TESTS_${label} ${ARG_NAME})

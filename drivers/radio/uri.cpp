@@ -1,0 +1,144 @@
+#include "drivers/radio/uri.hpp"
+
+#include <charconv>
+#include <cstdio>
+#include <vector>
+
+namespace fbpf::drivers::radio {
+
+namespace {
+
+std::vector<std::string_view> split(std::string_view text, char separator) {
+  std::vector<std::string_view> parts;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t end = text.find(separator, start);
+    parts.push_back(text.substr(start, end - start));
+    if (end == std::string_view::npos) {
+      return parts;
+    }
+    start = end + 1;
+  }
+}
+
+template <class T>
+bool parse_number(std::string_view text, T& out, int base = 10) {
+  if (text.empty()) {
+    return false;
+  }
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), out, base);
+  return ec == std::errc() && end == text.data() + text.size();
+}
+
+Expected<LinkUri> parse_radio(std::string_view uri, std::string_view rest) {
+  RadioUri r;
+  std::string_view query;
+  if (const auto q = rest.find('?'); q != std::string_view::npos) {
+    query = rest.substr(q + 1);
+    rest = rest.substr(0, q);
+  }
+  const auto parts = split(rest, '/');
+  if (parts.size() < 2 || parts.size() > 4 || parts[0].empty()) {
+    return make_error(std::string(uri) + ": expected radio://DONGLE/CHANNEL[/RATE[/ADDRESS]]");
+  }
+  if (!parse_number(parts[0], r.dongle_index)) {
+    r.dongle_serial = std::string(parts[0]);
+    r.dongle_index = -1;
+  } else if (r.dongle_index < 0) {
+    return make_error(std::string(uri) + ": dongle index must be >= 0");
+  }
+  unsigned channel = 0;
+  if (!parse_number(parts[1], channel) || channel > kMaxChannel) {
+    return make_error(std::string(uri) + ": channel must be 0-125");
+  }
+  r.channel = static_cast<std::uint8_t>(channel);
+  if (parts.size() >= 3) {
+    if (parts[2] == "250K") {
+      r.datarate = Datarate::k250K;
+    } else if (parts[2] == "1M") {
+      r.datarate = Datarate::k1M;
+    } else if (parts[2] == "2M") {
+      r.datarate = Datarate::k2M;
+    } else {
+      return make_error(std::string(uri) + ": rate must be 250K, 1M or 2M");
+    }
+  }
+  if (parts.size() == 4) {
+    if (parts[3].size() != 10 || !parse_number(parts[3], r.address, 16)) {
+      return make_error(std::string(uri) + ": address must be 10 hex digits (e.g. E7E7E7E7E7)");
+    }
+  }
+  if (!query.empty()) {
+    for (std::string_view option : split(query, '&')) {
+      if (option == "safelink=0") {
+        r.safelink = false;
+      } else if (option == "safelink=1") {
+        r.safelink = true;
+      } else {
+        return make_error(std::string(uri) + ": unknown option \"" + std::string(option) +
+                          "\" (known: safelink=0|1)");
+      }
+    }
+  }
+  return LinkUri{r};
+}
+
+Expected<LinkUri> parse_udp(std::string_view uri, std::string_view rest) {
+  UdpUri u;
+  if (rest.empty()) {
+    return make_error(std::string(uri) + ": expected udp://HOST[:PORT]");
+  }
+  if (const auto colon = rest.rfind(':'); colon != std::string_view::npos) {
+    unsigned port = 0;
+    if (!parse_number(rest.substr(colon + 1), port) || port == 0 || port > 65535) {
+      return make_error(std::string(uri) + ": port must be 1-65535");
+    }
+    u.port = static_cast<std::uint16_t>(port);
+    rest = rest.substr(0, colon);
+  }
+  if (rest.empty()) {
+    return make_error(std::string(uri) + ": missing host");
+  }
+  u.host = std::string(rest);
+  return LinkUri{u};
+}
+
+}  // namespace
+
+Expected<LinkUri> parse_link_uri(std::string_view uri) {
+  constexpr std::string_view kRadio = "radio://";
+  constexpr std::string_view kUdp = "udp://";
+  if (uri.starts_with(kRadio)) {
+    return parse_radio(uri, uri.substr(kRadio.size()));
+  }
+  if (uri.starts_with(kUdp)) {
+    return parse_udp(uri, uri.substr(kUdp.size()));
+  }
+  return make_error(std::string(uri) + ": unknown link URI (radio://... or udp://...)");
+}
+
+const char* to_string(Datarate rate) {
+  switch (rate) {
+    case Datarate::k250K:
+      return "250K";
+    case Datarate::k1M:
+      return "1M";
+    case Datarate::k2M:
+      return "2M";
+  }
+  return "?";
+}
+
+std::string to_string(const LinkUri& uri) {
+  if (const auto* u = std::get_if<UdpUri>(&uri)) {
+    return "udp://" + u->host + ":" + std::to_string(u->port);
+  }
+  const auto& r = std::get<RadioUri>(uri);
+  char address[16];
+  std::snprintf(address, sizeof address, "%010llX", static_cast<unsigned long long>(r.address));
+  return "radio://" + (r.dongle_serial.empty() ? std::to_string(r.dongle_index) : r.dongle_serial) +
+         "/" + std::to_string(r.channel) + "/" + to_string(r.datarate) + "/" + address +
+         (r.safelink ? "" : "?safelink=0");
+}
+
+}  // namespace fbpf::drivers::radio

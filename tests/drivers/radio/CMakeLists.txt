@@ -1,0 +1,22 @@
+# The radio links through their real code paths: UDP against a peer on loopback, the Crazyradio
+# through the real libusb against a behavioural fake dongle served by umockdev.
+fbpf_test(NAME test_radio_udp SOURCES uri_test.cpp udp_link_test.cpp
+  LIBS fbpf::drivers_radio LABELS unit threads)
+
+pkg_check_modules(UMOCKDEV IMPORTED_TARGET umockdev-1.0)
+if(UMOCKDEV_FOUND)
+  add_library(fbpf_fake_crazyradio STATIC fake_crazyradio.cpp)
+  target_include_directories(fbpf_fake_crazyradio PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(fbpf_fake_crazyradio PUBLIC fbpf::core_proto_crtp
+                        PRIVATE fbpf::build_flags PkgConfig::UMOCKDEV)
+  # Label `umockdev`, not `unit`: the ASan suite does not run these. The preload would have to
+  # come before ASan's runtime; with ASAN_OPTIONS=verify_asan_link_order=0 they do run under
+  # ASan by hand (see the README's testing section).
+  fbpf_test(NAME test_crazyradio SOURCES crazyradio_test.cpp
+    LIBS fbpf::drivers_radio fbpf_fake_crazyradio
+    LABELS umockdev WRAPPER umockdev-wrapper TIMEOUT 120
+    ENVIRONMENT ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0)
+else()
+  message(STATUS "umockdev-1.0 not found: the fake-Crazyradio tests are not built "
+                 "(scripts/deps/radio.txt lists the packages)")
+endif()

@@ -1,0 +1,171 @@
+// The UDP link (CRTP over UDP as CrazySim and cflib speak it) against a peer on loopback, and
+// the radio thread driving it. Waits are bounded by counts, never asserted in time.
+#include "drivers/radio/udp_link.hpp"
+
+#include <chrono>
+#include <cstdint>
+#include <thread>
+#include <vector>
+
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "core/proto/crtp/commander.hpp"
+#include "core/proto/crtp/localization.hpp"
+#include "core/proto/crtp/service.hpp"
+#include "drivers/radio/open_link.hpp"
+#include "drivers/radio/radio_worker.hpp"
+
+using namespace fbpf::drivers::radio;
+namespace crtp = fbpf::core::proto::crtp;
+using Bytes = std::vector<std::uint8_t>;
+
+namespace {
+
+// A UDP peer on 127.0.0.1 (the simulator's side).
+class Peer {
+ public:
+  Peer() {
+    fd_ = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    EXPECT_EQ(bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+    socklen_t n = sizeof a;
+    getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &n);
+    port_ = ntohs(a.sin_port);
+  }
+  ~Peer() { close(fd_); }
+  [[nodiscard]] std::uint16_t port() const { return port_; }
+
+  // The next datagram within 5 s (empty on timeout: the test then fails on content).
+  Bytes receive() {
+    pollfd p{fd_, POLLIN, 0};
+    if (poll(&p, 1, 5000) <= 0) {
+      return {};
+    }
+    Bytes buffer(64);
+    socklen_t n = sizeof from_;
+    const ssize_t got =
+        recvfrom(fd_, buffer.data(), buffer.size(), 0, reinterpret_cast<sockaddr*>(&from_), &n);
+    buffer.resize(got > 0 ? static_cast<std::size_t>(got) : 0);
+    return buffer;
+  }
+  void reply(const Bytes& bytes) {
+    sendto(fd_, bytes.data(), bytes.size(), 0, reinterpret_cast<sockaddr*>(&from_), sizeof from_);
+  }
+
+ private:
+  int fd_ = -1;
+  std::uint16_t port_ = 0;
+  sockaddr_in from_{};
+};
+
+Bytes frame(const crtp::Packet& p) {
+  Bytes out(p.frame_size());
+  p.write_frame(out);
+  return out;
+}
+
+std::string uri_of(const Peer& peer) {
+  return "udp://127.0.0.1:" + std::to_string(peer.port());
+}
+
+}  // namespace
+
+TEST(UdpLink, OnePacketPerDatagramBothWays) {
+  Peer peer;
+  auto link = UdpLink::open({"127.0.0.1", peer.port()});
+  ASSERT_TRUE(link) << link.error().message;
+  EXPECT_FALSE((*link)->needs_polling());
+  const auto setpoint = crtp::encode_legacy_setpoint({.thrust = 0});
+  const Exchange e = (*link)->exchange(setpoint, 0);
+  EXPECT_EQ(e.error, LinkError::kNone);
+  EXPECT_EQ(peer.receive(), frame(setpoint));
+  // The peer answers with console text: one datagram, one packet.
+  peer.reply({0x00, 'o', 'k'});
+  crtp::Packet down;
+  ASSERT_TRUE((*link)->receive(down, 5'000'000'000));
+  EXPECT_EQ(*crtp::decode_console(down), "ok");
+  EXPECT_EQ((*link)->counters().downlink_packets, 1U);
+}
+
+TEST(UdpLink, GarbageFromThePeerIsCountedNotTrusted) {
+  Peer peer;
+  auto link = UdpLink::open({"127.0.0.1", peer.port()});
+  ASSERT_TRUE(link);
+  (void)(*link)->exchange(crtp::null_packet(), 0);
+  ASSERT_EQ(peer.receive(), Bytes{0xFF});
+  peer.reply({});               // empty
+  peer.reply(Bytes(40, 0xAA));  // oversize: more than header + 30
+  peer.reply(Bytes(32, 0xAA));  // one byte too many
+  peer.reply({0xFC, 1, 2});     // then a good one
+  crtp::Packet down;
+  ASSERT_TRUE((*link)->receive(down, 5'000'000'000));
+  EXPECT_EQ(down.header, 0xFC);
+  EXPECT_EQ(down.size, 2);
+  EXPECT_EQ((*link)->counters().bad_responses, 3U);
+}
+
+TEST(UdpLink, ScanFindsAPeerThatAnswersTheProbe) {
+  Peer peer;
+  std::thread answer([&] {
+    if (peer.receive() == Bytes{0xFF}) {
+      peer.reply({0xFF});
+    }
+  });
+  const auto found = scan_udp("127.0.0.1", peer.port(), 1, 5000);
+  answer.join();
+  ASSERT_EQ(found.size(), 1U);
+  EXPECT_EQ(found[0], peer.port());
+}
+
+TEST(UdpLink, OpenLinkByUri) {
+  Peer peer;
+  auto link = open_link(uri_of(peer), {}, 0);
+  ASSERT_TRUE(link) << link.error().message;
+  EXPECT_FALSE(open_link("udp://", {}, 0));
+  EXPECT_FALSE(open_link("tcp://x", {}, 0));
+}
+
+TEST(RadioWorker, StreamsSetpointsAndQueuedPacketsOverUdp) {
+  Peer peer;
+  auto link = UdpLink::open({"127.0.0.1", peer.port()});
+  ASSERT_TRUE(link);
+  RadioWorker worker(std::move(*link));
+  worker.start();
+  // A queued external pose goes out once; setpoints: the newest one.
+  const auto pose = crtp::encode_external_pose({{1.0F, 2.0F, 0.5F}, {}});
+  ASSERT_TRUE(worker.enqueue(pose));
+  EXPECT_EQ(peer.receive(), frame(pose));
+  int seen = 0;
+  for (std::uint16_t thrust = 1; thrust <= 20; ++thrust) {
+    const auto sp = crtp::encode_legacy_setpoint({.thrust = thrust});
+    worker.publish_setpoint(sp, monotonic_ns());
+    if (peer.receive() == frame(sp)) {
+      ++seen;
+    }
+  }
+  EXPECT_EQ(seen, 20);
+  // Downlink from the peer comes out of the downlink ring.
+  peer.reply({0xFC, 7});
+  crtp::Packet down;
+  bool got = false;
+  for (int i = 0; i < 5000 && !got; ++i) {
+    got = worker.pop_downlink(down);
+    if (!got) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  }
+  ASSERT_TRUE(got);
+  EXPECT_EQ(down.header, 0xFC);
+  worker.stop();
+  const LinkStatus s = worker.status();
+  EXPECT_FALSE(s.running);
+  EXPECT_EQ(s.setpoints_sent, 20U);
+  EXPECT_EQ(s.counters.downlink_packets, 1U);
+}

@@ -1,0 +1,51 @@
+#include "drivers/radio/uri.hpp"
+
+#include <gtest/gtest.h>
+
+using namespace fbpf::drivers::radio;
+
+TEST(LinkUri, RadioForms) {
+  auto full = parse_link_uri("radio://0/80/2M/E7E7E7E7E7");
+  ASSERT_TRUE(full) << full.error().message;
+  const auto& r = std::get<RadioUri>(*full);
+  EXPECT_EQ(r.dongle_index, 0);
+  EXPECT_EQ(r.channel, 80);
+  EXPECT_EQ(r.datarate, Datarate::k2M);
+  EXPECT_EQ(r.address, 0xE7E7E7E7E7U);
+  EXPECT_TRUE(r.safelink);
+  EXPECT_EQ(to_string(*full), "radio://0/80/2M/E7E7E7E7E7");
+
+  auto short_form = parse_link_uri("radio://1/10/250K?safelink=0");
+  ASSERT_TRUE(short_form);
+  EXPECT_EQ(std::get<RadioUri>(*short_form).datarate, Datarate::k250K);
+  EXPECT_FALSE(std::get<RadioUri>(*short_form).safelink);
+  EXPECT_EQ(std::get<RadioUri>(*short_form).address, kDefaultAddress);
+
+  auto serial = parse_link_uri("radio://FBPF0001/125/1M/0102030405");
+  ASSERT_TRUE(serial);
+  EXPECT_EQ(std::get<RadioUri>(*serial).dongle_serial, "FBPF0001");
+  EXPECT_EQ(std::get<RadioUri>(*serial).address, 0x0102030405U);
+}
+
+TEST(LinkUri, RadioErrors) {
+  for (const char* bad :
+       {"radio://", "radio://0", "radio://0/126", "radio://0/80/3M", "radio://0/80/2M/E7E7",
+        "radio://0/80/2M/E7E7E7E7EG", "radio://0/80/2M/E7E7E7E7E7?safelink=2", "radio://-1/80",
+        "radio://0/80/2M/E7E7E7E7E7/x", "serial://x"}) {
+    EXPECT_FALSE(parse_link_uri(bad)) << bad;
+  }
+}
+
+TEST(LinkUri, Udp) {
+  auto u = parse_link_uri("udp://127.0.0.1");
+  ASSERT_TRUE(u);
+  EXPECT_EQ(std::get<UdpUri>(*u).port, 19850);
+  auto p = parse_link_uri("udp://localhost:19851");
+  ASSERT_TRUE(p);
+  EXPECT_EQ(std::get<UdpUri>(*p).host, "localhost");
+  EXPECT_EQ(std::get<UdpUri>(*p).port, 19851);
+  EXPECT_FALSE(parse_link_uri("udp://"));
+  EXPECT_FALSE(parse_link_uri("udp://host:0"));
+  EXPECT_FALSE(parse_link_uri("udp://host:70000"));
+  EXPECT_FALSE(parse_link_uri("udp://:19850"));
+}
