@@ -30,6 +30,23 @@ void read_fbpf(TableReader& t, core::pf::FieldParams& p) {
   t.check(core::pf::validate(p));
 }
 
+void read_radio(TableReader& t, drivers::radio::RadioConfig& r) {
+  t.string("uri", r.uri);
+  if (auto uri = drivers::radio::parse_link_uri(r.uri); !uri) {
+    t.fail("uri", uri.error().message);
+  }
+  t.integer("power", r.power, 0, 3);
+  t.integer("arc", r.arc, 0, 15);
+  t.integer("ard_bytes", r.ard_bytes, 0, 32);
+  t.integer("control_timeout_ms", r.control_timeout_ms, 1, 10000);
+  t.integer("out_timeout_ms", r.out_timeout_ms, 1, 10000);
+  t.integer("in_timeout_ms", r.in_timeout_ms, 1, 10000);
+  t.integer("reopen_period_ms", r.reopen_period_ms, 0, 60000);
+  t.integer("poll_period_ms", r.poll_period_ms, 1, 1000);
+  t.integer("idle_wait_us", r.idle_wait_us, 10, 100000);
+  t.integer("max_resends", r.max_resends, 0, 100000);
+}
+
 // The component tables, each read by its own function. A component adds its line here.
 struct Component {
   std::string_view table;
@@ -39,6 +56,7 @@ struct Component {
 const std::vector<Component>& components() {
   static const std::vector<Component> list = {
       {"fbpf", [](TableReader& t, Config& c) { read_fbpf(t, c.fbpf); }},
+      {"radio", [](TableReader& t, Config& c) { read_radio(t, c.radio); }},
   };
   return list;
 }

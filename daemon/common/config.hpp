@@ -10,11 +10,13 @@
 
 #include "core/common/expected.hpp"
 #include "core/fbpf/params.hpp"
+#include "drivers/radio/radio_config.hpp"
 
 namespace fbpf::config {
 
 struct Config {
-  core::pf::FieldParams fbpf;  // [fbpf]
+  core::pf::FieldParams fbpf;         // [fbpf]
+  drivers::radio::RadioConfig radio;  // [radio]
 };
 
 // Parses TOML text; `source` names it in errors (a path, or "<command line>").

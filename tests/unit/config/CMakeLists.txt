@@ -1,1 +1,2 @@
 fbpf_test(NAME test_config SOURCES config_test.cpp LIBS fbpf::app_config)
+fbpf_test(NAME test_config_radio SOURCES radio_config_test.cpp LIBS fbpf::app_config)

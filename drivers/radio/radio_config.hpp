@@ -1,0 +1,47 @@
+// The [radio] configuration table (config/fbpf.toml documents every key) and the link and
+// radio-thread options it gives. Plain data: the configuration loader fills it.
+// Thread context: any.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "drivers/radio/open_link.hpp"
+#include "drivers/radio/radio_worker.hpp"
+
+namespace fbpf::drivers::radio {
+
+struct RadioConfig {
+  std::string uri = "radio://0/80/2M/E7E7E7E7E7";
+  std::int64_t power = 3;       // 0 = -18, 1 = -12, 2 = -6, 3 = 0 dBm
+  std::int64_t arc = 3;         // hardware retransmissions, 0-15
+  std::int64_t ard_bytes = 32;  // wait for an ack payload of this many bytes, 0-32
+  std::int64_t control_timeout_ms = 1000;
+  std::int64_t out_timeout_ms = 100;
+  std::int64_t in_timeout_ms = 10;
+  std::int64_t reopen_period_ms = 500;
+  std::int64_t poll_period_ms = 10;
+  std::int64_t idle_wait_us = 1000;
+  std::int64_t max_resends = 100;
+};
+
+[[nodiscard]] inline LinkOptions link_options(const RadioConfig& c) {
+  LinkOptions o;
+  o.power = static_cast<std::uint8_t>(c.power);
+  o.arc = static_cast<std::uint8_t>(c.arc);
+  o.ard = static_cast<std::uint8_t>(0x80 | c.ard_bytes);
+  o.timeouts = {static_cast<unsigned>(c.control_timeout_ms),
+                static_cast<unsigned>(c.out_timeout_ms), static_cast<unsigned>(c.in_timeout_ms)};
+  o.reopen_period_ns = c.reopen_period_ms * 1'000'000;
+  return o;
+}
+
+[[nodiscard]] inline WorkerOptions worker_options(const RadioConfig& c) {
+  WorkerOptions o;
+  o.poll_period_ns = c.poll_period_ms * 1'000'000;
+  o.idle_wait_ns = c.idle_wait_us * 1'000;
+  o.max_resends = static_cast<std::uint32_t>(c.max_resends);
+  return o;
+}
+
+}  // namespace fbpf::drivers::radio
