@@ -20,3 +20,8 @@ else()
   message(STATUS "umockdev-1.0 not found: the fake-Crazyradio tests are not built "
                  "(scripts/deps/radio.txt lists the packages)")
 endif()
+if(UMOCKDEV_FOUND)
+  fbpf_test(NAME test_radio_tool SOURCES radio_tool_test.cpp
+    LIBS fbpf::core_proto_crtp fbpf_fake_crazyradio
+    LABELS umockdev integration WRAPPER umockdev-wrapper TIMEOUT 120 DEPENDS fbpf)
+endif()

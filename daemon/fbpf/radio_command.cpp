@@ -1,0 +1,438 @@
+// `fbpf radio scan|ping|version|setpoint`: bench checks of the link to a Crazyflie (a real one
+// through a Crazyradio, or a simulated one over UDP). Results on stdout, logs on stderr.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <spdlog/spdlog.h>
+#include <time.h>
+
+#include "core/proto/crtp/commander.hpp"
+#include "core/proto/crtp/downlink.hpp"
+#include "core/proto/crtp/service.hpp"
+#include "daemon/common/config.hpp"
+#include "daemon/fbpf/commands.hpp"
+#include "drivers/radio/crazyradio.hpp"
+#include "drivers/radio/open_link.hpp"
+#include "drivers/radio/radio_config.hpp"
+#include "drivers/radio/radio_worker.hpp"
+#include "drivers/radio/udp_link.hpp"
+
+namespace fbpf::tool {
+
+namespace {
+
+namespace crtp = core::proto::crtp;
+namespace radio = drivers::radio;
+
+constexpr std::int64_t kNsPerMs = 1'000'000;
+constexpr std::int64_t kNsPerS = 1'000'000'000;
+// Without safelink a request may be lost silently: resend it this often (cflib: 0.2 s).
+constexpr std::int64_t kResendPeriodNs = 200 * kNsPerMs;
+constexpr std::uint16_t kUdpScanFirstPort = 19850;
+constexpr int kUdpScanPorts = 10;
+constexpr int kUdpScanTimeoutMs = 100;
+constexpr std::uint8_t kMaxScanChannel = 125;
+// The zero-thrust packets that unlock the RPYT commander, streamed for this long first.
+constexpr double kUnlockS = 0.1;
+
+struct CommonOptions {
+  std::string uri;
+  std::string config;
+};
+
+Expected<radio::RadioConfig> radio_config(const CommonOptions& o) {
+  radio::RadioConfig c;
+  if (!o.config.empty()) {
+    auto loaded = config::load_config(o.config);
+    if (!loaded) {
+      return Unexpected(loaded.error());
+    }
+    c = loaded->radio;
+  }
+  if (!o.uri.empty()) {
+    c.uri = o.uri;
+  }
+  return c;
+}
+
+Expected<std::unique_ptr<radio::Link>> open_from(const CommonOptions& o) {
+  auto c = radio_config(o);
+  if (!c) {
+    return Unexpected(c.error());
+  }
+  return radio::open_link(c->uri, radio::link_options(*c), radio::monotonic_ns());
+}
+
+// Sends `request` and waits for a downlink packet that `match` accepts, polling with null
+// packets on radio links. Returns the packet, or nothing after `timeout_ns`.
+std::optional<crtp::Packet> request_reply(radio::Link& link, const crtp::Packet& request,
+                                          const std::function<bool(const crtp::Packet&)>& match,
+                                          std::int64_t timeout_ns) {
+  const std::int64_t start_ns = radio::monotonic_ns();
+  std::int64_t sent_ns = 0;
+  bool delivered = false;
+  const bool safelink = link.counters().safelink;
+  for (std::int64_t now = start_ns; now - start_ns < timeout_ns; now = radio::monotonic_ns()) {
+    radio::Exchange e;
+    crtp::Packet down;
+    bool got = false;
+    if (!delivered || (!safelink && now - sent_ns >= kResendPeriodNs)) {
+      e = link.exchange(request, now);
+      delivered = e.error == radio::LinkError::kNone;
+      sent_ns = now;
+      got = e.has_downlink;
+      down = e.downlink;
+    } else if (link.needs_polling()) {
+      e = link.exchange(crtp::null_packet(), now);
+      got = e.has_downlink;
+      down = e.downlink;
+    } else {
+      got = link.receive(down, 10 * kNsPerMs);
+    }
+    if (e.error == radio::LinkError::kDisconnected) {
+      timespec pause{0, 10 * kNsPerMs};
+      nanosleep(&pause, nullptr);
+    }
+    if (got && match(down)) {
+      return down;
+    }
+    if (got && down.is(crtp::Port::kConsole, 0)) {
+      const auto text = crtp::decode_console(down);
+      spdlog::debug("console: {}", std::string(*text));
+    }
+  }
+  return std::nullopt;
+}
+
+void print_counters(const radio::LinkCounters& c) {
+  std::printf(
+      "link: sent=%llu acked=%llu no_ack=%llu timeouts=%llu errors=%llu ack_rate=%.3f "
+      "link_quality_pct=%.1f safelink=%s\n",
+      static_cast<unsigned long long>(c.sent), static_cast<unsigned long long>(c.acked),
+      static_cast<unsigned long long>(c.no_ack), static_cast<unsigned long long>(c.timeouts),
+      static_cast<unsigned long long>(c.io_errors + c.bad_responses),
+      static_cast<double>(c.ack_rate), static_cast<double>(c.link_quality_pct),
+      c.safelink ? "on" : "off");
+}
+
+// ---- scan
+
+struct ScanOptions {
+  std::string rate = "2M";
+  std::string address = "E7E7E7E7E7";
+  std::string udp_host = "127.0.0.1";
+  bool radio = true;
+  bool udp = true;
+};
+
+int run_scan(const ScanOptions& o) {
+  int found = 0;
+  if (o.radio) {
+    auto usb = radio::UsbContext::create();
+    if (!usb) {
+      spdlog::error("{}", usb.error().message);
+      return 1;
+    }
+    auto dongles = radio::Crazyradio::list(**usb);
+    if (!dongles) {
+      spdlog::error("{}", dongles.error().message);
+      return 1;
+    }
+    if (dongles->empty()) {
+      spdlog::info("no Crazyradio (1915:7777) found");
+    }
+    auto address = radio::parse_link_uri("radio://0/0/2M/" + o.address);
+    if (!address) {
+      spdlog::error("--address: {}", address.error().message);
+      return 2;
+    }
+    std::vector<radio::Datarate> rates;
+    for (auto [name, rate] :
+         {std::pair{"250K", radio::Datarate::k250K}, std::pair{"1M", radio::Datarate::k1M},
+          std::pair{"2M", radio::Datarate::k2M}}) {
+      if (o.rate == "all" || o.rate == name) {
+        rates.push_back(rate);
+      }
+    }
+    for (const radio::DongleInfo& d : *dongles) {
+      std::printf("dongle %d: %s serial=%s firmware=%d.%02d bcdDevice=0x%04x inline=%s%s%s\n",
+                  d.index, radio::to_string(d.version.kind), d.serial.c_str(), d.version.major,
+                  d.version.minor, d.bcd_device, d.version.inline_mode ? "yes" : "no",
+                  d.open_error.empty() ? "" : " error=", d.open_error.c_str());
+      radio::RadioUri select;
+      select.dongle_index = d.index;
+      auto dongle = radio::Crazyradio::open(**usb, select);
+      if (!dongle) {
+        spdlog::warn("dongle {}: {}", d.index, dongle.error().message);
+        continue;
+      }
+      radio::RadioSettings s;
+      s.address = std::get<radio::RadioUri>(*address).address;
+      const crtp::Packet null = crtp::null_packet();
+      std::array<std::uint8_t, crtp::kMaxFrameBytes> frame{};
+      const std::size_t size = null.write_frame(frame);
+      for (radio::Datarate rate : rates) {
+        s.datarate = rate;
+        for (int ch = 0; ch <= kMaxScanChannel; ++ch) {
+          s.channel = static_cast<std::uint8_t>(ch);
+          crtp::Ack ack;
+          if ((*dongle)->configure(s) == radio::LinkError::kNone &&
+              (*dongle)->send({frame.data(), size}, ack) == radio::LinkError::kNone) {
+            std::printf("radio://%d/%d/%s/%s\n", d.index, ch, radio::to_string(rate),
+                        o.address.c_str());
+            ++found;
+          }
+        }
+      }
+    }
+  }
+  if (o.udp) {
+    for (std::uint16_t port :
+         radio::scan_udp(o.udp_host, kUdpScanFirstPort, kUdpScanPorts, kUdpScanTimeoutMs)) {
+      std::printf("udp://%s:%u\n", o.udp_host.c_str(), port);
+      ++found;
+    }
+  }
+  spdlog::info("{} Crazyflie link(s) found", found);
+  return 0;
+}
+
+// ---- ping
+
+struct PingOptions {
+  CommonOptions common;
+  int count = 10;
+  int timeout_ms = 1000;
+};
+
+int run_ping(const PingOptions& o) {
+  auto link = open_from(o.common);
+  if (!link) {
+    spdlog::error("{}", link.error().message);
+    return 1;
+  }
+  std::vector<double> rtts_ms;
+  for (int id = 0; id < o.count; ++id) {
+    // Crazyswarm's layout: u32 id, u64 microseconds.
+    std::array<std::uint8_t, 12> payload{};
+    const auto id32 = static_cast<std::uint32_t>(id);
+    const std::int64_t start_ns = radio::monotonic_ns();
+    const auto start_us = static_cast<std::uint64_t>(start_ns / 1000);
+    std::memcpy(payload.data(), &id32, sizeof id32);
+    std::memcpy(payload.data() + 4, &start_us, sizeof start_us);
+    const auto reply = request_reply(
+        **link, crtp::encode_echo(payload),
+        [&](const crtp::Packet& p) {
+          const auto echoed = crtp::decode_echo(p);
+          return echoed && echoed->size() == payload.size() &&
+                 std::equal(echoed->begin(), echoed->end(), payload.begin());
+        },
+        std::int64_t{o.timeout_ms} * kNsPerMs);
+    if (reply) {
+      const double rtt_ms =
+          static_cast<double>(radio::monotonic_ns() - start_ns) / static_cast<double>(kNsPerMs);
+      rtts_ms.push_back(rtt_ms);
+      std::printf("echo id=%d rtt_ms=%.3f\n", id, rtt_ms);
+    } else {
+      std::printf("echo id=%d timeout\n", id);
+    }
+  }
+  const std::size_t received = rtts_ms.size();
+  double sum = 0.0;
+  for (double r : rtts_ms) {
+    sum += r;
+  }
+  std::printf("ping: sent=%d received=%zu loss_pct=%.1f", o.count, received,
+              o.count == 0 ? 0.0 : 100.0 * (o.count - static_cast<double>(received)) / o.count);
+  if (received > 0) {
+    std::printf(" rtt_ms_min=%.3f rtt_ms_avg=%.3f rtt_ms_max=%.3f",
+                *std::min_element(rtts_ms.begin(), rtts_ms.end()),
+                sum / static_cast<double>(received),
+                *std::max_element(rtts_ms.begin(), rtts_ms.end()));
+  }
+  std::printf("\n");
+  print_counters((*link)->counters());
+  return received == static_cast<std::size_t>(o.count) ? 0 : 1;
+}
+
+// ---- version
+
+struct VersionOptions {
+  CommonOptions common;
+  int timeout_ms = 1000;
+};
+
+int run_version(const VersionOptions& o) {
+  auto link = open_from(o.common);
+  if (!link) {
+    spdlog::error("{}", link.error().message);
+    return 1;
+  }
+  const std::int64_t timeout_ns = std::int64_t{o.timeout_ms} * kNsPerMs;
+  // cflib asks for the link source first and only trusts a Crazyflie banner.
+  const auto banner = request_reply(**link, crtp::encode_link_source(),
+                                    crtp::is_crazyflie_source_reply, timeout_ns);
+  if (!banner) {
+    spdlog::warn("no \"Bitcraze Crazyflie\" answer on the link source channel");
+  }
+  const auto protocol = request_reply(
+      **link, crtp::encode_version_request(crtp::VersionCommand::kProtocol),
+      [](const crtp::Packet& p) { return static_cast<bool>(crtp::decode_protocol_version(p)); },
+      timeout_ns);
+  if (!protocol) {
+    spdlog::error("no protocol version reply within {} ms", o.timeout_ms);
+    print_counters((*link)->counters());
+    return 1;
+  }
+  std::printf("protocol_version=%d\n", *crtp::decode_protocol_version(*protocol));
+  const auto firmware = request_reply(
+      **link, crtp::encode_version_request(crtp::VersionCommand::kFirmware),
+      [](const crtp::Packet& p) { return static_cast<bool>(crtp::decode_firmware_version(p)); },
+      timeout_ns);
+  std::printf("firmware=%s\n", firmware
+                                   ? std::string(*crtp::decode_firmware_version(*firmware)).c_str()
+                                   : "unknown");
+  const auto device = request_reply(
+      **link, crtp::encode_version_request(crtp::VersionCommand::kDeviceType),
+      [](const crtp::Packet& p) { return static_cast<bool>(crtp::decode_device_type(p)); },
+      timeout_ns);
+  std::printf("device_type=%s\n",
+              device ? std::string(*crtp::decode_device_type(*device)).c_str() : "unknown");
+  print_counters((*link)->counters());
+  return 0;
+}
+
+// ---- setpoint
+
+struct SetpointOptions {
+  CommonOptions common;
+  float roll_deg = 0.0F;
+  float pitch_deg = 0.0F;
+  float yaw_rate_dps = 0.0F;
+  int thrust = 0;
+  double rate_hz = 100.0;
+  double duration_s = 1.0;
+};
+
+void sleep_until(std::int64_t t_ns) {
+  timespec t{static_cast<time_t>(t_ns / kNsPerS), static_cast<long>(t_ns % kNsPerS)};
+  clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr);
+}
+
+int run_setpoint(const SetpointOptions& o) {
+  auto c = radio_config(o.common);
+  if (!c) {
+    spdlog::error("{}", c.error().message);
+    return 1;
+  }
+  auto link = open_from(o.common);
+  if (!link) {
+    spdlog::error("{}", link.error().message);
+    return 1;
+  }
+  radio::RadioWorker worker(std::move(*link), radio::worker_options(*c));
+  worker.start();
+  const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / o.rate_hz));
+  const crtp::Packet unlock = crtp::encode_legacy_setpoint({.thrust = 0});
+  const crtp::Packet command =
+      crtp::encode_legacy_setpoint({.roll_right_down_deg = o.roll_deg,
+                                    .pitch_nose_down_deg = o.pitch_deg,
+                                    .yaw_rate_cw_dps = o.yaw_rate_dps,
+                                    .thrust = static_cast<std::uint16_t>(o.thrust)});
+  const auto unlock_ticks = static_cast<long>(std::ceil(kUnlockS * o.rate_hz));
+  const auto ticks = static_cast<long>(std::llround(o.duration_s * o.rate_hz));
+  std::int64_t next_ns = radio::monotonic_ns();
+  for (long tick = 0; tick < unlock_ticks + ticks; ++tick) {
+    worker.publish_setpoint(tick < unlock_ticks ? unlock : command, next_ns);
+    next_ns += period_ns;
+    sleep_until(next_ns);
+  }
+  // End with an explicit stop rather than going silent (research/crtp.md §3.6).
+  worker.publish_setpoint(crtp::encode_stop_setpoint(), radio::monotonic_ns());
+  (void)worker.enqueue(crtp::encode_notify_setpoints_stop());
+  sleep_until(radio::monotonic_ns() + 20 * period_ns);
+  worker.stop();
+  const radio::LinkStatus s = worker.status();
+  std::printf("setpoints: published=%ld sent=%llu superseded=%llu dropped=%llu\n",
+              unlock_ticks + ticks + 1, static_cast<unsigned long long>(s.setpoints_sent),
+              static_cast<unsigned long long>(s.setpoints_superseded),
+              static_cast<unsigned long long>(s.packets_dropped));
+  print_counters(s.counters);
+  return s.setpoints_sent > 0 ? 0 : 1;
+}
+
+void add_common(CLI::App* cmd, CommonOptions& o) {
+  cmd->add_option("URI", o.uri,
+                  "radio://DONGLE/CHANNEL/RATE/ADDRESS[?safelink=0|1] or udp://HOST:PORT")
+      ->required();
+  cmd->add_option("--config", o.config, "Configuration file; its [radio] table sets the radio")
+      ->check(CLI::ExistingFile);
+}
+
+}  // namespace
+
+void add_radio_command(CLI::App& app, int& exit_code) {
+  CLI::App* radio_cmd = app.add_subcommand(
+      "radio",
+      "Bench checks of the Crazyflie link (propellers off!): scan, ping, version, setpoint");
+  radio_cmd->require_subcommand(1);
+
+  auto scan = std::make_shared<ScanOptions>();
+  CLI::App* s = radio_cmd->add_subcommand(
+      "scan",
+      "List Crazyradios, then Crazyflies answering on channels 0-125 and UDP ports 19850-19859");
+  s->add_option("--rate", scan->rate, "Data rate to scan: 250K, 1M, 2M or all (default 2M)")
+      ->check(CLI::IsMember({"250K", "1M", "2M", "all"}));
+  s->add_option("--address", scan->address, "Radio address, 10 hex digits (default E7E7E7E7E7)");
+  s->add_option("--udp-host", scan->udp_host, "Host for the UDP scan (default 127.0.0.1)");
+  s->add_flag("!--no-udp", scan->udp, "Skip the UDP scan");
+  s->add_flag("!--no-radio", scan->radio, "Skip the Crazyradio scan");
+  s->callback([scan, &exit_code] { exit_code = run_scan(*scan); });
+
+  auto ping = std::make_shared<PingOptions>();
+  CLI::App* p = radio_cmd->add_subcommand(
+      "ping", "Echo round trips on link port 15:0: times, ack rate, link quality");
+  add_common(p, ping->common);
+  p->add_option("--count", ping->count, "Number of echoes (default 10)")
+      ->check(CLI::Range(1, 100000));
+  p->add_option("--timeout-ms", ping->timeout_ms, "Wait per echo (default 1000)")
+      ->check(CLI::Range(1, 60000));
+  p->callback([ping, &exit_code] { exit_code = run_ping(*ping); });
+
+  auto version = std::make_shared<VersionOptions>();
+  CLI::App* v =
+      radio_cmd->add_subcommand("version", "CRTP protocol version and firmware of the Crazyflie");
+  add_common(v, version->common);
+  v->add_option("--timeout-ms", version->timeout_ms, "Wait per reply (default 1000)")
+      ->check(CLI::Range(1, 60000));
+  v->callback([version, &exit_code] { exit_code = run_version(*version); });
+
+  auto setpoint = std::make_shared<SetpointOptions>();
+  CLI::App* sp = radio_cmd->add_subcommand(
+      "setpoint",
+      "Stream legacy roll/pitch/yaw-rate/thrust setpoints: first the thrust-zero unlock, last a "
+      "stop. cflib's signs: +roll right side down, +pitch nose down, +yawrate clockwise.");
+  add_common(sp, setpoint->common);
+  sp->add_option("--roll", setpoint->roll_deg, "Roll, degrees")->check(CLI::Range(-90.0, 90.0));
+  sp->add_option("--pitch", setpoint->pitch_deg, "Pitch, degrees")->check(CLI::Range(-90.0, 90.0));
+  sp->add_option("--yawrate", setpoint->yaw_rate_dps, "Yaw rate, degrees/s")
+      ->check(CLI::Range(-720.0, 720.0));
+  sp->add_option("--thrust", setpoint->thrust, "Raw thrust 0-65535 (the firmware caps at 60000)")
+      ->check(CLI::Range(0, 65535))
+      ->required();
+  sp->add_option("--rate", setpoint->rate_hz, "Setpoints per second (default 100)")
+      ->check(CLI::Range(1.0, 1000.0));
+  sp->add_option("--duration", setpoint->duration_s, "Seconds of streaming (default 1)")
+      ->check(CLI::Range(0.0, 600.0));
+  sp->callback([setpoint, &exit_code] { exit_code = run_setpoint(*setpoint); });
+}
+
+}  // namespace fbpf::tool

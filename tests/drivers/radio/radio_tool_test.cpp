@@ -1,0 +1,172 @@
+// `fbpf radio ...` as a user runs it: against a simulated Crazyflie over UDP on loopback, and
+// against the fake Crazyradio (the child process inherits the umockdev testbed).
+#include <array>
+#include <atomic>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <thread>
+
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "core/proto/crtp/commander.hpp"
+#include "core/proto/crtp/packet.hpp"
+#include "tests/drivers/radio/fake_crazyradio.hpp"
+
+namespace crtp = fbpf::core::proto::crtp;
+using fbpf::tests::FakeCrazyradio;
+
+namespace {
+
+std::string fbpf_tool() {
+  return std::string(FBPF_BINARY_DIR) + "/daemon/fbpf/fbpf";
+}
+
+// Runs a command; returns its stdout and sets `status` to its exit code.
+std::string run(const std::string& command, int& status) {
+  std::string out;
+  FILE* pipe = popen((command + " 2>/dev/null").c_str(), "r");
+  if (pipe == nullptr) {
+    status = -1;
+    return out;
+  }
+  std::array<char, 256> buffer{};
+  while (std::fgets(buffer.data(), buffer.size(), pipe) != nullptr) {
+    out += buffer.data();
+  }
+  const int rc = pclose(pipe);
+  status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  return out;
+}
+
+// A minimal simulated Crazyflie over UDP: link source, version replies, echo.
+class UdpCrazyflie {
+ public:
+  UdpCrazyflie() {
+    fd_ = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a);
+    socklen_t n = sizeof a;
+    getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &n);
+    port_ = ntohs(a.sin_port);
+    thread_ = std::thread([this] { serve(); });
+  }
+  ~UdpCrazyflie() {
+    running_.store(false, std::memory_order_release);
+    thread_.join();
+    close(fd_);
+  }
+  [[nodiscard]] std::uint16_t port() const { return port_; }
+  [[nodiscard]] int setpoints() const { return setpoints_.load(std::memory_order_acquire); }
+  [[nodiscard]] int stops() const { return stops_.load(std::memory_order_acquire); }
+
+ private:
+  void serve() {
+    while (running_.load(std::memory_order_acquire)) {
+      pollfd p{fd_, POLLIN, 0};
+      if (poll(&p, 1, 20) <= 0) {
+        continue;
+      }
+      std::array<std::uint8_t, 64> in{};
+      sockaddr_in from{};
+      socklen_t n = sizeof from;
+      const ssize_t got =
+          recvfrom(fd_, in.data(), in.size(), 0, reinterpret_cast<sockaddr*>(&from), &n);
+      auto packet =
+          crtp::packet_from_frame({in.data(), got > 0 ? static_cast<std::size_t>(got) : 0});
+      if (!packet) {
+        continue;
+      }
+      std::vector<std::uint8_t> reply;
+      const crtp::Packet& q = *packet;
+      if (q.is(crtp::Port::kLink, 0)) {
+        reply.assign(in.begin(), in.begin() + got);
+      } else if (q.is(crtp::Port::kLink, 1)) {
+        reply = {0xFD};
+        const char banner[] = "Bitcraze Crazyflie";
+        reply.insert(reply.end(), banner, banner + 18);
+      } else if (q.is(crtp::Port::kPlatform, 1) && q.size == 1) {
+        if (q.data[0] == 0) {
+          reply = {0xDD, 0x00, 12, 0, 0, 0};
+        } else if (q.data[0] == 1) {
+          reply = {0xDD, 0x01, '2', '0', '2', '6', '.', '0', '4'};
+        } else {
+          reply = {0xDD, 0x02, 'C', 'F', '2', '.', '1'};
+        }
+      } else if (q.is(crtp::Port::kCommander, 0)) {
+        setpoints_.fetch_add(1, std::memory_order_acq_rel);
+      } else if (q.is(crtp::Port::kGenericSetpoint, 0) && q.size == 1 && q.data[0] == 0) {
+        stops_.fetch_add(1, std::memory_order_acq_rel);
+      }
+      if (!reply.empty()) {
+        sendto(fd_, reply.data(), reply.size(), 0, reinterpret_cast<sockaddr*>(&from), n);
+      }
+    }
+  }
+
+  int fd_ = -1;
+  std::uint16_t port_ = 0;
+  std::atomic<bool> running_{true};
+  std::atomic<int> setpoints_{0};
+  std::atomic<int> stops_{0};
+  std::thread thread_;
+};
+
+}  // namespace
+
+TEST(RadioTool, VersionAndPingOverUdp) {
+  UdpCrazyflie cf;
+  const std::string uri = "udp://127.0.0.1:" + std::to_string(cf.port());
+  int status = 0;
+  const std::string version = run(fbpf_tool() + " radio version " + uri, status);
+  EXPECT_EQ(status, 0) << version;
+  EXPECT_NE(version.find("protocol_version=12"), std::string::npos) << version;
+  EXPECT_NE(version.find("firmware=2026.04"), std::string::npos) << version;
+  EXPECT_NE(version.find("device_type=CF2.1"), std::string::npos) << version;
+  const std::string ping = run(fbpf_tool() + " radio ping " + uri + " --count 3", status);
+  EXPECT_EQ(status, 0) << ping;
+  EXPECT_NE(ping.find("sent=3 received=3"), std::string::npos) << ping;
+}
+
+TEST(RadioTool, SetpointStreamsUnlockThenStops) {
+  UdpCrazyflie cf;
+  const std::string uri = "udp://127.0.0.1:" + std::to_string(cf.port());
+  int status = 0;
+  const std::string out = run(fbpf_tool() + " radio setpoint " + uri +
+                                  " --roll 1 --pitch 2 --yawrate 3 --thrust 20000 --rate 100 "
+                                  "--duration 0.2",
+                              status);
+  EXPECT_EQ(status, 0) << out;
+  EXPECT_GT(cf.setpoints(), 0);
+  EXPECT_EQ(cf.stops(), 1);
+}
+
+TEST(RadioTool, BadUriIsAnError) {
+  int status = 0;
+  (void)run(fbpf_tool() + " radio version radio://0/300", status);
+  EXPECT_NE(status, 0);
+}
+
+TEST(RadioTool, ScanFindsTheFakeDongleAndItsCrazyflie) {
+  if (!FakeCrazyradio::available()) {
+    GTEST_SKIP() << "needs the umockdev preload: run under umockdev-wrapper (ctest does)";
+  }
+  FakeCrazyradio fake({.bcd_device = 0x0504, .serial = "FBPF0007"});
+  int status = 0;
+  const std::string out = run(fbpf_tool() + " radio scan --no-udp", status);
+  EXPECT_EQ(status, 0) << out;
+  EXPECT_NE(out.find("dongle 0: Crazyradio 2.0 serial=FBPF0007 firmware=5.04"), std::string::npos)
+      << out;
+  EXPECT_NE(out.find("radio://0/80/2M/E7E7E7E7E7"), std::string::npos) << out;
+  const std::string version =
+      run(fbpf_tool() + " radio version radio://0/80/2M/E7E7E7E7E7", status);
+  EXPECT_EQ(status, 0) << version;
+  EXPECT_NE(version.find("protocol_version=12"), std::string::npos) << version;
+}
