@@ -3,3 +3,7 @@ target_link_libraries(fbpf_bench_summary PUBLIC benchmark::benchmark PRIVATE fbp
 target_include_directories(fbpf_bench_summary PUBLIC ${PROJECT_SOURCE_DIR})
 
 fbpf_bench(NAME bench_fbpf SOURCES bench_fbpf.cpp LIBS fbpf_bench_summary fbpf::core_fbpf)
+if(TARGET fbpf_fake_crazyradio)
+  fbpf_bench(NAME bench_radio SOURCES bench_radio.cpp
+    LIBS fbpf_bench_summary fbpf::drivers_radio fbpf_fake_crazyradio)
+endif()

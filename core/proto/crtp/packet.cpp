@@ -63,32 +63,6 @@ Decoded<void> expect_typed(const Packet& p, Port port, std::uint8_t channel, std
   return {};
 }
 
-void PayloadWriter::bytes(std::span<const std::uint8_t> v) {
-  assert(packet_.size + v.size() <= kMaxDataBytes && "encoder layout exceeds 30 bytes");
-  std::memcpy(packet_.data.data() + packet_.size, v.data(), v.size());
-  packet_.size = static_cast<std::uint8_t>(packet_.size + v.size());
-}
-
-void PayloadWriter::u8(std::uint8_t v) {
-  bytes({&v, 1});
-}
-
-void PayloadWriter::u16(std::uint16_t v) {
-  bytes({reinterpret_cast<const std::uint8_t*>(&v), sizeof v});
-}
-
-void PayloadWriter::i16(std::int16_t v) {
-  u16(static_cast<std::uint16_t>(v));
-}
-
-void PayloadWriter::u32(std::uint32_t v) {
-  bytes({reinterpret_cast<const std::uint8_t*>(&v), sizeof v});
-}
-
-void PayloadWriter::f32(float v) {
-  u32(std::bit_cast<std::uint32_t>(v));
-}
-
 bool PayloadReader::take(void* out, std::size_t n) {
   if (failed_ || remaining() < n) {
     failed_ = true;

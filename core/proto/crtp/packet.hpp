@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <cassert>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -110,17 +111,24 @@ struct Packet {
 
 // Little-endian field writer for encoders; a layout error is a bug (asserted) since encoders
 // write fixed layouts that fit in 30 bytes.
+// Inline: the control thread encodes a setpoint and a pose every tick (bench_radio).
 class PayloadWriter {
  public:
   explicit PayloadWriter(Packet& packet) : packet_(packet) { packet_.size = 0; }
-  void u8(std::uint8_t v);
-  void u16(std::uint16_t v);
-  void i16(std::int16_t v);
-  void u32(std::uint32_t v);
-  void f32(float v);
-  void bytes(std::span<const std::uint8_t> v);
+  void u8(std::uint8_t v) { put(&v, sizeof v); }
+  void u16(std::uint16_t v) { put(&v, sizeof v); }
+  void i16(std::int16_t v) { put(&v, sizeof v); }
+  void u32(std::uint32_t v) { put(&v, sizeof v); }
+  void f32(float v) { put(&v, sizeof v); }
+  void bytes(std::span<const std::uint8_t> v) { put(v.data(), v.size()); }
 
  private:
+  // Native bytes are little-endian (static_assert in packet.cpp).
+  void put(const void* v, std::size_t n) {
+    assert(packet_.size + n <= kMaxDataBytes && "encoder layout exceeds 30 bytes");
+    std::memcpy(packet_.data.data() + packet_.size, v, n);
+    packet_.size = static_cast<std::uint8_t>(packet_.size + n);
+  }
   Packet& packet_;
 };
 

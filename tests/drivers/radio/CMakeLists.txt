@@ -2,6 +2,7 @@
 # through the real libusb against a behavioural fake dongle served by umockdev.
 fbpf_test(NAME test_radio_udp SOURCES uri_test.cpp udp_link_test.cpp
   LIBS fbpf::drivers_radio LABELS unit threads)
+fbpf_test(NAME test_radio_udev_rules SOURCES udev_rules_test.cpp)
 
 pkg_check_modules(UMOCKDEV IMPORTED_TARGET umockdev-1.0)
 if(UMOCKDEV_FOUND)

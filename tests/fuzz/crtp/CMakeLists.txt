@@ -1,0 +1,2 @@
+fbpf_fuzz(NAME fuzz_crtp_downlink SOURCES fuzz_crtp_downlink.cpp LIBS fbpf::core_proto_crtp
+  CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
