@@ -125,6 +125,9 @@ class PayloadWriter {
  private:
   // Native bytes are little-endian (static_assert in packet.cpp).
   void put(const void* v, std::size_t n) {
+    if (n == 0) {
+      return;  // memcpy from an empty span's null pointer is undefined
+    }
     assert(packet_.size + n <= kMaxDataBytes && "encoder layout exceeds 30 bytes");
     std::memcpy(packet_.data.data() + packet_.size, v, n);
     packet_.size = static_cast<std::uint8_t>(packet_.size + n);

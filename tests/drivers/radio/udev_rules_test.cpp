@@ -1,7 +1,7 @@
 // systemd/99-fbpf-crazyradio.rules: both Crazyradio IDs, group fbpf, well-formed udev lines
 // (udevadm is not installed here, so the format is checked by hand).
+#include <cctype>
 #include <fstream>
-#include <regex>
 #include <set>
 #include <string>
 
@@ -10,17 +10,27 @@
 TEST(UdevRules, CrazyradioAndBootloaderForGroupFbpf) {
   std::ifstream file(FBPF_SOURCE_DIR "/systemd/99-fbpf-crazyradio.rules");
   ASSERT_TRUE(file) << "systemd/99-fbpf-crazyradio.rules is missing";
-  const std::regex rule(
-      R"re(^SUBSYSTEM=="usb", ATTRS\{idVendor\}=="([0-9a-f]{4})", ATTRS\{idProduct\}=="([0-9a-f]{4})", MODE="0664", GROUP="fbpf"$)re");
+  // Every rule: SUBSYSTEM=="usb", ATTRS{idVendor}=="VVVV", ATTRS{idProduct}=="PPPP",
+  // MODE="0664", GROUP="fbpf" (std::regex trips GCC 12's -Wmaybe-uninitialized under ASan).
+  const std::string head = R"(SUBSYSTEM=="usb", ATTRS{idVendor}==")";
+  const std::string middle = R"(", ATTRS{idProduct}==")";
+  const std::string tail = R"(", MODE="0664", GROUP="fbpf")";
   std::set<std::string> ids;
   std::string line;
   while (std::getline(file, line)) {
     if (line.empty() || line[0] == '#') {
       continue;
     }
-    std::smatch m;
-    ASSERT_TRUE(std::regex_match(line, m, rule)) << "malformed rule: " << line;
-    ids.insert(m[1].str() + ":" + m[2].str());
+    const bool shaped = line.size() == head.size() + 4 + middle.size() + 4 + tail.size() &&
+                        line.starts_with(head) && line.ends_with(tail) &&
+                        line.compare(head.size() + 4, middle.size(), middle) == 0;
+    ASSERT_TRUE(shaped) << "malformed rule: " << line;
+    const std::string vendor = line.substr(head.size(), 4);
+    const std::string product = line.substr(head.size() + 4 + middle.size(), 4);
+    for (char c : vendor + product) {
+      EXPECT_TRUE(std::isxdigit(static_cast<unsigned char>(c)) && !std::isupper(c)) << line;
+    }
+    ids.insert(vendor + ":" + product);
   }
   EXPECT_EQ(ids, (std::set<std::string>{"1915:7777", "1915:0101"}));
 }
