@@ -74,11 +74,15 @@ function(fbpf_test)
   endif()
   set(env ${ARG_ENVIRONMENT})
   list(APPEND env "FBPF_BINARY_DIR=${PROJECT_BINARY_DIR}")
+  # gtest_discover_tests() flattens PROPERTIES, so a list of labels would turn into stray
+  # property names (only the first label survived). CTest matches -L and presets' label filters
+  # as regular expressions, so one label "unit,threads" is selected by both "unit" and "threads".
+  string(REPLACE ";" "," labels "${ARG_LABELS}")
   gtest_discover_tests(${ARG_NAME}
     DISCOVERY_MODE PRE_TEST
     DISCOVERY_TIMEOUT 60
     TEST_PREFIX "${ARG_NAME}."
-    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT} ENVIRONMENT "${env}")
+    PROPERTIES LABELS "${labels}" TIMEOUT ${ARG_TIMEOUT} ENVIRONMENT "${env}")
   if(ARG_DEPENDS)
     add_dependencies(${ARG_NAME} ${ARG_DEPENDS})
   endif()

@@ -10,13 +10,15 @@ if(UMOCKDEV_FOUND)
   target_include_directories(fbpf_fake_crazyradio PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(fbpf_fake_crazyradio PUBLIC fbpf::core_proto_crtp
                         PRIVATE fbpf::build_flags PkgConfig::UMOCKDEV)
-  # Label `umockdev`, not `unit`: the ASan suite does not run these. The preload would have to
-  # come before ASan's runtime; with ASAN_OPTIONS=verify_asan_link_order=0 they do run under
-  # ASan by hand (see the README's testing section).
+  # Also labelled `unit`, so the ASan+UBSan suite runs them too. umockdev-wrapper puts the
+  # preload library before ASan's runtime, which ASan refuses by default: the wrapper turns that
+  # check off (verify_asan_link_order=0) and keeps the asan preset's other options, for test
+  # discovery as well as the tests. Other builds ignore ASAN_OPTIONS.
+  set(umockdev_wrapper env ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=1:abort_on_error=1
+      umockdev-wrapper)
   fbpf_test(NAME test_crazyradio SOURCES crazyradio_test.cpp
     LIBS fbpf::drivers_radio fbpf_fake_crazyradio
-    LABELS umockdev WRAPPER umockdev-wrapper TIMEOUT 120
-    ENVIRONMENT ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0)
+    LABELS umockdev unit WRAPPER ${umockdev_wrapper} TIMEOUT 120)
 else()
   message(STATUS "umockdev-1.0 not found: the fake-Crazyradio tests are not built "
                  "(scripts/deps/radio.txt lists the packages)")
@@ -24,5 +26,5 @@ endif()
 if(UMOCKDEV_FOUND)
   fbpf_test(NAME test_radio_tool SOURCES radio_tool_test.cpp
     LIBS fbpf::core_proto_crtp fbpf_fake_crazyradio
-    LABELS umockdev integration WRAPPER umockdev-wrapper TIMEOUT 120 DEPENDS fbpf)
+    LABELS umockdev integration WRAPPER ${umockdev_wrapper} TIMEOUT 120 DEPENDS fbpf)
 endif()
