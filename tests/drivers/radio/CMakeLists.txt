@@ -12,8 +12,8 @@ if(UMOCKDEV_FOUND)
                         PRIVATE fbpf::build_flags PkgConfig::UMOCKDEV)
   # Also labelled `unit`, so the ASan+UBSan suite runs them too. umockdev-wrapper puts the
   # preload library before ASan's runtime, which ASan refuses by default: the wrapper turns that
-  # check off (verify_asan_link_order=0) and keeps the asan preset's other options, for test
-  # discovery as well as the tests. Other builds ignore ASAN_OPTIONS.
+  # check off (verify_asan_link_order=0) and keeps the asan preset's other options. Other builds
+  # ignore ASAN_OPTIONS.
   set(umockdev_wrapper env ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=1:abort_on_error=1
       umockdev-wrapper)
   fbpf_test(NAME test_crazyradio SOURCES crazyradio_test.cpp
