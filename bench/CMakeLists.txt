@@ -6,3 +6,7 @@ fbpf_bench(NAME bench_fbpf SOURCES bench_fbpf.cpp LIBS fbpf_bench_summary fbpf::
 fbpf_bench(NAME bench_rt SOURCES bench_rt.cpp LIBS fbpf_bench_summary fbpf::core_rt)
 fbpf_bench(NAME bench_rt_loop SOURCES bench_rt_loop.cpp LIBS fbpf_bench_summary fbpf::core_rt)
 fbpf_bench(NAME bench_natnet SOURCES bench_natnet.cpp LIBS fbpf_bench_summary fbpf::core_proto_natnet)
+if(TARGET fbpf_fake_crazyradio)
+  fbpf_bench(NAME bench_radio SOURCES bench_radio.cpp
+    LIBS fbpf_bench_summary fbpf::drivers_radio fbpf_fake_crazyradio)
+endif()

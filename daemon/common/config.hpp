@@ -11,12 +11,14 @@
 #include "core/common/expected.hpp"
 #include "core/fbpf/params.hpp"
 #include "drivers/mocap/natnet/natnet_options.hpp"
+#include "drivers/radio/radio_config.hpp"
 
 namespace fbpf::config {
 
 struct Config {
   core::pf::FieldParams fbpf;                   // [fbpf]
   drivers::mocap::natnet::NatNetOptions mocap;  // [mocap]
+  drivers::radio::RadioConfig radio;            // [radio]
 };
 
 // Parses TOML text; `source` names it in errors (a path, or "<command line>").
