@@ -1,0 +1,146 @@
+// One interface for every frame source (DESIGN.md §1, §3): a V4L2 capture card, a video file, an
+// image sequence, the simulator's stream. The vision pipeline cannot tell them apart: each gives
+// the newest 8-bit luma frame with a CLOCK_MONOTONIC timestamp, a sequence number and its field.
+//
+// Life cycle: open_camera(uri) (drivers/camera/open_camera.hpp) -> start() -> next()/release()
+// ... -> stop(). start() allocates everything; after it, next() and release() never allocate,
+// lock or throw, and next() blocks only in its own wait (poll or clock_nanosleep).
+//
+// Thread context: open, start, next, stop and format are thread-bound to one thread (the capture
+// thread). release() and stats() may be called from any thread: a frame is typically handed to the
+// vision thread and released there.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+#include "core/common/expected.hpp"
+
+namespace fbpf::drivers::camera {
+
+// Which lines of the picture a frame holds, and for a field its parity.
+enum class Field : std::uint8_t {
+  kProgressive,  // a progressive frame (V4L2_FIELD_NONE)
+  kInterlaced,   // both fields woven line by line, as the card delivers them
+  kTop,          // one field: the frame's even lines 0, 2, 4... (V4L2's top field)
+  kBottom,       // one field: the frame's odd lines 1, 3, 5...
+};
+
+[[nodiscard]] const char* to_string(Field field);
+
+// What the caller asked for about interlaced video (configuration key camera.field).
+enum class FieldMode : std::uint8_t {
+  kFrame,      // whole frames as delivered (29.97 Hz for NTSC)
+  kTop,        // the top field of each frame: 720x240 at 29.97 Hz
+  kBottom,     // the bottom field of each frame
+  kAlternate,  // both fields as a 59.94 Hz stream of 720x240 fields, parity reported per frame
+};
+
+// One frame, borrowed from the camera's pool until release(). The luma plane is `height_px`
+// rows of `width_px` bytes, rows `stride_bytes` apart.
+struct FrameView {
+  const std::uint8_t* luma = nullptr;
+  int width_px = 0;
+  int height_px = 0;
+  int stride_bytes = 0;
+  // When the source took the frame, CLOCK_MONOTONIC nanoseconds: the kernel's buffer timestamp
+  // for V4L2 (end of frame for analog grabbers; for one field, that field's own time), the
+  // simulator's stamp for sim://, the start time plus the frame's nominal offset for files.
+  std::int64_t t_ns = 0;
+  // CLOCK_MONOTONIC when this process got the frame (right after DQBUF / receive).
+  std::int64_t received_t_ns = 0;
+  // The source's frame counter. Gaps are frames the source dropped (counted in Stats::drops).
+  // In FieldMode::kAlternate it counts fields: 2 * frame sequence + (0 first field, 1 second).
+  std::uint64_t sequence = 0;
+  Field field = Field::kProgressive;
+  // Pool slot that holds the luma; release() hands it back.
+  std::uint32_t slot = 0;
+};
+
+// The pixel layout the source delivers before luma extraction.
+enum class PixelFormat : std::uint8_t { kYuyv, kGrey, kMjpeg, kDecoded };
+
+[[nodiscard]] const char* to_string(PixelFormat format);
+
+// What start() settled on.
+struct Format {
+  int width_px = 0;   // of the luma frames next() returns
+  int height_px = 0;  // (a field is half the frame's height)
+  int stride_bytes = 0;
+  PixelFormat source_format = PixelFormat::kDecoded;
+  int source_width_px = 0;  // as the source delivers it (V4L2: what S_FMT returned)
+  int source_height_px = 0;
+  int source_stride_bytes = 0;          // V4L2 bytesperline
+  std::uint32_t source_size_bytes = 0;  // V4L2 sizeimage
+  Field source_field = Field::kProgressive;
+  double rate_hz = 0.0;     // nominal frames (or fields) per second; 0 when unknown
+  std::string description;  // human-readable: driver, card, file name...
+};
+
+// Counters since start(), all monotonic. Written by the capture thread only, read anywhere.
+struct Stats {
+  std::uint64_t frames = 0;          // frames returned by next()
+  std::uint64_t drops = 0;           // frames lost by the source: gaps in the sequence
+  std::uint64_t superseded = 0;      // frames dequeued but replaced by a newer one (newest policy)
+  std::uint64_t error_frames = 0;    // buffers flagged as corrupt (V4L2_BUF_FLAG_ERROR), skipped
+  std::uint64_t bad_frames = 0;      // malformed input: bad stream header, bad size, bad JPEG
+  std::uint64_t timeouts = 0;        // waits that ended with no frame (the watchdog)
+  std::uint64_t interrupted = 0;     // system calls retried after EINTR
+  std::uint64_t pool_exhausted = 0;  // frames dropped because every pool slot was held
+  std::uint64_t device_lost = 0;     // times the device vanished
+  std::uint64_t reopened = 0;        // times it came back and streams again
+  std::uint64_t timestamp_errors = 0;  // frames whose clock or stamp was unusable
+};
+
+enum class Status : std::uint8_t {
+  kFrame,          // `out` holds the newest frame
+  kTimeout,        // no frame within the timeout (the camera watchdog)
+  kDeviceLost,     // the source is gone; next() keeps trying to reopen it with back-off
+  kEndOfStream,    // a file or image sequence ended (and does not loop)
+  kPoolExhausted,  // a frame arrived but every pool slot is held by the consumer
+  kError,          // another failure; last_error() says what
+};
+
+[[nodiscard]] const char* to_string(Status status);
+
+class Camera {
+ public:
+  Camera() = default;
+  Camera(const Camera&) = delete;
+  Camera& operator=(const Camera&) = delete;
+  virtual ~Camera() = default;
+
+  // Configures the source, allocates the frame pool and starts streaming.
+  virtual Expected<void> start() = 0;
+  // Waits at most `timeout_ns` for a frame newer than the last one returned and gives the newest;
+  // frames that arrived meanwhile are superseded. Never allocates, locks or throws.
+  virtual Status next(FrameView& out, std::int64_t timeout_ns) noexcept = 0;
+  // Gives a frame's slot back to the pool. Any thread; each frame exactly once.
+  virtual void release(const FrameView& frame) noexcept = 0;
+  // Stops streaming and frees the device's buffers. Frames still held stay readable until the
+  // Camera is destroyed.
+  virtual void stop() noexcept = 0;
+
+  // Valid after start().
+  [[nodiscard]] virtual const Format& format() const = 0;
+  // The last failure, as static or preformatted text (no allocation on the capture thread).
+  [[nodiscard]] virtual const char* last_error() const noexcept = 0;
+  // A snapshot of the counters. Any thread.
+  [[nodiscard]] Stats stats() const noexcept;
+
+ protected:
+  // The capture thread's counters: single writer, relaxed (independent monotonic counts; no
+  // other memory is published through them).
+  struct Counters {
+    std::atomic<std::uint64_t> frames{0}, drops{0}, superseded{0}, error_frames{0}, bad_frames{0},
+        timeouts{0}, interrupted{0}, pool_exhausted{0}, device_lost{0}, reopened{0},
+        timestamp_errors{0};
+  };
+  static void bump(std::atomic<std::uint64_t>& counter, std::uint64_t by = 1) noexcept {
+    counter.store(counter.load(std::memory_order_relaxed) + by, std::memory_order_relaxed);
+  }
+  Counters counters_;
+};
+
+}  // namespace fbpf::drivers::camera
