@@ -27,7 +27,7 @@ if(FBPF_SANITIZE MATCHES "address")
        "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:verify_asan_link_order=0")
 endif()
 fbpf_test(NAME test_camera_v4l2
-  SOURCES v4l2_camera_test.cpp
+  SOURCES v4l2_camera_test.cpp alloc_counter.cpp
   LIBS fbpf::drivers_camera fbpf::camera_fake_v4l2 fbpf::opencv
   LABELS umockdev unit
   WRAPPER umockdev-wrapper

@@ -74,6 +74,7 @@ struct FakeV4l2Device::State {
   std::int64_t t0_ns = 0;
   std::uint64_t k = 0;  // next frame (field) to complete
   std::uint32_t gap_offset = 0;
+  bool on_demand_armed = true;
   // Faults and records.
   int eagain = 0, eintr = 0, errors = 0;
   std::vector<FakeFrameRecord> completed, dequeued;
@@ -464,10 +465,14 @@ gboolean FakeV4l2Device::State::handle(UMockdevIoctlClient* client) {
           fail(EAGAIN);
           break;
         }
-        if (config.rate_hz <= 0.0 && done.empty() && !queued.empty()) {
+        // On demand: one frame per drain, i.e. after the client has seen EAGAIN (a client
+        // that drains until EAGAIN would otherwise never stop).
+        if (config.rate_hz <= 0.0 && done.empty() && !queued.empty() && on_demand_armed) {
           complete_frame(now_ns());
+          on_demand_armed = false;
         }
         if (done.empty()) {
+          on_demand_armed = true;
           fail(EAGAIN);
           break;
         }

@@ -7,7 +7,7 @@
 // goes into the oldest queued buffer, or is lost when none is queued (its sequence number is
 // used up all the same, so the client sees the gap). Completion is evaluated at each ioctl, in
 // time order, which is equivalent to a timer (nothing can observe a frame between ioctls).
-// With rate_hz = 0 a frame completes whenever a DQBUF finds none ready and a buffer queued.
+// With rate_hz = 0 a frame completes on demand: at the first DQBUF after one that said EAGAIN.
 //
 // Content is known: frame luma(x, y) = pattern(sequence, x, y) (pattern() below); chroma and
 // bytesperline padding hold other values so that a wrong stride or byte order shows.
