@@ -48,6 +48,62 @@ const char* to_string(Status status) {
   return "?";
 }
 
+namespace {
+constexpr std::uint32_t fourcc(char a, char b, char c, char d) {
+  return static_cast<std::uint32_t>(static_cast<unsigned char>(a)) |
+         static_cast<std::uint32_t>(static_cast<unsigned char>(b)) << 8 |
+         static_cast<std::uint32_t>(static_cast<unsigned char>(c)) << 16 |
+         static_cast<std::uint32_t>(static_cast<unsigned char>(d)) << 24;
+}
+constexpr std::uint32_t kGrey = fourcc('G', 'R', 'E', 'Y');
+constexpr std::uint32_t kGreyInterlaced = fourcc('G', 'R', 'Y', 'I');
+constexpr std::uint32_t kGreyTop = fourcc('G', 'R', 'Y', 'T');
+constexpr std::uint32_t kGreyBottom = fourcc('G', 'R', 'Y', 'B');
+}  // namespace
+
+std::uint32_t luma_fourcc(Field field) noexcept {
+  switch (field) {
+    case Field::kProgressive:
+      return kGrey;
+    case Field::kInterlaced:
+      return kGreyInterlaced;
+    case Field::kTop:
+      return kGreyTop;
+    case Field::kBottom:
+      return kGreyBottom;
+  }
+  return kGrey;
+}
+
+FrameView from_meta(const core::rt::FrameMeta& m, const std::uint8_t* luma,
+                    std::uint32_t slot) noexcept {
+  const Field field = m.fourcc == kGreyInterlaced ? Field::kInterlaced
+                      : m.fourcc == kGreyTop      ? Field::kTop
+                      : m.fourcc == kGreyBottom   ? Field::kBottom
+                                                  : Field::kProgressive;
+  return FrameView{.luma = luma,
+                   .width_px = m.width_px,
+                   .height_px = m.height_px,
+                   .stride_bytes = m.stride_bytes,
+                   .t_ns = m.stamp_ns,
+                   .received_t_ns = m.received_ns,
+                   .sequence = m.sequence,
+                   .field = field,
+                   .slot = slot};
+}
+
+void Camera::publish(const FrameView& f) noexcept {
+  pool_.publish(f.slot, core::rt::FrameMeta{.stamp_ns = f.t_ns,
+                                            .received_ns = f.received_t_ns,
+                                            .sequence = f.sequence,
+                                            .width_px = f.width_px,
+                                            .height_px = f.height_px,
+                                            .stride_bytes = f.stride_bytes,
+                                            .fourcc = luma_fourcc(f.field),
+                                            .size_bytes = static_cast<std::size_t>(f.stride_bytes) *
+                                                          static_cast<std::size_t>(f.height_px)});
+}
+
 Stats Camera::stats() const noexcept {
   const auto r = [](const std::atomic<std::uint64_t>& c) {
     return c.load(std::memory_order_relaxed);

@@ -6,9 +6,12 @@
 // ... -> stop(). start() allocates everything; after it, next() and release() never allocate,
 // lock or throw, and next() blocks only in its own wait (poll or clock_nanosleep).
 //
-// Thread context: open, start, next, stop and format are thread-bound to one thread (the capture
-// thread). release() and stats() may be called from any thread: a frame is typically handed to the
-// vision thread and released there.
+// Frames live in core/rt's FramePool (luma_pool.hpp). next() gives the capture thread a frame it
+// holds; it either releases it, or publishes it to the pool, whose consumer (the vision thread)
+// takes the newest with frames()->take_newest_wait() and reads it through from_meta().
+//
+// Thread context: open, start, next, release, publish, stop and format are thread-bound to one
+// thread (the capture thread, the pool's producer). stats() may be called from any thread.
 #pragma once
 
 #include <atomic>
@@ -16,6 +19,8 @@
 #include <string>
 
 #include "core/common/expected.hpp"
+#include "core/rt/frame_pool.hpp"
+#include "drivers/camera/luma_pool.hpp"
 
 namespace fbpf::drivers::camera {
 
@@ -116,8 +121,12 @@ class Camera {
   // Waits at most `timeout_ns` for a frame newer than the last one returned and gives the newest;
   // frames that arrived meanwhile are superseded. Never allocates, locks or throws.
   virtual Status next(FrameView& out, std::int64_t timeout_ns) noexcept = 0;
-  // Gives a frame's slot back to the pool. Any thread; each frame exactly once.
-  virtual void release(const FrameView& frame) noexcept = 0;
+  // Gives a frame back to the pool (each frame exactly once: release or publish).
+  void release(const FrameView& frame) noexcept { pool_.release(frame.slot); }
+  // Hands a frame to the pool's consumer as the newest (an older untaken one is dropped).
+  void publish(const FrameView& frame) noexcept;
+  // The frame pool (valid after start()): its consumer side is for the thread frames go to.
+  [[nodiscard]] core::rt::FramePool* frames() noexcept { return pool_.frames(); }
   // Stops streaming and frees the device's buffers. Frames still held stay readable until the
   // Camera is destroyed.
   virtual void stop() noexcept = 0;
@@ -141,6 +150,14 @@ class Camera {
     counter.store(counter.load(std::memory_order_relaxed) + by, std::memory_order_relaxed);
   }
   Counters counters_;
+  LumaPool pool_;
 };
+
+// FramePool metadata carries no field: the luma fourcc says it. 'GREY' a progressive frame,
+// 'GRYI' woven fields, 'GRYT' a top field, 'GRYB' a bottom field.
+[[nodiscard]] std::uint32_t luma_fourcc(Field field) noexcept;
+// A published frame as the consumer sees it (the luma is the handle's data).
+[[nodiscard]] FrameView from_meta(const core::rt::FrameMeta& meta, const std::uint8_t* luma,
+                                  std::uint32_t slot) noexcept;
 
 }  // namespace fbpf::drivers::camera

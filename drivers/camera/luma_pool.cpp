@@ -1,59 +1,45 @@
 #include "drivers/camera/luma_pool.hpp"
 
-#include <cstdlib>
-#include <cstring>
 #include <new>
+#include <stdexcept>
+#include <utility>
 
 namespace fbpf::drivers::camera {
 
-namespace {
-constexpr std::size_t kAlignBytes = 64;
-}
-
-void LumaPool::FreeDeleter::operator()(std::uint8_t* p) const noexcept {
-  std::free(p);
-}
-
 void LumaPool::reset(std::uint32_t slots, std::size_t slot_bytes) {
-  slot_bytes_ = (slot_bytes + kAlignBytes - 1) / kAlignBytes * kAlignBytes;
-  slots_ = slots;
-  const std::size_t total = static_cast<std::size_t>(slots) * slot_bytes_;
-  storage_.reset(static_cast<std::uint8_t*>(std::aligned_alloc(kAlignBytes, total ? total : 64)));
-  if (!storage_) {
-    throw std::bad_alloc();
+  held_.clear();
+  pool_.reset();
+  auto pool = core::rt::FramePool::create(slots, slot_bytes);
+  if (!pool) {
+    throw std::runtime_error("camera frame pool: " + pool.error().message);
   }
-  std::memset(storage_.get(), 0, total);  // touch every page now, not on the capture path
-  held_ = std::make_unique<std::atomic<bool>[]>(slots);
-  for (std::uint32_t i = 0; i < slots; ++i) {
-    held_[i].store(false, std::memory_order_relaxed);
-  }
-  next_ = 0;
+  pool_ = std::move(*pool);
+  held_.resize(slots);
 }
 
 std::uint32_t LumaPool::acquire() noexcept {
-  for (std::uint32_t n = 0; n < slots_; ++n) {
-    const std::uint32_t slot = (next_ + n) % slots_;
-    // Acquire pairs with release(): the consumer's reads of the slot happen before we refill it.
-    if (!held_[slot].load(std::memory_order_acquire)) {
-      held_[slot].store(true, std::memory_order_relaxed);  // only this thread sets it
-      next_ = (slot + 1) % slots_;
-      return slot;
-    }
-  }
-  return kNoSlot;
+  if (!pool_) return kNoSlot;
+  core::rt::FrameHandle frame = pool_->acquire();
+  if (!frame) return kNoSlot;
+  const std::uint32_t slot = frame.index();
+  held_[slot] = std::move(frame);
+  return slot;
 }
 
 void LumaPool::release(std::uint32_t slot) noexcept {
-  if (slot < slots_) {
-    held_[slot].store(false, std::memory_order_release);
-  }
+  if (slot < held_.size()) held_[slot].reset();
 }
 
-std::uint32_t LumaPool::held() const noexcept {
+void LumaPool::publish(std::uint32_t slot, const core::rt::FrameMeta& meta) noexcept {
+  if (!held(slot)) return;
+  held_[slot].meta() = meta;
+  pool_->publish(std::move(held_[slot]));
+}
+
+std::uint32_t LumaPool::held_count() const noexcept {
   std::uint32_t n = 0;
-  for (std::uint32_t i = 0; i < slots_; ++i) {
-    n += held_[i].load(std::memory_order_relaxed) ? 1U : 0U;
-  }
+  for (const auto& h : held_)
+    n += h ? 1U : 0U;
   return n;
 }
 

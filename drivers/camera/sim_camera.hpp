@@ -12,7 +12,6 @@
 
 #include "drivers/camera/backoff.hpp"
 #include "drivers/camera/camera.hpp"
-#include "drivers/camera/luma_pool.hpp"
 #include "drivers/camera/options.hpp"
 
 namespace fbpf::drivers::camera {
@@ -27,7 +26,6 @@ class SimCamera final : public Camera {
 
   Expected<void> start() override;
   Status next(FrameView& out, std::int64_t timeout_ns) noexcept override;
-  void release(const FrameView& frame) noexcept override { pool_.release(frame.slot); }
   void stop() noexcept override;
   [[nodiscard]] const Format& format() const override { return format_; }
   [[nodiscard]] const char* last_error() const noexcept override { return error_; }
@@ -44,7 +42,6 @@ class SimCamera final : public Camera {
   std::string path_;
   Options options_;
   Format format_;
-  LumaPool pool_;
   std::vector<std::uint8_t> scratch_;  // payloads read past when the pool is exhausted
   Backoff backoff_;
   int fd_ = -1;

@@ -22,7 +22,6 @@
 
 #include "drivers/camera/backoff.hpp"
 #include "drivers/camera/camera.hpp"
-#include "drivers/camera/luma_pool.hpp"
 #include "drivers/camera/options.hpp"
 
 struct v4l2_buffer;
@@ -39,7 +38,6 @@ class V4l2Camera final : public Camera {
 
   Expected<void> start() override;
   Status next(FrameView& out, std::int64_t timeout_ns) noexcept override;
-  void release(const FrameView& frame) noexcept override { pool_.release(frame.slot); }
   void stop() noexcept override;
   [[nodiscard]] const Format& format() const override { return format_; }
   [[nodiscard]] const char* last_error() const noexcept override { return error_; }
@@ -82,7 +80,6 @@ class V4l2Camera final : public Camera {
   std::string path_;
   Options options_;
   Format format_;
-  LumaPool pool_;
   std::unique_ptr<MjpegDecoder> mjpeg_;
 
   int fd_ = -1;

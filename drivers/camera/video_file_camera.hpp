@@ -15,7 +15,6 @@
 #include <vector>
 
 #include "drivers/camera/camera.hpp"
-#include "drivers/camera/luma_pool.hpp"
 #include "drivers/camera/options.hpp"
 
 namespace fbpf::drivers::camera {
@@ -30,7 +29,6 @@ class VideoFileCamera final : public Camera {
 
   Expected<void> start() override;
   Status next(FrameView& out, std::int64_t timeout_ns) noexcept override;
-  void release(const FrameView& frame) noexcept override { pool_.release(frame.slot); }
   void stop() noexcept override;
   [[nodiscard]] const Format& format() const override { return format_; }
   [[nodiscard]] const char* last_error() const noexcept override { return error_; }
@@ -49,7 +47,6 @@ class VideoFileCamera final : public Camera {
   std::string path_;
   Options options_;
   Format format_;
-  LumaPool pool_;
   std::unique_ptr<Decoder> decoder_;
   std::vector<std::string> files_;
   std::size_t file_index_ = 0;
