@@ -1,1 +1,170 @@
+// file:// and images:// through the same interface, on files the test writes.
+#include "drivers/camera/video_file_camera.hpp"
+
+#include <chrono>
+#include <filesystem>
+#include <thread>
+
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+#include <unistd.h>
+
+#include "drivers/camera/open_camera.hpp"
+
+namespace fbpf::drivers::camera {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr std::int64_t kTimeoutNs = 2'000'000'000;
+
+cv::Mat picture(int k) {
+  cv::Mat m(48, 64, CV_8U);
+  for (int y = 0; y < m.rows; ++y) {
+    for (int x = 0; x < m.cols; ++x)
+      m.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(x + y + 9 * k);
+  }
+  return m;
+}
+
+class Files : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("fbpf-cam-files-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  void write_images(int n) {
+    for (int k = 0; k < n; ++k) {
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%03d.png", k);
+      ASSERT_TRUE(cv::imwrite((dir_ / name).string(), picture(k)));
+    }
+  }
+  fs::path dir_;
+};
+
+std::unique_ptr<Camera> started(const std::string& uri) {
+  auto c = open_camera(uri);
+  EXPECT_TRUE(c) << (c ? "" : c.error().message);
+  if (!c) return nullptr;
+  auto s = (*c)->start();
+  EXPECT_TRUE(s) << (s ? "" : s.error().message);
+  return s ? std::move(*c) : nullptr;
+}
+
+TEST_F(Files, ImageSequenceAsFastAsAskedThenTheEnd) {
+  write_images(5);
+  auto camera = started("images://" + (dir_ / "*.png").string() + "?rate=0");
+  ASSERT_TRUE(camera);
+  EXPECT_EQ(camera->format().width_px, 64);
+  EXPECT_EQ(camera->format().height_px, 48);
+  std::int64_t first_t = 0;
+  for (int k = 0; k < 5; ++k) {
+    FrameView v;
+    ASSERT_EQ(camera->next(v, kTimeoutNs), Status::kFrame);
+    EXPECT_EQ(v.sequence, static_cast<std::uint64_t>(k));
+    if (k == 0) first_t = v.t_ns;
+    // Nominal timestamps: 30 Hz for images.
+    EXPECT_EQ(v.t_ns - first_t, k * (1'000'000'000LL / 30));
+    const cv::Mat got(v.height_px, v.width_px, CV_8U, const_cast<std::uint8_t*>(v.luma),
+                      static_cast<std::size_t>(v.stride_bytes));
+    EXPECT_EQ(cv::norm(got, picture(k), cv::NORM_INF), 0.0) << "frame " << k;
+    camera->release(v);
+  }
+  FrameView v;
+  EXPECT_EQ(camera->next(v, kTimeoutNs), Status::kEndOfStream);
+}
+
+TEST_F(Files, ADirectoryLoopsWhenAsked) {
+  write_images(3);
+  auto camera = started("images://" + dir_.string() + "?rate=0&loop=1");
+  ASSERT_TRUE(camera);
+  for (int k = 0; k < 7; ++k) {
+    FrameView v;
+    ASSERT_EQ(camera->next(v, kTimeoutNs), Status::kFrame);
+    EXPECT_EQ(v.sequence, static_cast<std::uint64_t>(k));
+    EXPECT_EQ(v.luma[0], picture(k % 3).at<std::uint8_t>(0, 0));
+    camera->release(v);
+  }
+}
+
+TEST_F(Files, PacedSourceSupersedesWhatASlowConsumerMissed) {
+  write_images(40);
+  auto camera = started("images://" + dir_.string() + "?rate=100");
+  ASSERT_TRUE(camera);
+  FrameView v;
+  ASSERT_EQ(camera->next(v, kTimeoutNs), Status::kFrame);
+  camera->release(v);
+  // At least 10 frame periods pass (sleep never returns early).
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_EQ(camera->next(v, kTimeoutNs), Status::kFrame);
+  EXPECT_GE(v.sequence, 10U);
+  EXPECT_EQ(camera->stats().superseded, v.sequence - 1);
+  EXPECT_EQ(v.luma[0], picture(static_cast<int>(v.sequence)).at<std::uint8_t>(0, 0));
+  camera->release(v);
+}
+
+TEST_F(Files, UnreadableAndMisSizedImagesAreCountedAndSkipped) {
+  write_images(2);
+  std::FILE* junk = std::fopen((dir_ / "frame_001x.png").c_str(), "w");
+  std::fputs("not a png", junk);
+  std::fclose(junk);
+  ASSERT_TRUE(
+      cv::imwrite((dir_ / "frame_002.png").string(), cv::Mat(10, 10, CV_8U, cv::Scalar(1))));
+  auto camera = started("images://" + dir_.string() + "?rate=0");
+  ASSERT_TRUE(camera);
+  int frames = 0;
+  FrameView v;
+  while (camera->next(v, kTimeoutNs) == Status::kFrame) {
+    ++frames;
+    camera->release(v);
+  }
+  EXPECT_EQ(frames, 2);
+  EXPECT_EQ(camera->stats().bad_frames, 2U);
+}
+
+TEST_F(Files, VideoClipThroughOpenCv) {
+  const std::string clip = (dir_ / "clip.avi").string();
+  {
+    cv::VideoWriter writer(clip, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25.0,
+                           cv::Size(64, 48), false);
+    if (!writer.isOpened()) GTEST_SKIP() << "this OpenCV cannot write an MJPG AVI";
+    for (int k = 0; k < 10; ++k)
+      writer.write(picture(k));
+  }
+  auto camera = started("file://" + clip + "?rate=0");
+  ASSERT_TRUE(camera);
+  EXPECT_DOUBLE_EQ(camera->format().rate_hz, 0.0);
+  int frames = 0;
+  FrameView v;
+  while (camera->next(v, kTimeoutNs) == Status::kFrame) {
+    const cv::Mat got(v.height_px, v.width_px, CV_8U, const_cast<std::uint8_t*>(v.luma),
+                      static_cast<std::size_t>(v.stride_bytes));
+    EXPECT_LT(cv::norm(got, picture(frames), cv::NORM_L1) / (64 * 48), 6.0) << frames;
+    EXPECT_EQ(v.sequence, static_cast<std::uint64_t>(frames));
+    ++frames;
+    camera->release(v);
+  }
+  EXPECT_EQ(frames, 10);
+  // The clip's own rate when none is asked.
+  auto own = started("file://" + clip);
+  ASSERT_TRUE(own);
+  EXPECT_DOUBLE_EQ(own->format().rate_hz, 25.0);
+}
+
+TEST_F(Files, MissingSourcesAreClearErrors) {
+  auto a = open_camera("images://" + (dir_ / "none" / "*.png").string());
+  ASSERT_TRUE(a);
+  auto sa = (*a)->start();
+  ASSERT_FALSE(sa);
+  EXPECT_NE(sa.error().message.find("no files match"), std::string::npos);
+  auto b = open_camera("file://" + (dir_ / "missing.mp4").string());
+  ASSERT_TRUE(b);
+  EXPECT_FALSE((*b)->start());
+}
+
+}  // namespace
+}  // namespace fbpf::drivers::camera
