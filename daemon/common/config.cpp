@@ -30,6 +30,42 @@ void read_fbpf(TableReader& t, core::pf::FieldParams& p) {
   t.check(core::pf::validate(p));
 }
 
+void read_camera(TableReader& t, drivers::camera::Options& o) {
+  namespace cam = drivers::camera;
+  t.string("uri", o.uri);
+  if (auto uri = cam::parse_uri(o.uri); !uri) t.fail("uri", uri.error().message);
+  std::int64_t v = o.width_px;
+  t.integer("width_px", v, 16, 4096);
+  o.width_px = static_cast<int>(v);
+  v = o.height_px;
+  t.integer("height_px", v, 16, 4096);
+  o.height_px = static_cast<int>(v);
+  std::string text = cam::to_string(o.format);
+  t.choice("format", text, {"auto", "yuyv", "grey", "mjpeg"});
+  if (auto f = cam::parse_format_choice(text)) o.format = *f;
+  text = cam::to_string(o.field);
+  t.choice("field", text, {"frame", "top", "bottom", "alternate"});
+  if (auto f = cam::parse_field_mode(text)) o.field = *f;
+  v = o.input;
+  t.integer("input", v, -1, 255);
+  o.input = static_cast<int>(v);
+  text = cam::to_string(o.standard);
+  t.choice("standard", text, {"none", "ntsc", "pal"});
+  if (auto s = cam::parse_standard(text)) o.standard = *s;
+  v = o.buffers;
+  t.integer("buffers", v, 2, 32);
+  o.buffers = static_cast<int>(v);
+  v = o.pool_slots;
+  t.integer("pool_slots", v, 2, 64);
+  o.pool_slots = static_cast<int>(v);
+  t.integer("reopen_min_ms", o.reopen_min_ms, 1, 600000);
+  t.integer("reopen_max_ms", o.reopen_max_ms, 1, 600000);
+  t.number("rate_hz", o.rate_hz, {.max = 1000.0});
+  t.boolean("loop", o.loop);
+  t.integer("timeout_ms", o.timeout_ms, 1, 60000);
+  t.check(cam::validate(o));
+}
+
 // The component tables, each read by its own function. A component adds its line here.
 struct Component {
   std::string_view table;
@@ -39,6 +75,7 @@ struct Component {
 const std::vector<Component>& components() {
   static const std::vector<Component> list = {
       {"fbpf", [](TableReader& t, Config& c) { read_fbpf(t, c.fbpf); }},
+      {"camera", [](TableReader& t, Config& c) { read_camera(t, c.camera); }},
   };
   return list;
 }

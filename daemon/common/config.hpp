@@ -10,11 +10,13 @@
 
 #include "core/common/expected.hpp"
 #include "core/fbpf/params.hpp"
+#include "drivers/camera/options.hpp"
 
 namespace fbpf::config {
 
 struct Config {
-  core::pf::FieldParams fbpf;  // [fbpf]
+  core::pf::FieldParams fbpf;       // [fbpf]
+  drivers::camera::Options camera;  // [camera]
 };
 
 // Parses TOML text; `source` names it in errors (a path, or "<command line>").

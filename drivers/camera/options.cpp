@@ -121,6 +121,7 @@ Expected<void> apply_pair(std::string_view key, std::string_view value, Options&
   if (key == "slots") return set_int(o.pool_slots);
   if (key == "reopen_min_ms") return set_int(o.reopen_min_ms);
   if (key == "reopen_max_ms") return set_int(o.reopen_max_ms);
+  if (key == "timeout_ms") return set_int(o.timeout_ms);
   if (key == "rate") {
     auto v = parse_number<double>(key, value);
     if (!v) return Unexpected(v.error());
@@ -154,7 +155,7 @@ Expected<void> apply_pair(std::string_view key, std::string_view value, Options&
   }
   return make_error("camera URI: unknown parameter \"" + std::string(key) +
                         "\" (width, height, format, field, input, std, buffers, slots, "
-                        "reopen_min_ms, reopen_max_ms, rate, loop)",
+                        "reopen_min_ms, reopen_max_ms, timeout_ms, rate, loop)",
                     std::string(key));
 }
 
@@ -198,6 +199,9 @@ Expected<void> validate(const Options& o) {
   if (o.reopen_min_ms < 1 || o.reopen_max_ms < o.reopen_min_ms || o.reopen_max_ms > 600000) {
     return make_error("reopen_min_ms, reopen_max_ms: need 1 <= min <= max <= 600000",
                       "reopen_max_ms");
+  }
+  if (o.timeout_ms < 1 || o.timeout_ms > 60000) {
+    return make_error("timeout_ms: must be in [1, 60000]", "timeout_ms");
   }
   if (!std::isfinite(o.rate_hz) || o.rate_hz > 1000.0) {
     return make_error("rate_hz: must be < 0 (own rate), 0 (as fast as asked) or up to 1000",

@@ -39,6 +39,8 @@ struct Options {
   // fps, 30 for images), 0 as fast as next() is called.
   double rate_hz = -1.0;
   bool loop = false;  // file:// and images:// start again at the end
+  // The capture watchdog: next() waits this long for a frame before reporting a timeout.
+  std::int64_t timeout_ms = 500;
 };
 
 [[nodiscard]] const char* to_string(FormatChoice choice);

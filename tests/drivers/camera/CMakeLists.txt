@@ -4,7 +4,8 @@ pkg_check_modules(UMOCKDEV IMPORTED_TARGET umockdev-1.0)
 
 fbpf_test(NAME test_camera
   SOURCES luma_convert_test.cpp options_test.cpp sim_stream_test.cpp video_file_camera_test.cpp
-  LIBS fbpf::drivers_camera fbpf::opencv
+          camera_config_test.cpp
+  LIBS fbpf::drivers_camera fbpf::app_config fbpf::opencv
   LABELS unit threads)
 
 if(NOT UMOCKDEV_FOUND)
