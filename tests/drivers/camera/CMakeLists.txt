@@ -32,4 +32,5 @@ fbpf_test(NAME test_camera_v4l2
   LIBS fbpf::drivers_camera fbpf::camera_fake_v4l2 fbpf::opencv
   LABELS umockdev unit
   WRAPPER umockdev-wrapper
-  ENVIRONMENT ${camera_umockdev_env})
+  ENVIRONMENT ${camera_umockdev_env}
+  DEPENDS fbpf)
