@@ -3,9 +3,13 @@
 pkg_check_modules(UMOCKDEV IMPORTED_TARGET umockdev-1.0)
 
 fbpf_test(NAME test_camera
-  SOURCES luma_convert_test.cpp options_test.cpp sim_stream_test.cpp video_file_camera_test.cpp
-          camera_config_test.cpp
+  SOURCES luma_convert_test.cpp options_test.cpp video_file_camera_test.cpp camera_config_test.cpp
   LIBS fbpf::drivers_camera fbpf::app_config fbpf::opencv
+  LABELS unit)
+# sim:// between threads and processes' sockets: also under TSan (OpenCV's decoders are not).
+fbpf_test(NAME test_camera_sim
+  SOURCES sim_stream_test.cpp
+  LIBS fbpf::drivers_camera
   LABELS unit threads)
 
 if(NOT UMOCKDEV_FOUND)

@@ -212,14 +212,18 @@ TEST(SimStream, PublishedFramesReachAConsumerThreadIntact) {
   core::rt::FramePool* pool = (*camera)->frames();
   std::thread vision([&] {
     std::uint64_t last = 0;
-    while (producing.load(std::memory_order_acquire) || taken.load() == 0) {
+    while (producing.load(std::memory_order_acquire) ||
+           taken.load(std::memory_order_relaxed) == 0) {
       auto h = pool->take_newest_wait(20'000'000);
       if (!h) continue;
       const FrameView v =
           from_meta(h.meta(), reinterpret_cast<const std::uint8_t*>(h.data().data()), h.index());
-      if (!matches(v, v.sequence) || (taken.load() > 0 && v.sequence <= last)) ++bad;
+      if (!matches(v, v.sequence) ||
+          (taken.load(std::memory_order_relaxed) > 0 && v.sequence <= last)) {
+        bad.fetch_add(1, std::memory_order_relaxed);
+      }
       last = v.sequence;
-      taken.fetch_add(1);
+      taken.fetch_add(1, std::memory_order_relaxed);
     }
   });
   std::thread feed([&] {
@@ -240,8 +244,8 @@ TEST(SimStream, PublishedFramesReachAConsumerThreadIntact) {
   producing.store(false, std::memory_order_release);
   vision.join();
   EXPECT_EQ(got, kFrames);
-  EXPECT_EQ(bad.load(), 0);
-  EXPECT_GT(taken.load(), 0U);
+  EXPECT_EQ(bad.load(std::memory_order_relaxed), 0);
+  EXPECT_GT(taken.load(std::memory_order_relaxed), 0U);
 }
 
 }  // namespace
