@@ -1,4 +1,5 @@
 # Shared by the executables: configuration loading, logging set-up.
 fbpf_library(NAME app_config
   SOURCES config.cpp toml_reader.cpp
-  PUBLIC fbpf::core_fbpf fbpf::tomlpp fbpf::drivers_mocap_natnet fbpf::drivers_radio)
+  PUBLIC fbpf::core_fbpf fbpf::tomlpp fbpf::drivers_mocap_natnet fbpf::drivers_radio
+         fbpf::drivers_camera)

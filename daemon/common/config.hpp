@@ -12,6 +12,7 @@
 #include "core/fbpf/params.hpp"
 #include "drivers/mocap/natnet/natnet_options.hpp"
 #include "drivers/radio/radio_config.hpp"
+#include "drivers/camera/options.hpp"
 
 namespace fbpf::config {
 
@@ -19,6 +20,7 @@ struct Config {
   core::pf::FieldParams fbpf;                   // [fbpf]
   drivers::mocap::natnet::NatNetOptions mocap;  // [mocap]
   drivers::radio::RadioConfig radio;            // [radio]
+  drivers::camera::Options camera;              // [camera]
 };
 
 // Parses TOML text; `source` names it in errors (a path, or "<command line>").
