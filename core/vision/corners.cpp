@@ -1,0 +1,235 @@
+#include "core/vision/corners.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace fbpf::core::vision {
+
+namespace {
+
+// cv::cornerMinEigenVal's scale for 8-bit input, ksize 3, blockSize 3: 1 / (2^(3-1) · 3 · 255).
+constexpr float kSobelScale = 1.0f / (4.0f * 3.0f * 255.0f);
+// Candidates kept per frame: at most one local maximum per 2x2 block.
+constexpr int kCandidateDivisor = 4;
+
+bool stronger(const Corner& a, const Corner& b) {
+  // Heap order: a < b when a is weaker; ties broken by position for a deterministic order.
+  if (a.strength != b.strength) return a.strength < b.strength;
+  if (a.y_px != b.y_px) return a.y_px > b.y_px;
+  return a.x_px > b.x_px;
+}
+
+}  // namespace
+
+void CornerDetector::SpatialGrid::allocate(cv::Size size, double min_distance_px, int capacity) {
+  min_distance_sq = min_distance_px * min_distance_px;
+  cell_px = std::max(1.0, min_distance_px / std::sqrt(2.0));
+  cols = static_cast<int>(std::ceil(size.width / cell_px)) + 1;
+  rows = static_cast<int>(std::ceil(size.height / cell_px)) + 1;
+  reach = static_cast<int>(std::ceil(min_distance_px / cell_px));
+  head.assign(static_cast<std::size_t>(cols * rows), -1);
+  next.assign(static_cast<std::size_t>(capacity), -1);
+  points.reserve(static_cast<std::size_t>(capacity));
+}
+
+void CornerDetector::SpatialGrid::clear() {
+  std::fill(head.begin(), head.end(), -1);
+  points.clear();
+}
+
+bool CornerDetector::SpatialGrid::near(float x, float y) const {
+  if (min_distance_sq <= 0.0) return false;
+  const int cx = static_cast<int>(static_cast<double>(x) / cell_px);
+  const int cy = static_cast<int>(static_cast<double>(y) / cell_px);
+  for (int gy = std::max(0, cy - reach); gy <= std::min(rows - 1, cy + reach); ++gy) {
+    for (int gx = std::max(0, cx - reach); gx <= std::min(cols - 1, cx + reach); ++gx) {
+      for (int i = head[static_cast<std::size_t>(gy * cols + gx)]; i >= 0;
+           i = next[static_cast<std::size_t>(i)]) {
+        const double dx = static_cast<double>(points[static_cast<std::size_t>(i)].x - x);
+        const double dy = static_cast<double>(points[static_cast<std::size_t>(i)].y - y);
+        if (dx * dx + dy * dy < min_distance_sq) return true;
+      }
+    }
+  }
+  return false;
+}
+
+void CornerDetector::SpatialGrid::add(float x, float y) {
+  if (min_distance_sq <= 0.0 || points.size() >= next.size()) return;
+  const int cx = std::clamp(static_cast<int>(static_cast<double>(x) / cell_px), 0, cols - 1);
+  const int cy = std::clamp(static_cast<int>(static_cast<double>(y) / cell_px), 0, rows - 1);
+  const int index = static_cast<int>(points.size());
+  points.emplace_back(x, y);
+  int& h = head[static_cast<std::size_t>(cy * cols + cx)];
+  next[static_cast<std::size_t>(index)] = h;
+  h = index;
+}
+
+void CornerDetector::allocate(cv::Size size, const CornerParams& params, int max_blocked,
+                              int max_corners) {
+  params_ = params;
+  size_ = size;
+  strength_.create(size, CV_32FC1);
+  strength_.setTo(0);
+  const std::size_t padded = static_cast<std::size_t>(size.width + 2);
+  ring_.assign(3 * 3 * padded, 0.0f);
+  vsum_.assign(3 * padded, 0.0f);
+  candidates_.clear();
+  candidates_.reserve(static_cast<std::size_t>(size.area() / kCandidateDivisor + 1));
+  const int cells = params.grid_cols * params.grid_rows;
+  cell_best_.assign(static_cast<std::size_t>(cells), Corner{});
+  cell_blocked_.assign(static_cast<std::size_t>(cells), 0);
+  grid_.allocate(size, params.min_distance_px, max_blocked + max_corners);
+}
+
+void CornerDetector::compute_strength(const cv::Mat& image) {
+  const int w = size_.width;
+  const int h = size_.height;
+  const std::size_t pw = static_cast<std::size_t>(w + 2);  // columns -1 .. w
+  const std::ptrdiff_t step = static_cast<std::ptrdiff_t>(image.step[0]);
+  const int b = params_.border_px;
+  float best = 0.0f;
+  // Row r's products go to ring slot (r + 3) % 3; output row y needs rows y-1, y, y+1.
+  for (int r = -1; r <= h; ++r) {
+    float* slot = ring_.data() + static_cast<std::size_t>((r + 3) % 3) * 3 * pw;
+    float* pxx = slot;
+    float* pxy = slot + pw;
+    float* pyy = slot + 2 * pw;
+    const std::uint8_t* m = image.ptr<std::uint8_t>(0) + r * step;
+    const std::uint8_t* u = m - step;
+    const std::uint8_t* d = m + step;
+    for (int x = -1; x <= w; ++x) {
+      const int gx = (u[x + 1] + 2 * m[x + 1] + d[x + 1]) - (u[x - 1] + 2 * m[x - 1] + d[x - 1]);
+      const int gy = (d[x - 1] + 2 * d[x] + d[x + 1]) - (u[x - 1] + 2 * u[x] + u[x + 1]);
+      const float fx = static_cast<float>(gx) * kSobelScale;
+      const float fy = static_cast<float>(gy) * kSobelScale;
+      const std::size_t i = static_cast<std::size_t>(x + 1);
+      pxx[i] = fx * fx;
+      pxy[i] = fx * fy;
+      pyy[i] = fy * fy;
+    }
+    if (r < 1) continue;
+    const int y = r - 1;
+    const float* s0 = ring_.data() + static_cast<std::size_t>((r + 1) % 3) * 3 * pw;  // r-2
+    const float* s1 = ring_.data() + static_cast<std::size_t>((r + 2) % 3) * 3 * pw;  // r-1
+    const float* s2 = slot;
+    float* vxx = vsum_.data();
+    float* vxy = vsum_.data() + pw;
+    float* vyy = vsum_.data() + 2 * pw;
+    for (std::size_t i = 0; i < pw; ++i) {
+      vxx[i] = s0[i] + s1[i] + s2[i];
+      vxy[i] = s0[pw + i] + s1[pw + i] + s2[pw + i];
+      vyy[i] = s0[2 * pw + i] + s1[2 * pw + i] + s2[2 * pw + i];
+    }
+    float* out = strength_.ptr<float>(y);
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = static_cast<std::size_t>(x + 1);
+      const float a = 0.5f * (vxx[i - 1] + vxx[i] + vxx[i + 1]);
+      const float c = 0.5f * (vyy[i - 1] + vyy[i] + vyy[i + 1]);
+      const float bxy = vxy[i - 1] + vxy[i] + vxy[i + 1];
+      out[x] = (a + c) - std::sqrt((a - c) * (a - c) + bxy * bxy);
+    }
+    if (y >= b && y < h - b) {
+      for (int x = b; x < w - b; ++x)
+        best = std::max(best, out[x]);
+    }
+  }
+  max_strength_ = best;
+}
+
+void CornerDetector::collect_candidates(float threshold) {
+  candidates_.clear();
+  const int b = std::max(1, params_.border_px);
+  const std::size_t capacity = candidates_.capacity();
+  for (int y = b; y < size_.height - b; ++y) {
+    const float* up = strength_.ptr<float>(y - 1);
+    const float* row = strength_.ptr<float>(y);
+    const float* dn = strength_.ptr<float>(y + 1);
+    for (int x = b; x < size_.width - b; ++x) {
+      const float v = row[x];
+      if (!(v > threshold)) continue;
+      if (v < row[x - 1] || v < row[x + 1] || v < up[x - 1] || v < up[x] || v < up[x + 1] ||
+          v < dn[x - 1] || v < dn[x] || v < dn[x + 1]) {
+        continue;
+      }
+      if (candidates_.size() == capacity) return;
+      candidates_.push_back({v, static_cast<float>(x), static_cast<float>(y)});
+    }
+  }
+}
+
+int CornerDetector::select(std::span<const cv::Point2f> blocked, int max_new,
+                           std::span<Corner> out) {
+  max_new = std::min(max_new, static_cast<int>(out.size()));
+  if (max_new <= 0) return 0;
+  grid_.clear();
+  for (const cv::Point2f& p : blocked)
+    grid_.add(p.x, p.y);
+  if (params_.grid) return select_grid(blocked, max_new, out);
+  const float threshold = std::max(static_cast<float>(params_.min_eigen_floor),
+                                   static_cast<float>(params_.quality_level) * max_strength_);
+  collect_candidates(threshold);
+  return select_strongest(max_new, out);
+}
+
+int CornerDetector::select_strongest(int max_new, std::span<Corner> out) {
+  std::make_heap(candidates_.begin(), candidates_.end(), stronger);
+  int count = 0;
+  auto end = candidates_.end();
+  while (count < max_new && end != candidates_.begin()) {
+    std::pop_heap(candidates_.begin(), end, stronger);
+    --end;
+    const Corner& c = *end;
+    if (grid_.near(c.x_px, c.y_px)) continue;
+    grid_.add(c.x_px, c.y_px);
+    out[static_cast<std::size_t>(count++)] = c;
+  }
+  return count;
+}
+
+int CornerDetector::select_grid(std::span<const cv::Point2f> blocked, int max_new,
+                                std::span<Corner> out) {
+  collect_candidates(static_cast<float>(params_.min_eigen_floor));
+  const int gc = params_.grid_cols;
+  const int gr = params_.grid_rows;
+  auto cell_of = [&](float x, float y) {
+    const int cx = std::clamp(
+        static_cast<int>(x * static_cast<float>(gc) / static_cast<float>(size_.width)), 0, gc - 1);
+    const int cy = std::clamp(
+        static_cast<int>(y * static_cast<float>(gr) / static_cast<float>(size_.height)), 0, gr - 1);
+    return static_cast<std::size_t>(cy * gc + cx);
+  };
+  std::fill(cell_best_.begin(), cell_best_.end(), Corner{});
+  std::fill(cell_blocked_.begin(), cell_blocked_.end(), 0);
+  for (const cv::Point2f& p : blocked)
+    cell_blocked_[cell_of(p.x, p.y)] = 1;
+  // Candidates are visited strongest first, so each cell keeps the strongest corner that is not
+  // too close to a blocked point or to a neighbouring cell's choice.
+  std::make_heap(candidates_.begin(), candidates_.end(), stronger);
+  auto end = candidates_.end();
+  int filled = 0;
+  const int cells = gc * gr;
+  while (end != candidates_.begin() && filled < cells) {
+    std::pop_heap(candidates_.begin(), end, stronger);
+    --end;
+    const Corner& c = *end;
+    const std::size_t cell = cell_of(c.x_px, c.y_px);
+    if (cell_blocked_[cell] || cell_best_[cell].strength > 0.0f) continue;
+    if (grid_.near(c.x_px, c.y_px)) continue;
+    grid_.add(c.x_px, c.y_px);
+    cell_best_[cell] = c;
+    ++filled;
+  }
+  // The chosen corners, strongest first: gather, then order (cells ≤ 10000, in place).
+  int count = 0;
+  for (const Corner& c : cell_best_) {
+    if (c.strength > 0.0f) candidates_[static_cast<std::size_t>(count++)] = c;
+  }
+  const auto first = candidates_.begin();
+  std::sort(first, first + count, [](const Corner& a, const Corner& b) { return stronger(b, a); });
+  const int n = std::min(count, max_new);
+  std::copy(first, first + n, out.begin());
+  return n;
+}
+
+}  // namespace fbpf::core::vision

@@ -1,0 +1,482 @@
+#include "core/vision/tracker.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "core/vision/corners.hpp"
+#include "core/vision/lucas_kanade.hpp"
+#include "core/vision/pyramid.hpp"
+#include "core/vision/two_view.hpp"
+
+namespace fbpf::core::vision {
+
+namespace {
+
+constexpr int kMaxFeatures = 2000;
+constexpr int kDetectionBorderPx = 4;
+constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
+
+template <class T>
+Expected<void> check_range(const char* field, T value, T min, T max) {
+  if (!(value >= min && value <= max)) {
+    return make_error(std::string(field) + ": " + std::to_string(value) +
+                          " is out of range: must be in [" + std::to_string(min) + ", " +
+                          std::to_string(max) + "]",
+                      field);
+  }
+  return {};
+}
+
+Expected<void> check_open(const char* field, double value, double min, double max) {
+  if (!(value > min && value < max)) {
+    return make_error(std::string(field) + ": " + std::to_string(value) +
+                          " is out of range: must be in (" + std::to_string(min) + ", " +
+                          std::to_string(max) + ")",
+                      field);
+  }
+  return {};
+}
+
+// Window height in field mode: rows are twice as far apart.
+int window_height(const TrackerConfig& c) {
+  return c.field == FieldParity::kNone ? c.lk_window_px : ((c.lk_window_px / 2) | 1);
+}
+
+struct Active {
+  std::uint64_t id = 0;
+  std::int32_t age_frames = 0;
+  cv::Point2f track_px;  // in the tracked image (the field in field mode)
+  cv::Point2f raw_px;    // frame pixels
+  cv::Point2f undistorted_px;
+  float strength = 0.0f;
+};
+
+}  // namespace
+
+std::string_view to_string(FeaturePolicy p) {
+  switch (p) {
+    case FeaturePolicy::kPaper:
+      return "paper";
+    case FeaturePolicy::kRefresh:
+      return "refresh";
+    case FeaturePolicy::kPersistent:
+      return "persistent";
+  }
+  return "?";
+}
+
+std::string_view to_string(FeatureSelection s) {
+  return s == FeatureSelection::kGrid ? "grid" : "strongest";
+}
+
+std::string_view to_string(InlierModel m) {
+  switch (m) {
+    case InlierModel::kFundamental:
+      return "fundamental";
+    case InlierModel::kHomography:
+      return "homography";
+    case InlierModel::kAuto:
+      return "auto";
+  }
+  return "?";
+}
+
+std::string_view to_string(HomographySolver s) {
+  return s == HomographySolver::kOpenCvMagsac ? "opencv_magsac" : "fbpf";
+}
+
+std::string_view to_string(FittedModel m) {
+  switch (m) {
+    case FittedModel::kNone:
+      return "none";
+    case FittedModel::kFundamental:
+      return "fundamental";
+    case FittedModel::kHomography:
+      return "homography";
+  }
+  return "?";
+}
+
+std::string_view to_string(FrameStatus s) {
+  switch (s) {
+    case FrameStatus::kOk:
+      return "ok";
+    case FrameStatus::kWrongType:
+      return "wrong type (expected 8-bit single channel)";
+    case FrameStatus::kWrongSize:
+      return "wrong size";
+  }
+  return "?";
+}
+
+Expected<void> validate(const TrackerConfig& c) {
+  for (auto ok : {
+           check_range("max_features", c.max_features, 1, kMaxFeatures),
+           check_range("quality_level", c.quality_level, 1e-9, 1.0),
+           check_range("min_eigen_floor", c.min_eigen_floor, 0.0, 1e6),
+           check_range("min_distance_px", c.min_distance_px, 0.0, 200.0),
+           check_range("grid_cols", c.grid_cols, 1, 100),
+           check_range("grid_rows", c.grid_rows, 1, 100),
+           check_range("refresh_every_frames", c.refresh_every_frames, 1, 100000),
+           check_range("persistent_min_tracks", c.persistent_min_tracks, 0, c.max_features),
+           check_range("lk_window_px", c.lk_window_px, 5, 61),
+           check_range("lk_levels", c.lk_levels, 0, 6),
+           check_range("lk_max_iterations", c.lk_max_iterations, 1, 100),
+           check_range("lk_epsilon_px", c.lk_epsilon_px, 1e-6, 10.0),
+           check_range("lk_min_eigen", c.lk_min_eigen, 0.0, 1.0),
+           check_range("fb_max_error_px", c.fb_max_error_px, 0.0, 100.0),
+           check_range("homography_threshold_px", c.homography_threshold_px, 1e-3, 100.0),
+           check_range("fundamental_threshold_px", c.fundamental_threshold_px, 1e-3, 100.0),
+           check_open("ransac_confidence", c.ransac_confidence, 0.0, 1.0),
+           check_range("ransac_max_iterations", c.ransac_max_iterations, 1, 100000),
+           check_range("auto_homography_ratio", c.auto_homography_ratio, 0.0, 1.0),
+           check_range("lost_below_inliers", c.lost_below_inliers, 0, kMaxFeatures),
+           check_range("lost_after_frames", c.lost_after_frames, 1, 1000),
+       }) {
+    if (!ok) return ok;
+  }
+  if (c.lk_window_px % 2 == 0) {
+    return make_error("lk_window_px: " + std::to_string(c.lk_window_px) + " must be odd",
+                      "lk_window_px");
+  }
+  if (c.model != InlierModel::kHomography &&
+      c.homography_solver == HomographySolver::kOpenCvMagsac) {
+    return make_error("homography_solver: opencv_magsac applies to model = homography only",
+                      "homography_solver");
+  }
+  return {};
+}
+
+struct Tracker::Impl {
+  TrackerConfig config;
+  CameraModel camera;
+  StageClock clock;
+  cv::Size track_size;
+  ImagePyramid pyramids[2];
+  int current = 0;
+  bool have_previous = false;
+  LucasKanade lk;
+  CornerDetector detector;
+  TwoViewEstimator two_view;
+  TwoViewParams two_view_params;
+
+  std::vector<Active> active;
+  std::vector<Active> next_active;
+  std::vector<cv::Point2f> from;
+  std::vector<cv::Point2f> to;
+  std::vector<cv::Point2f> back;
+  std::vector<std::uint8_t> ok;
+  std::vector<std::uint8_t> ok_back;
+  std::vector<int> survivors;  // indices into `active`
+  std::vector<cv::Point2f> raw_frame;
+  std::vector<cv::Point2f> u0;
+  std::vector<cv::Point2f> u1;
+  std::vector<std::uint8_t> inlier;
+  std::vector<Corner> corners;
+  std::vector<cv::Point2f> blocked;
+
+  TrackResult result;
+  std::uint64_t next_id = 1;
+  std::uint64_t frame_index = 0;
+  std::uint64_t rejected = 0;
+  int low_streak = 0;
+
+  explicit Impl(const CameraModel& model) : camera(model) {}
+
+  cv::Point2f to_frame(cv::Point2f p) const {
+    return {p.x, static_cast<float>(CameraModel::field_to_frame_v(p.y, config.field))};
+  }
+
+  cv::Point2f undistort(cv::Point2f raw) const {
+    const cv::Point2d u = camera.undistort_px(cv::Point2d(raw.x, raw.y));
+    return {static_cast<float>(u.x), static_cast<float>(u.y)};
+  }
+
+  void track(const ImagePyramid& prev, const ImagePyramid& cur);
+  int detect(const ImagePyramid& cur, std::span<const cv::Point2f> avoid, int max_new);
+  const TrackResult& process(const cv::Mat& frame, std::int64_t stamp_ns);
+};
+
+void Tracker::Impl::track(const ImagePyramid& prev, const ImagePyramid& cur) {
+  const std::size_t n = active.size();
+  from.resize(n);
+  to.resize(n);
+  ok.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    from[i] = active[i].track_px;
+    to[i] = from[i];
+  }
+  lk.track(prev, cur, from, to, ok);
+  survivors.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (ok[i]) survivors.push_back(static_cast<int>(i));
+  }
+  if (config.fb_max_error_px > 0.0) {
+    // Backward from the forward results, starting with zero flow; compacted to survivors.
+    const std::size_t m = survivors.size();
+    back.resize(m);
+    ok_back.resize(m);
+    u0.resize(m);  // scratch: the forward positions
+    for (std::size_t k = 0; k < m; ++k) {
+      u0[k] = to[static_cast<std::size_t>(survivors[k])];
+      back[k] = u0[k];
+    }
+    lk.track(cur, prev, std::span<const cv::Point2f>(u0.data(), m), back, ok_back);
+    const float gate_sq = static_cast<float>(config.fb_max_error_px * config.fb_max_error_px);
+    std::size_t kept = 0;
+    for (std::size_t k = 0; k < m; ++k) {
+      const std::size_t i = static_cast<std::size_t>(survivors[k]);
+      const cv::Point2f e = back[k] - from[i];
+      if (ok_back[k] && e.dot(e) <= gate_sq) survivors[kept++] = survivors[k];
+    }
+    survivors.resize(kept);
+  }
+}
+
+int Tracker::Impl::detect(const ImagePyramid& cur, std::span<const cv::Point2f> avoid,
+                          int max_new) {
+  if (max_new <= 0) return 0;
+  detector.compute_strength(cur.level(0));
+  corners.resize(static_cast<std::size_t>(max_new));
+  return detector.select(avoid, max_new, corners);
+}
+
+const TrackResult& Tracker::Impl::process(const cv::Mat& frame, std::int64_t stamp_ns) {
+  const std::int64_t t0 = clock.now();
+  TrackResult& r = result;
+  r.features.clear();
+  r.stamp_ns = stamp_ns;
+  r.tracked_count = r.lost_count = r.inlier_count = r.detected_count = 0;
+  r.model = FittedModel::kNone;
+  r.homography_score_ratio = std::numeric_limits<double>::quiet_NaN();
+  r.times = {};
+  if (frame.type() != CV_8UC1 || frame.dims != 2) {
+    r.status = FrameStatus::kWrongType;
+    ++rejected;
+    return r;
+  }
+  cv::Mat view;
+  if (frame.cols == track_size.width && frame.rows == track_size.height) {
+    view = frame;
+  } else if (config.field != FieldParity::kNone && frame.cols == camera.width_px() &&
+             frame.rows == camera.height_px() && frame.rows / 2 == track_size.height) {
+    // One field of the woven frame: every other row, starting at the parity's row.
+    const std::size_t offset = config.field == FieldParity::kOdd ? frame.step[0] : 0;
+    view = cv::Mat(track_size.height, track_size.width, CV_8UC1,
+                   const_cast<std::uint8_t*>(frame.data) + offset, frame.step[0] * 2);
+  } else {
+    r.status = FrameStatus::kWrongSize;
+    ++rejected;
+    return r;
+  }
+  r.status = FrameStatus::kOk;
+  r.frame_index = frame_index;
+
+  ImagePyramid& cur = pyramids[current];
+  const ImagePyramid& prev = pyramids[current ^ 1];
+  cur.build(view);
+  const std::int64_t t_pyramid = clock.now();
+  r.times.pyramid_ns = t_pyramid - t0;
+
+  const bool tested = have_previous;
+  next_active.clear();
+  blocked.clear();
+  std::int64_t t_track = t_pyramid;
+  std::int64_t t_model = t_pyramid;
+  if (have_previous && !active.empty()) {
+    track(prev, cur);
+    t_track = clock.now();
+    const std::size_t m = survivors.size();
+    raw_frame.resize(m);
+    u0.resize(m);
+    u1.resize(m);
+    inlier.resize(m);
+    for (std::size_t k = 0; k < m; ++k) {
+      const Active& a = active[static_cast<std::size_t>(survivors[k])];
+      raw_frame[k] = to_frame(to[static_cast<std::size_t>(survivors[k])]);
+      u0[k] = a.undistorted_px;
+      u1[k] = undistort(raw_frame[k]);
+    }
+    const TwoViewFit fit = two_view.fit(two_view_params, u0, u1, inlier);
+    r.model = fit.model;
+    r.homography_score_ratio = fit.homography_score_ratio;
+    r.tracked_count = static_cast<int>(m);
+    r.lost_count = static_cast<int>(active.size() - m);
+    r.inlier_count = fit.inliers;
+    const bool keep_tracks = config.policy != FeaturePolicy::kPaper;
+    for (std::size_t k = 0; k < m; ++k) {
+      const Active& a = active[static_cast<std::size_t>(survivors[k])];
+      TrackedFeature f;
+      f.id = a.id;
+      f.age_frames = a.age_frames + 1;
+      f.inlier = inlier[k] != 0;
+      f.raw_px = raw_frame[k];
+      f.undistorted_px = u1[k];
+      f.prev_raw_px = a.raw_px;
+      f.strength = a.strength;
+      r.features.push_back(f);
+      if (keep_tracks && f.inlier) {
+        next_active.push_back({a.id, f.age_frames, to[static_cast<std::size_t>(survivors[k])],
+                               f.raw_px, f.undistorted_px, a.strength});
+      }
+    }
+    t_model = clock.now();
+  } else if (have_previous) {
+    t_track = t_model = clock.now();
+  }
+  r.times.track_ns = t_track - t0;
+  r.times.model_ns = t_model - t_track;
+
+  // Which of this frame's corners start new tracks.
+  int wanted = config.max_features;
+  switch (config.policy) {
+    case FeaturePolicy::kPaper:
+      break;
+    case FeaturePolicy::kRefresh:
+      if (frame_index % static_cast<std::uint64_t>(config.refresh_every_frames) == 0) {
+        next_active.clear();
+      } else {
+        wanted = config.max_features - static_cast<int>(next_active.size());
+      }
+      break;
+    case FeaturePolicy::kPersistent:
+      wanted =
+          static_cast<int>(next_active.size()) < config.persistent_min_tracks || next_active.empty()
+              ? config.max_features - static_cast<int>(next_active.size())
+              : 0;
+      break;
+  }
+  for (const Active& a : next_active)
+    blocked.push_back(a.track_px);
+  const int found = detect(cur, blocked, wanted);
+  for (int k = 0; k < found; ++k) {
+    const Corner& c = corners[static_cast<std::size_t>(k)];
+    Active a;
+    a.id = next_id++;
+    a.age_frames = 0;
+    a.track_px = cv::Point2f(c.x_px, c.y_px);
+    a.raw_px = to_frame(a.track_px);
+    a.undistorted_px = undistort(a.raw_px);
+    a.strength = c.strength;
+    next_active.push_back(a);
+    TrackedFeature f;
+    f.id = a.id;
+    f.age_frames = 0;
+    f.inlier = false;
+    f.raw_px = a.raw_px;
+    f.undistorted_px = a.undistorted_px;
+    f.prev_raw_px = cv::Point2f(kNaNf, kNaNf);
+    f.strength = c.strength;
+    r.features.push_back(f);
+  }
+  r.detected_count = found;
+  const std::int64_t t_end = clock.now();
+  r.times.detect_ns = t_end - t_model;
+  r.times.total_ns = t_end - t0;
+
+  if (tested) {
+    low_streak = r.inlier_count < config.lost_below_inliers ? low_streak + 1 : 0;
+  }
+  r.low_inlier_frames = low_streak;
+  r.lost = low_streak >= config.lost_after_frames;
+
+  std::swap(active, next_active);
+  current ^= 1;
+  have_previous = true;
+  ++frame_index;
+  return r;
+}
+
+Expected<Tracker> Tracker::create(const TrackerConfig& config, const CameraModel& camera,
+                                  StageClock clock) {
+  if (auto ok = validate(config); !ok) {
+    return Unexpected(ok.error());
+  }
+  auto impl = std::make_unique<Impl>(camera);
+  Impl& s = *impl;
+  s.config = config;
+  s.clock = clock;
+  s.track_size =
+      cv::Size(camera.width_px(),
+               config.field == FieldParity::kNone ? camera.height_px() : camera.height_px() / 2);
+  if (s.track_size.height < 1) {
+    return make_error("field: the camera's image is too small to split into fields", "field");
+  }
+  LkParams lk{.window_width_px = config.lk_window_px,
+              .window_height_px = window_height(config),
+              .max_level = config.lk_levels,
+              .max_iterations = config.lk_max_iterations,
+              .epsilon_px = config.lk_epsilon_px,
+              .min_eigen = config.lk_min_eigen};
+  // No level smaller than the window (as cv::buildOpticalFlowPyramid).
+  int levels = 0;
+  cv::Size size = s.track_size;
+  while (levels < config.lk_levels) {
+    const cv::Size next((size.width + 1) / 2, (size.height + 1) / 2);
+    if (next.width <= lk.window_width_px || next.height <= lk.window_height_px) break;
+    size = next;
+    ++levels;
+  }
+  lk.max_level = levels;
+  s.lk.allocate(lk);
+  for (ImagePyramid& p : s.pyramids) {
+    p.allocate(s.track_size, levels, LucasKanade::border_px(lk));
+  }
+  const auto n = static_cast<std::size_t>(config.max_features);
+  s.detector.allocate(s.track_size,
+                      {.quality_level = config.quality_level,
+                       .min_eigen_floor = config.min_eigen_floor,
+                       .min_distance_px = config.min_distance_px,
+                       .grid = config.selection == FeatureSelection::kGrid,
+                       .grid_cols = config.grid_cols,
+                       .grid_rows = config.grid_rows,
+                       .border_px = kDetectionBorderPx},
+                      config.max_features, config.max_features);
+  s.two_view.reserve(n);
+  s.two_view_params = two_view_params(config);
+  for (auto* v : {&s.active, &s.next_active})
+    v->reserve(n);
+  for (auto* v : {&s.from, &s.to, &s.back, &s.raw_frame, &s.u0, &s.u1, &s.blocked}) {
+    v->reserve(n);
+  }
+  for (auto* v : {&s.ok, &s.ok_back, &s.inlier})
+    v->reserve(n);
+  s.survivors.reserve(n);
+  s.corners.reserve(n);
+  s.result.features.reserve(2 * n);
+  s.result.homography_score_ratio = std::numeric_limits<double>::quiet_NaN();
+  return Tracker(std::move(impl));
+}
+
+Tracker::Tracker(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Tracker::Tracker(Tracker&&) noexcept = default;
+Tracker& Tracker::operator=(Tracker&&) noexcept = default;
+Tracker::~Tracker() = default;
+
+const TrackResult& Tracker::process(const cv::Mat& luma_8u, std::int64_t stamp_ns) {
+  return impl_->process(luma_8u, stamp_ns);
+}
+
+void Tracker::reset() {
+  impl_->active.clear();
+  impl_->have_previous = false;
+  impl_->frame_index = 0;
+  impl_->low_streak = 0;
+}
+
+const TrackResult& Tracker::result() const {
+  return impl_->result;
+}
+const TrackerConfig& Tracker::config() const {
+  return impl_->config;
+}
+const CameraModel& Tracker::camera() const {
+  return impl_->camera;
+}
+std::uint64_t Tracker::frames_rejected() const {
+  return impl_->rejected;
+}
+
+}  // namespace fbpf::core::vision

@@ -1,0 +1,7 @@
+add_library(fbpf_test_vision_render STATIC render.cpp)
+target_link_libraries(fbpf_test_vision_render PUBLIC fbpf::opencv PRIVATE fbpf::build_flags)
+target_include_directories(fbpf_test_vision_render PUBLIC ${PROJECT_SOURCE_DIR})
+
+fbpf_test(NAME test_vision
+  SOURCES tracker_test.cpp
+  LIBS fbpf::core_vision fbpf_test_vision_render)
