@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <opencv2/core/hal/intrin.hpp>
+
 namespace fbpf::core::vision {
 
 namespace {
@@ -11,6 +13,8 @@ namespace {
 constexpr float kSobelScale = 1.0f / (4.0f * 3.0f * 255.0f);
 // Candidates kept per frame: at most one local maximum per 2x2 block.
 constexpr int kCandidateDivisor = 4;
+// Share of the strongest corner above which the first selection pass looks.
+constexpr float kFirstPassFraction = 0.2f;
 
 bool stronger(const Corner& a, const Corner& b) {
   // Heap order: a < b when a is weaker; ties broken by position for a deterministic order.
@@ -69,11 +73,13 @@ void CornerDetector::allocate(cv::Size size, const CornerParams& params, int max
                               int max_corners) {
   params_ = params;
   size_ = size;
-  strength_.create(size, CV_32FC1);
-  strength_.setTo(0);
-  const std::size_t padded = static_cast<std::size_t>(size.width + 2);
-  ring_.assign(3 * 3 * padded, 0.0f);
-  vsum_.assign(3 * padded, 0.0f);
+  // Vector loops run over whole groups of 8 columns: rows are padded.
+  padded_width_ = (size.width + 8 + 7) / 8 * 8;
+  strength_storage_.create(size.height, padded_width_, CV_32FC1);
+  strength_storage_.setTo(0);
+  strength_ = strength_storage_(cv::Rect(0, 0, size.width, size.height));
+  ring_.assign(static_cast<std::size_t>(3 * 3 * padded_width_), 0);
+  vsum_.assign(static_cast<std::size_t>(3 * padded_width_), 0);
   candidates_.clear();
   candidates_.reserve(static_cast<std::size_t>(size.area() / kCandidateDivisor + 1));
   const int cells = params.grid_cols * params.grid_rows;
@@ -85,75 +91,97 @@ void CornerDetector::allocate(cv::Size size, const CornerParams& params, int max
 void CornerDetector::compute_strength(const cv::Mat& image) {
   const int w = size_.width;
   const int h = size_.height;
-  const std::size_t pw = static_cast<std::size_t>(w + 2);  // columns -1 .. w
+  const int pw = padded_width_;  // columns -1 .. w (+ padding), index i = x + 1
   const std::ptrdiff_t step = static_cast<std::ptrdiff_t>(image.step[0]);
   const int b = params_.border_px;
-  float best = 0.0f;
+  const cv::v_float32x4 half = cv::v_setall_f32(0.5f);
+  const cv::v_float32x4 scale_sq = cv::v_setall_f32(kSobelScale * kSobelScale);
+  cv::v_float32x4 best = cv::v_setzero_f32();
+  const std::size_t plane = static_cast<std::size_t>(pw);
   // Row r's products go to ring slot (r + 3) % 3; output row y needs rows y-1, y, y+1.
   for (int r = -1; r <= h; ++r) {
-    float* slot = ring_.data() + static_cast<std::size_t>((r + 3) % 3) * 3 * pw;
-    float* pxx = slot;
-    float* pxy = slot + pw;
-    float* pyy = slot + 2 * pw;
+    std::int32_t* slot = ring_.data() + static_cast<std::size_t>((r + 3) % 3) * 3 * plane;
     const std::uint8_t* m = image.ptr<std::uint8_t>(0) + r * step;
     const std::uint8_t* u = m - step;
     const std::uint8_t* d = m + step;
-    for (int x = -1; x <= w; ++x) {
-      const int gx = (u[x + 1] + 2 * m[x + 1] + d[x + 1]) - (u[x - 1] + 2 * m[x - 1] + d[x - 1]);
-      const int gy = (d[x - 1] + 2 * d[x] + d[x + 1]) - (u[x - 1] + 2 * u[x] + u[x + 1]);
-      const float fx = static_cast<float>(gx) * kSobelScale;
-      const float fy = static_cast<float>(gy) * kSobelScale;
-      const std::size_t i = static_cast<std::size_t>(x + 1);
-      pxx[i] = fx * fx;
-      pxy[i] = fx * fy;
-      pyy[i] = fy * fy;
+    for (int i = 0; i < pw; i += 8) {
+      const int x = i - 1;
+      const auto load = [](const std::uint8_t* p) {
+        return cv::v_reinterpret_as_s16(cv::v_load_expand(p));
+      };
+      const cv::v_int16x8 ul = load(u + x - 1), uc = load(u + x), ur = load(u + x + 1);
+      const cv::v_int16x8 ml = load(m + x - 1), mr = load(m + x + 1);
+      const cv::v_int16x8 dl = load(d + x - 1), dc = load(d + x), dr = load(d + x + 1);
+      const cv::v_int16x8 gx = (ur + mr + mr + dr) - (ul + ml + ml + dl);
+      const cv::v_int16x8 gy = (dl + dc + dc + dr) - (ul + uc + uc + ur);
+      cv::v_int32x4 lo, hi;
+      cv::v_mul_expand(gx, gx, lo, hi);
+      cv::v_store(slot + i, lo);
+      cv::v_store(slot + i + 4, hi);
+      cv::v_mul_expand(gx, gy, lo, hi);
+      cv::v_store(slot + plane + static_cast<std::size_t>(i), lo);
+      cv::v_store(slot + plane + static_cast<std::size_t>(i) + 4, hi);
+      cv::v_mul_expand(gy, gy, lo, hi);
+      cv::v_store(slot + 2 * plane + static_cast<std::size_t>(i), lo);
+      cv::v_store(slot + 2 * plane + static_cast<std::size_t>(i) + 4, hi);
     }
     if (r < 1) continue;
     const int y = r - 1;
-    const float* s0 = ring_.data() + static_cast<std::size_t>((r + 1) % 3) * 3 * pw;  // r-2
-    const float* s1 = ring_.data() + static_cast<std::size_t>((r + 2) % 3) * 3 * pw;  // r-1
-    const float* s2 = slot;
-    float* vxx = vsum_.data();
-    float* vxy = vsum_.data() + pw;
-    float* vyy = vsum_.data() + 2 * pw;
-    for (std::size_t i = 0; i < pw; ++i) {
-      vxx[i] = s0[i] + s1[i] + s2[i];
-      vxy[i] = s0[pw + i] + s1[pw + i] + s2[pw + i];
-      vyy[i] = s0[2 * pw + i] + s1[2 * pw + i] + s2[2 * pw + i];
+    const std::int32_t* s0 = ring_.data() + static_cast<std::size_t>((r + 1) % 3) * 3 * plane;
+    const std::int32_t* s1 = ring_.data() + static_cast<std::size_t>((r + 2) % 3) * 3 * plane;
+    const std::int32_t* s2 = slot;
+    std::int32_t* v = vsum_.data();
+    for (std::size_t i = 0; i < 3 * plane; i += 4) {
+      cv::v_store(v + i, cv::v_load(s0 + i) + cv::v_load(s1 + i) + cv::v_load(s2 + i));
     }
-    float* out = strength_.ptr<float>(y);
-    for (int x = 0; x < w; ++x) {
-      const std::size_t i = static_cast<std::size_t>(x + 1);
-      const float a = 0.5f * (vxx[i - 1] + vxx[i] + vxx[i + 1]);
-      const float c = 0.5f * (vyy[i - 1] + vyy[i] + vyy[i + 1]);
-      const float bxy = vxy[i - 1] + vxy[i] + vxy[i + 1];
-      out[x] = (a + c) - std::sqrt((a - c) * (a - c) + bxy * bxy);
+    const std::int32_t* vxx = v;
+    const std::int32_t* vxy = v + plane;
+    const std::int32_t* vyy = v + 2 * plane;
+    float* out = strength_storage_.ptr<float>(y);
+    for (int x = 0; x < w; x += 4) {
+      const auto box = [x](const std::int32_t* p) {
+        return cv::v_cvt_f32(cv::v_load(p + x) + cv::v_load(p + x + 1) + cv::v_load(p + x + 2));
+      };
+      const cv::v_float32x4 a = box(vxx) * half;
+      const cv::v_float32x4 c = box(vyy) * half;
+      const cv::v_float32x4 bxy = box(vxy);
+      const cv::v_float32x4 e = (a + c) - cv::v_sqrt((a - c) * (a - c) + bxy * bxy);
+      cv::v_store(out + x, e * scale_sq);
     }
     if (y >= b && y < h - b) {
-      for (int x = b; x < w - b; ++x)
-        best = std::max(best, out[x]);
+      int x = b;
+      for (; x + 4 <= w - b; x += 4)
+        best = cv::v_max(best, cv::v_load(out + x));
+      float tail = cv::v_reduce_max(best);
+      for (; x < w - b; ++x)
+        tail = std::max(tail, out[x]);
+      best = cv::v_setall_f32(tail);
     }
   }
-  max_strength_ = best;
+  max_strength_ = cv::v_reduce_max(best);
 }
 
 void CornerDetector::collect_candidates(float threshold) {
   candidates_.clear();
   const int b = std::max(1, params_.border_px);
   const std::size_t capacity = candidates_.capacity();
+  const cv::v_float32x4 thr = cv::v_setall_f32(threshold);
   for (int y = b; y < size_.height - b; ++y) {
     const float* up = strength_.ptr<float>(y - 1);
     const float* row = strength_.ptr<float>(y);
     const float* dn = strength_.ptr<float>(y + 1);
-    for (int x = b; x < size_.width - b; ++x) {
-      const float v = row[x];
-      if (!(v > threshold)) continue;
-      if (v < row[x - 1] || v < row[x + 1] || v < up[x - 1] || v < up[x] || v < up[x + 1] ||
-          v < dn[x - 1] || v < dn[x] || v < dn[x + 1]) {
-        continue;
+    for (int x0 = b; x0 < size_.width - b; x0 += 4) {
+      if (x0 + 4 <= size_.width - b && !cv::v_check_any(cv::v_load(row + x0) > thr)) continue;
+      for (int x = x0; x < std::min(x0 + 4, size_.width - b); ++x) {
+        const float v = row[x];
+        if (!(v > threshold)) continue;
+        if (v < row[x - 1] || v < row[x + 1] || v < up[x - 1] || v < up[x] || v < up[x + 1] ||
+            v < dn[x - 1] || v < dn[x] || v < dn[x + 1]) {
+          continue;
+        }
+        if (candidates_.size() == capacity) return;
+        candidates_.push_back({v, static_cast<float>(x), static_cast<float>(y)});
       }
-      if (candidates_.size() == capacity) return;
-      candidates_.push_back({v, static_cast<float>(x), static_cast<float>(y)});
     }
   }
 }
@@ -168,6 +196,18 @@ int CornerDetector::select(std::span<const cv::Point2f> blocked, int max_new,
   if (params_.grid) return select_grid(blocked, max_new, out);
   const float threshold = std::max(static_cast<float>(params_.min_eigen_floor),
                                    static_cast<float>(params_.quality_level) * max_strength_);
+  // The greedy choice visits candidates strongest first, so a first pass over only the
+  // strongest ones gives the same corners whenever it fills all `max_new`; otherwise a second
+  // pass over every candidate does. On texture most pixels pass the relative threshold.
+  const float first = std::max(threshold, kFirstPassFraction * max_strength_);
+  if (first > threshold) {
+    collect_candidates(first);
+    const int n = select_strongest(max_new, out);
+    if (n == max_new) return n;
+    grid_.clear();
+    for (const cv::Point2f& p : blocked)
+      grid_.add(p.x, p.y);
+  }
   collect_candidates(threshold);
   return select_strongest(max_new, out);
 }

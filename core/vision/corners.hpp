@@ -38,7 +38,7 @@ class CornerDetector {
   void allocate(cv::Size size, const CornerParams& params, int max_blocked, int max_corners);
 
   // The min-eigenvalue map of `image` (CV_8UC1 of the allocated size whose memory is valid
-  // 2 px beyond every edge, as an ImagePyramid level is).
+  // 16 px beyond every edge, as an ImagePyramid level with the tracker's border is).
   void compute_strength(const cv::Mat& image);
   [[nodiscard]] const cv::Mat& strength() const { return strength_; }
   // The largest strength inside the detection border, from the last compute_strength().
@@ -70,9 +70,11 @@ class CornerDetector {
 
   CornerParams params_;
   cv::Size size_;
-  cv::Mat strength_;         // CV_32F
-  std::vector<float> ring_;  // 3 rows × 3 products (xx, xy, yy) of the Sobel gradients
-  std::vector<float> vsum_;  // vertical 3-sums of the products, one row
+  int padded_width_ = 0;
+  cv::Mat strength_storage_;        // CV_32F, rows padded to whole vectors
+  cv::Mat strength_;                // the image-sized view of it
+  std::vector<std::int32_t> ring_;  // 3 rows × 3 products (xx, xy, yy) of Sobel gradients
+  std::vector<std::int32_t> vsum_;  // vertical 3-sums of the products, one row
   std::vector<Corner> candidates_;
   std::vector<Corner> cell_best_;
   std::vector<std::uint8_t> cell_blocked_;

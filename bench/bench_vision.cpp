@@ -1,0 +1,216 @@
+// The vision front end per frame, side by side on one rendered 720x480 floor sequence (300
+// measured frames after 10 of warm-up), in the paper's policy (detection on every frame):
+// (a) the pipeline a user writes first: goodFeaturesToTrack on the full frame every frame,
+//     calcOpticalFlowPyrLK on images, findFundamentalMat(FM_RANSAC), default allocator;
+// (b) fbpf's Tracker (default configuration: homography inlier test, forward-backward check).
+// Reports p50/p99 per frame, allocations per frame (a counting malloc wraps glibc's; fbpf does
+// not tune the allocator, so both run in this process with glibc's defaults), and inlier
+// quality against the exact ground truth: inliers per frame, median error of inliers, and the
+// share of inliers more than 1 px off.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <vector>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include "bench/summary.hpp"
+#include "core/vision/tracker.hpp"
+#include "tests/unit/vision/counting_malloc.hpp"
+#include "tests/unit/vision/render.hpp"
+
+namespace {
+
+using fbpf::core::vision::CameraModel;
+using fbpf::core::vision::Tracker;
+using fbpf::core::vision::TrackerConfig;
+
+constexpr int kWarmupFrames = 10;
+constexpr int kMeasuredFrames = 300;
+constexpr int kTexturePx = 2048;
+constexpr double kNoiseSigma = 2.0;
+constexpr double kFalseInlierPx = 1.0;
+const cv::Size kImage(720, 480);
+
+struct Sequence {
+  std::vector<cv::Mat> frames;
+  std::vector<cv::Matx33d> h;
+};
+
+const Sequence& sequence() {
+  static const Sequence s = [] {
+    Sequence out;
+    const cv::Mat texture = fbpf::test::make_texture(kTexturePx, 42);
+    fbpf::test::Motion motion;
+    motion.shift_u_px = 2.0;
+    motion.shift_v_px = -1.0;
+    motion.rotation_rad = 0.002;
+    motion.scale_per_frame = 1.0005;
+    motion.tilt = 0.0;
+    out.frames = fbpf::test::render_sequence(texture, motion, kWarmupFrames + kMeasuredFrames,
+                                             kImage, kNoiseSigma, &out.h);
+    return out;
+  }();
+  return s;
+}
+
+std::int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+std::int64_t stage_clock(void*) {
+  return now_ns();
+}
+
+struct Quality {
+  std::vector<double> frame_ms;
+  std::vector<double> errors_px;
+  double inliers = 0.0;
+  std::uint64_t allocations = 0;
+  int frames = 0;
+
+  void add_pair(int k, cv::Point2f prev, cv::Point2f cur) {
+    const auto& s = sequence();
+    const cv::Point2d truth = fbpf::test::transfer(s.h[static_cast<std::size_t>(k - 1)],
+                                                   s.h[static_cast<std::size_t>(k)], prev);
+    errors_px.push_back(cv::norm(truth - cv::Point2d(cur)));
+  }
+
+  void report(benchmark::State& state) {
+    std::sort(frame_ms.begin(), frame_ms.end());
+    auto at = [&](double q) {
+      return frame_ms[std::min(frame_ms.size() - 1,
+                               static_cast<std::size_t>(q * static_cast<double>(frame_ms.size())))];
+    };
+    std::vector<double> e = errors_px;
+    std::sort(e.begin(), e.end());
+    const double bad = static_cast<double>(
+        std::count_if(e.begin(), e.end(), [](double x) { return x > kFalseInlierPx; }));
+    state.counters["p50_ms"] = at(0.50);
+    state.counters["p99_ms"] = at(0.99);
+    state.counters["allocs_per_frame"] = static_cast<double>(allocations) / frames;
+    state.counters["inliers_per_frame"] = inliers / frames;
+    state.counters["inlier_median_err_px"] = e.empty() ? -1.0 : e[e.size() / 2];
+    state.counters["inliers_over_1px_pct"] =
+        e.empty() ? -1.0 : 100.0 * bad / static_cast<double>(e.size());
+  }
+};
+
+void BM_fbpf_tracker(benchmark::State& state) {
+  const Sequence& s = sequence();
+  auto created = Tracker::create(TrackerConfig{}, CameraModel::ideal(kImage.width, kImage.height),
+                                 {.now_ns = &stage_clock, .context = nullptr});
+  Tracker& tracker = *created;
+  for (int k = 0; k < kWarmupFrames; ++k)
+    tracker.process(s.frames[static_cast<std::size_t>(k)], 0);
+  Quality q;
+  int k = kWarmupFrames;
+  for (auto _ : state) {
+    const std::uint64_t a0 = fbpf::test::allocation_count();
+    const std::int64_t t0 = now_ns();
+    const auto& r = tracker.process(s.frames[static_cast<std::size_t>(k)], k);
+    const std::int64_t t1 = now_ns();
+    q.allocations += fbpf::test::allocation_count() - a0;
+    state.SetIterationTime(static_cast<double>(t1 - t0) * 1e-9);
+    q.frame_ms.push_back(static_cast<double>(t1 - t0) * 1e-6);
+    q.inliers += r.inlier_count;
+    for (const auto& f : r.features) {
+      if (f.age_frames > 0 && f.inlier) q.add_pair(k, f.prev_raw_px, f.raw_px);
+    }
+    ++q.frames;
+    ++k;
+  }
+  q.report(state);
+}
+BENCHMARK(BM_fbpf_tracker)
+    ->Iterations(kMeasuredFrames)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
+
+// The straightforward pipeline, in the paper's order: track the previous frame's fresh corners
+// into this frame, test them with F-RANSAC, then detect this frame's corners.
+void BM_baseline_opencv(benchmark::State& state) {
+  const Sequence& s = sequence();
+  std::vector<cv::Point2f> corners;
+  std::vector<cv::Point2f> next;
+  std::vector<std::uint8_t> status;
+  std::vector<float> err;
+  auto frame = [&](int k, Quality* q) {
+    const cv::Mat& cur = s.frames[static_cast<std::size_t>(k)];
+    if (k > 0 && !corners.empty()) {
+      cv::calcOpticalFlowPyrLK(s.frames[static_cast<std::size_t>(k - 1)], cur, corners, next,
+                               status, err);
+      std::vector<cv::Point2f> p0;
+      std::vector<cv::Point2f> p1;
+      for (std::size_t i = 0; i < corners.size(); ++i) {
+        if (status[i]) {
+          p0.push_back(corners[i]);
+          p1.push_back(next[i]);
+        }
+      }
+      if (p0.size() >= 8) {
+        std::vector<std::uint8_t> mask;
+        cv::findFundamentalMat(p0, p1, cv::FM_RANSAC, 1.0, 0.99, mask);
+        if (q) {
+          for (std::size_t i = 0; i < mask.size(); ++i) {
+            if (!mask[i]) continue;
+            q->inliers += 1;
+            q->add_pair(k, p0[i], p1[i]);
+          }
+        }
+      }
+    }
+    cv::goodFeaturesToTrack(cur, corners, 100, 0.01, 10.0);
+  };
+  for (int k = 0; k < kWarmupFrames; ++k)
+    frame(k, nullptr);
+  Quality q;
+  int k = kWarmupFrames;
+  for (auto _ : state) {
+    const std::uint64_t a0 = fbpf::test::allocation_count();
+    const std::int64_t t0 = now_ns();
+    frame(k, nullptr);
+    const std::int64_t t1 = now_ns();
+    q.allocations += fbpf::test::allocation_count() - a0;
+    state.SetIterationTime(static_cast<double>(t1 - t0) * 1e-9);
+    q.frame_ms.push_back(static_cast<double>(t1 - t0) * 1e-6);
+    ++q.frames;
+    ++k;
+  }
+  // Quality from a separate untimed pass over the same frames (the timed loop stays lean).
+  corners.clear();
+  Quality quality;
+  for (int j = 0; j < kWarmupFrames + kMeasuredFrames; ++j) {
+    frame(j, j >= kWarmupFrames ? &quality : nullptr);
+  }
+  q.inliers = quality.inliers;
+  q.errors_px = std::move(quality.errors_px);
+  q.report(state);
+}
+BENCHMARK(BM_baseline_opencv)
+    ->Iterations(kMeasuredFrames)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return fbpf::bench::run_with_summary(argc, argv, [](const fbpf::bench::Figures& f) {
+    using fbpf::bench::counter;
+    const double fbpf_p50 = counter(f, "BM_fbpf_tracker/iterations:300/manual_time", "p50_ms");
+    const double fbpf_p99 = counter(f, "BM_fbpf_tracker/iterations:300/manual_time", "p99_ms");
+    const double fbpf_allocs =
+        counter(f, "BM_fbpf_tracker/iterations:300/manual_time", "allocs_per_frame");
+    const double base_p50 = counter(f, "BM_baseline_opencv/iterations:300/manual_time", "p50_ms");
+    char line[256];
+    std::snprintf(line, sizeof line,
+                  "fbpf_p50_ms=%.3f fbpf_p99_ms=%.3f baseline_p50_ms=%.3f speedup_p50=%.2f "
+                  "fbpf_allocs_per_frame=%.2f",
+                  fbpf_p50, fbpf_p99, base_p50, base_p50 / fbpf_p50, fbpf_allocs);
+    return std::string(line);
+  });
+}
