@@ -5,16 +5,29 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 
 #include "core/common/expected.hpp"
 #include "core/fbpf/params.hpp"
+#include "core/vision/camera_model.hpp"
+#include "core/vision/tracker.hpp"
 
 namespace fbpf::config {
 
+// The vision front end: the tracker's knobs, and where the camera model comes from.
+struct VisionConfig {
+  core::vision::TrackerConfig tracker;  // [vision]
+  // [vision] calibration: an OpenCV YAML/XML calibration file; empty when none is given.
+  std::string calibration_file;
+  // [camera_model]: intrinsics written in the configuration itself (absent: none).
+  std::optional<core::vision::CameraParams> camera;
+};
+
 struct Config {
   core::pf::FieldParams fbpf;  // [fbpf]
+  VisionConfig vision;         // [vision], [camera_model]
 };
 
 // Parses TOML text; `source` names it in errors (a path, or "<command line>").

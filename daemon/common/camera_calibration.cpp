@@ -1,0 +1,40 @@
+#include "daemon/common/camera_calibration.hpp"
+
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace fbpf::config {
+
+Expected<core::vision::CameraModel> load_camera_model(const std::filesystem::path& path) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) {
+    return make_error(path.string() + ": cannot read calibration file");
+  }
+  std::ostringstream text;
+  text << file.rdbuf();
+  if (path.extension() == ".toml") {
+    auto config = parse_config(text.str(), path.string());
+    if (!config) return Unexpected(config.error());
+    if (!config->vision.camera) {
+      return make_error(path.string() + ": no [camera_model] table");
+    }
+    return core::vision::CameraModel::create(*config->vision.camera);
+  }
+  auto params = core::vision::parse_opencv_calibration(text.str(), path.string());
+  if (!params) return Unexpected(params.error());
+  return core::vision::CameraModel::create(*params);
+}
+
+Expected<core::vision::CameraModel> camera_model_from(const VisionConfig& vision, int width_px,
+                                                      int height_px) {
+  if (!vision.calibration_file.empty()) {
+    return load_camera_model(vision.calibration_file);
+  }
+  if (vision.camera) {
+    return core::vision::CameraModel::create(*vision.camera);
+  }
+  return core::vision::CameraModel::ideal(width_px, height_px);
+}
+
+}  // namespace fbpf::config
