@@ -5,3 +5,8 @@ target_include_directories(fbpf_test_vision_render PUBLIC ${PROJECT_SOURCE_DIR})
 fbpf_test(NAME test_vision
   SOURCES tracker_test.cpp camera_model_test.cpp
   LIBS fbpf::core_vision fbpf_test_vision_render)
+
+# Its own program: the counting malloc replaces the allocator of the whole process.
+fbpf_test(NAME test_vision_alloc
+  SOURCES tracker_alloc_test.cpp counting_malloc.cpp
+  LIBS fbpf::core_vision fbpf_test_vision_render)
