@@ -52,6 +52,15 @@ void read_enum(TableReader& t, std::string_view key, Enum& out,
   }
 }
 
+// core/vision's errors start with the field's name, which the reader already prints.
+Expected<void> without_field_prefix(const Expected<void>& validated) {
+  if (validated) return validated;
+  Error e = validated.error();
+  const std::string prefix = e.field + ": ";
+  if (e.message.starts_with(prefix)) e.message.erase(0, prefix.size());
+  return Unexpected(std::move(e));
+}
+
 void read_vision(TableReader& t, VisionConfig& v) {
   using namespace core::vision;
   TrackerConfig& c = v.tracker;
@@ -84,7 +93,7 @@ void read_vision(TableReader& t, VisionConfig& v) {
   read_int(t, "lost_below_inliers", c.lost_below_inliers, 0, 2000);
   read_int(t, "lost_after_frames", c.lost_after_frames, 1, 1000);
   t.string("calibration", v.calibration_file);
-  t.check(core::vision::validate(c));
+  t.check(without_field_prefix(core::vision::validate(c)));
 }
 
 void read_camera_model(TableReader& t, VisionConfig& v) {
@@ -118,7 +127,7 @@ void read_camera_model(TableReader& t, VisionConfig& v) {
   } else {
     p.distortion_count = highest == 0 ? 0 : highest <= 4 ? 4 : highest == 5 ? 5 : 8;
   }
-  t.check(validate(p));
+  t.check(without_field_prefix(validate(p)));
   v.camera = p;
 }
 

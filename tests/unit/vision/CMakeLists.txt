@@ -10,3 +10,7 @@ fbpf_test(NAME test_vision
 fbpf_test(NAME test_vision_alloc
   SOURCES tracker_alloc_test.cpp counting_malloc.cpp
   LIBS fbpf::core_vision fbpf_test_vision_render)
+
+fbpf_test(NAME test_vision_config
+  SOURCES vision_config_test.cpp
+  LIBS fbpf::app_config)

@@ -17,7 +17,7 @@
 namespace fbpf::core::vision {
 namespace {
 
-constexpr int kTexturePx = 2048;
+constexpr int kTexturePx = 1024;
 const cv::Size kImage(720, 480);
 
 const cv::Mat& texture() {
