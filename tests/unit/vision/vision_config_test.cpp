@@ -87,8 +87,9 @@ TEST(VisionConfig, ErrorsNameFileLineAndKey) {
   expect_error("[vision]\nlk_window_px = 20\n", "cfg.toml:2: vision.lk_window_px: 20 must be odd");
   expect_error("[vision]\nmax_features = 0\n",
                "cfg.toml:2: vision.max_features: 0 is out of range: must be in [1, 2000]");
-  expect_error("[vision]\npersistent_min_tracks = 120\n",
-               "cfg.toml:2: vision.persistent_min_tracks: 120 is out of range: must be in [0, 100]");
+  expect_error(
+      "[vision]\npersistent_min_tracks = 120\n",
+      "cfg.toml:2: vision.persistent_min_tracks: 120 is out of range: must be in [0, 100]");
   expect_error("[vision]\nmodel = \"fundamental\"\nhomography_solver = \"opencv_magsac\"\n",
                "cfg.toml:3: vision.homography_solver: opencv_magsac applies to model = homography "
                "only");
