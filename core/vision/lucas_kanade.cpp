@@ -159,12 +159,12 @@ bool LucasKanade::make_template(const cv::Mat& image, cv::Point2f p, float g[3])
 }
 
 bool LucasKanade::track_point(const ImagePyramid& a, const ImagePyramid& b, cv::Point2f from,
-                              cv::Point2f& to) {
+                              cv::Point2f& to, int max_level) {
   const int hw = params_.window_width_px / 2;
   const int hh = params_.window_height_px / 2;
   const int h = params_.window_height_px;
   const int border = border_px(params_);
-  const int top = std::min({params_.max_level, a.levels(), b.levels()});
+  const int top = std::min({max_level, a.levels(), b.levels()});
   const double area = static_cast<double>(params_.window_width_px * params_.window_height_px);
   const float eps_sq = static_cast<float>(params_.epsilon_px * params_.epsilon_px);
   cv::Point2f next = to * (1.0f / static_cast<float>(1 << top));
@@ -242,9 +242,10 @@ bool LucasKanade::track_point(const ImagePyramid& a, const ImagePyramid& b, cv::
 
 void LucasKanade::track(const ImagePyramid& a, const ImagePyramid& b,
                         std::span<const cv::Point2f> from, std::span<cv::Point2f> to,
-                        std::span<std::uint8_t> ok) {
+                        std::span<std::uint8_t> ok, int max_level) {
+  const int level = max_level < 0 ? params_.max_level : std::min(max_level, params_.max_level);
   for (std::size_t i = 0; i < from.size(); ++i) {
-    ok[i] = track_point(a, b, from[i], to[i]) ? 1 : 0;
+    ok[i] = track_point(a, b, from[i], to[i], level) ? 1 : 0;
   }
 }
 

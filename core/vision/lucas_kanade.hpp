@@ -31,12 +31,14 @@ class LucasKanade {
 
   // Tracks `from` (level-0 pixels of `a`) into `b`. `to` holds the initial guesses on entry
   // and the results on return; `ok[i]` is 1 when point i converged inside the image with a
-  // well-conditioned window. All spans have the same length.
+  // well-conditioned window. All spans have the same length. `max_level` below the configured
+  // one limits the pyramid levels used (for a check that starts from a good guess).
   void track(const ImagePyramid& a, const ImagePyramid& b, std::span<const cv::Point2f> from,
-             std::span<cv::Point2f> to, std::span<std::uint8_t> ok);
+             std::span<cv::Point2f> to, std::span<std::uint8_t> ok, int max_level = -1);
 
  private:
-  bool track_point(const ImagePyramid& a, const ImagePyramid& b, cv::Point2f from, cv::Point2f& to);
+  bool track_point(const ImagePyramid& a, const ImagePyramid& b, cv::Point2f from, cv::Point2f& to,
+                   int max_level);
   bool make_template(const cv::Mat& image, cv::Point2f p, float g[3]);
 
   LkParams params_;

@@ -13,7 +13,8 @@ namespace fbpf::core::vision {
 
 class ImagePyramid {
  public:
-  // `levels` above the base; `border_px` of replicated pixels around every level.
+  // `levels` above the base; at least `border_px` (and at least 48) replicated pixels around
+  // every level.
   void allocate(cv::Size base, int levels, int border_px);
   // `image`: CV_8UC1 of the base size, any step (a field is a view with twice the row step).
   void build(const cv::Mat& image);

@@ -16,6 +16,8 @@ namespace {
 
 constexpr int kMaxFeatures = 2000;
 constexpr int kDetectionBorderPx = 4;
+// Pyramid levels above the base for the forward-backward check's backward track.
+constexpr int kBackwardLevels = 1;
 constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
 
 template <class T>
@@ -214,16 +216,19 @@ void Tracker::Impl::track(const ImagePyramid& prev, const ImagePyramid& cur) {
     if (ok[i]) survivors.push_back(static_cast<int>(i));
   }
   if (config.fb_max_error_px > 0.0) {
-    // Backward from the forward results, starting with zero flow; compacted to survivors.
+    // Backward from the forward results, started at where each track began (as VINS-Fusion's
+    // check): two pyramid levels suffice from that guess, and a wrong forward match converges
+    // back to a point away from the start. Compacted to the survivors.
     const std::size_t m = survivors.size();
     back.resize(m);
     ok_back.resize(m);
     u0.resize(m);  // scratch: the forward positions
     for (std::size_t k = 0; k < m; ++k) {
-      u0[k] = to[static_cast<std::size_t>(survivors[k])];
-      back[k] = u0[k];
+      const std::size_t i = static_cast<std::size_t>(survivors[k]);
+      u0[k] = to[i];
+      back[k] = from[i];
     }
-    lk.track(cur, prev, std::span<const cv::Point2f>(u0.data(), m), back, ok_back);
+    lk.track(cur, prev, std::span<const cv::Point2f>(u0.data(), m), back, ok_back, kBackwardLevels);
     const float gate_sq = static_cast<float>(config.fb_max_error_px * config.fb_max_error_px);
     std::size_t kept = 0;
     for (std::size_t k = 0; k < m; ++k) {
