@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <vector>
 
 #include <opencv2/calib3d.hpp>
@@ -68,6 +69,7 @@ std::int64_t stage_clock(void*) {
 
 struct Quality {
   std::vector<double> frame_ms;
+  std::vector<double> cpu_ms;
   std::vector<double> errors_px;
   double inliers = 0.0;
   std::uint64_t allocations = 0;
@@ -82,10 +84,13 @@ struct Quality {
 
   void report(benchmark::State& state) {
     std::sort(frame_ms.begin(), frame_ms.end());
-    auto at = [&](double q) {
-      return frame_ms[std::min(frame_ms.size() - 1,
-                               static_cast<std::size_t>(q * static_cast<double>(frame_ms.size())))];
+    std::sort(cpu_ms.begin(), cpu_ms.end());
+    auto quantile = [](const std::vector<double>& v, double q) {
+      return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
     };
+    auto at = [&](double q) { return quantile(frame_ms, q); };
+    state.counters["cpu_p50_ms"] = quantile(cpu_ms, 0.50);
+    state.counters["cpu_p99_ms"] = quantile(cpu_ms, 0.99);
     std::vector<double> e = errors_px;
     std::sort(e.begin(), e.end());
     const double bad = static_cast<double>(
@@ -111,9 +116,11 @@ void BM_fbpf_tracker(benchmark::State& state) {
   int k = kWarmupFrames;
   for (auto _ : state) {
     const std::uint64_t a0 = fbpf::test::allocation_count();
+    const std::int64_t c0 = thread_cpu_ns();
     const std::int64_t t0 = now_ns();
     const auto& r = tracker.process(s.frames[static_cast<std::size_t>(k)], k);
     const std::int64_t t1 = now_ns();
+    q.cpu_ms.push_back(static_cast<double>(thread_cpu_ns() - c0) * 1e-6);
     q.allocations += fbpf::test::allocation_count() - a0;
     state.SetIterationTime(static_cast<double>(t1 - t0) * 1e-9);
     q.frame_ms.push_back(static_cast<double>(t1 - t0) * 1e-6);
@@ -172,9 +179,11 @@ void BM_baseline_opencv(benchmark::State& state) {
   int k = kWarmupFrames;
   for (auto _ : state) {
     const std::uint64_t a0 = fbpf::test::allocation_count();
+    const std::int64_t c0 = thread_cpu_ns();
     const std::int64_t t0 = now_ns();
     frame(k, nullptr);
     const std::int64_t t1 = now_ns();
+    q.cpu_ms.push_back(static_cast<double>(thread_cpu_ns() - c0) * 1e-6);
     q.allocations += fbpf::test::allocation_count() - a0;
     state.SetIterationTime(static_cast<double>(t1 - t0) * 1e-9);
     q.frame_ms.push_back(static_cast<double>(t1 - t0) * 1e-6);

@@ -9,9 +9,9 @@ namespace fbpf::core::vision {
 namespace {
 
 constexpr int kLanes = 8;       // int16 lanes of a 128-bit register
-constexpr int kWeightBits = 7;  // bilinear weights in 1/128: 255·128 fits 16 bits
+constexpr int kWeightBits = 8;  // bilinear weights in 1/256: 255·256 fits 16 bits
 constexpr int kWeightOne = 1 << kWeightBits;
-constexpr int kIntensityShift = 2;                  // sums of weights·pixel >> 2 = pixel × 32
+constexpr int kIntensityShift = 3;                  // sums of weights·pixel >> 3 = pixel × 32
 constexpr double kGradientScale = 1.0 / (1 << 20);  // OpenCV's FLT_SCALE on Scharr² sums
 constexpr float kOscillationPx = 0.01f;
 
