@@ -67,6 +67,13 @@ std::int64_t stage_clock(void*) {
   return now_ns();
 }
 
+// This thread's CPU time: what a frame costs when the shared machine's other load is set aside.
+std::int64_t thread_cpu_ns() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
+}
+
 struct Quality {
   std::vector<double> frame_ms;
   std::vector<double> cpu_ms;
