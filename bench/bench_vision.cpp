@@ -82,6 +82,21 @@ struct Quality {
   std::uint64_t allocations = 0;
   int frames = 0;
 
+  // Runs one frame: wall time (the iteration's time), thread CPU time, allocations.
+  template <class Frame>
+  void measure(benchmark::State& state, Frame&& run) {
+    const std::uint64_t a0 = fbpf::test::allocation_count();
+    const std::int64_t c0 = thread_cpu_ns();
+    const std::int64_t t0 = now_ns();
+    run();
+    const std::int64_t t1 = now_ns();
+    cpu_ms.push_back(static_cast<double>(thread_cpu_ns() - c0) * 1e-6);
+    allocations += fbpf::test::allocation_count() - a0;
+    state.SetIterationTime(static_cast<double>(t1 - t0) * 1e-9);
+    frame_ms.push_back(static_cast<double>(t1 - t0) * 1e-6);
+    ++frames;
+  }
+
   void add_pair(int k, cv::Point2f prev, cv::Point2f cur) {
     const auto& s = sequence();
     const cv::Point2d truth = fbpf::test::transfer(s.h[static_cast<std::size_t>(k - 1)],
@@ -122,20 +137,12 @@ void BM_fbpf_tracker(benchmark::State& state) {
   Quality q;
   int k = kWarmupFrames;
   for (auto _ : state) {
-    const std::uint64_t a0 = fbpf::test::allocation_count();
-    const std::int64_t c0 = thread_cpu_ns();
-    const std::int64_t t0 = now_ns();
-    const auto& r = tracker.process(s.frames[static_cast<std::size_t>(k)], k);
-    const std::int64_t t1 = now_ns();
-    q.cpu_ms.push_back(static_cast<double>(thread_cpu_ns() - c0) * 1e-6);
-    q.allocations += fbpf::test::allocation_count() - a0;
-    state.SetIterationTime(static_cast<double>(t1 - t0) * 1e-9);
-    q.frame_ms.push_back(static_cast<double>(t1 - t0) * 1e-6);
-    q.inliers += r.inlier_count;
-    for (const auto& f : r.features) {
+    const fbpf::core::vision::TrackResult* r = nullptr;
+    q.measure(state, [&] { r = &tracker.process(s.frames[static_cast<std::size_t>(k)], k); });
+    q.inliers += r->inlier_count;
+    for (const auto& f : r->features) {
       if (f.age_frames > 0 && f.inlier) q.add_pair(k, f.prev_raw_px, f.raw_px);
     }
-    ++q.frames;
     ++k;
   }
   q.report(state);
@@ -185,16 +192,7 @@ void BM_baseline_opencv(benchmark::State& state) {
   Quality q;
   int k = kWarmupFrames;
   for (auto _ : state) {
-    const std::uint64_t a0 = fbpf::test::allocation_count();
-    const std::int64_t c0 = thread_cpu_ns();
-    const std::int64_t t0 = now_ns();
-    frame(k, nullptr);
-    const std::int64_t t1 = now_ns();
-    q.cpu_ms.push_back(static_cast<double>(thread_cpu_ns() - c0) * 1e-6);
-    q.allocations += fbpf::test::allocation_count() - a0;
-    state.SetIterationTime(static_cast<double>(t1 - t0) * 1e-9);
-    q.frame_ms.push_back(static_cast<double>(t1 - t0) * 1e-6);
-    ++q.frames;
+    q.measure(state, [&] { frame(k, nullptr); });
     ++k;
   }
   // Quality from a separate untimed pass over the same frames (the timed loop stays lean).
