@@ -3,9 +3,11 @@ fbpf_executable(NAME fbpf
   natnet_command.cpp
   radio_command.cpp
   camera_command.cpp
+  track_command.cpp
   LIBS fbpf::core_fbpf fbpf::app_config fbpf::opencv spdlog::spdlog nlohmann_json::nlohmann_json
        CLI11::CLI11
        fbpf::drivers_mocap_natnet
        fbpf::drivers_radio
-       fbpf::drivers_camera)
+       fbpf::drivers_camera
+       fbpf::core_vision)
 target_include_directories(fbpf PRIVATE ${PROJECT_SOURCE_DIR})
