@@ -1,0 +1,4 @@
+fbpf_library(NAME core_control
+  SOURCES params.cpp setpoint.cpp flight_state.cpp pid.cpp goal_controller.cpp
+          command_shaper.cpp inner_loops.cpp
+  PUBLIC fbpf::core_common fbpf::core_fbpf Eigen3::Eigen)
