@@ -22,14 +22,15 @@ double yaw_hold_rate(const VehicleParams& vehicle, double yaw_sp_rad, double yaw
 
 InnerLoops::InnerLoops(const ControlParams& params)
     : vehicle_(params.vehicle),
+      altitude_(params.altitude),
       vx_(params.velocity_pid),
       vy_(params.velocity_pid),
-      z_(params.altitude_pid) {}
+      vz_(params.vertical_velocity_pid) {}
 
 void InnerLoops::reset() {
   vx_.reset();
   vy_.reset();
-  z_.reset();
+  vz_.reset();
 }
 
 double InnerLoops::thrust_for(double az_mps2) const {
@@ -38,7 +39,7 @@ double InnerLoops::thrust_for(double az_mps2) const {
 }
 
 double InnerLoops::hover_thrust() const {
-  return thrust_for(z_.integral());
+  return thrust_for(vz_.integral());
 }
 
 InnerLoopOutput InnerLoops::update(const InnerLoopInput& in) {
@@ -58,8 +59,10 @@ InnerLoopOutput InnerLoops::update(const InnerLoopInput& in) {
   out.attitude.roll_rad = std::atan(-ay_body * std::cos(out.attitude.pitch_rad) / kGravityMps2);
   out.attitude.yaw_rate_rad_s = yaw_hold_rate(vehicle_, in.yaw_sp_rad, in.yaw_rad);
 
-  const double az =
-      z_.update_with_rate(in.z_sp_m, in.z_m, in.velocity_mps.z() - in.vz_sp_mps, in.dt_s);
+  const double vz_sp =
+      std::clamp(in.vz_sp_mps + altitude_.kp_per_s * (in.z_sp_m - in.z_m),
+                 -altitude_.max_speed_mps, altitude_.max_speed_mps);
+  const double az = vz_.update(vz_sp, in.velocity_mps.z(), in.dt_s);
   out.acceleration_sp_mps2 = Eigen::Vector3d(a.x(), a.y(), az);
   const double tilt = std::cos(out.attitude.roll_rad) * std::cos(out.attitude.pitch_rad);
   const double thrust = std::clamp(thrust_for(az) / tilt, vehicle_.thrust_min, vehicle_.thrust_max);

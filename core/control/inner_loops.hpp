@@ -7,11 +7,12 @@
 //   a_b    = R(yaw)ᵀ·a_xy                      body-frame horizontal acceleration
 //   pitch  = atan(a_b,x / g)                   right-hand: nose down accelerates +x body
 //   roll   = atan(−a_b,y · cos(pitch) / g)     right-hand: right side down accelerates −y body
-//   a_z    = PID_z(z_sp − z), D on the measured vz relative to the setpoint ramp's rate
+//   vz_sp  = clamp(ramp rate + kp_z · (z_sp − z), ±altitude.max_speed)   altitude cascade
+//   a_z    = PID_vz(vz_sp − vz)
 //   thrust = (hover + m·a_z / max_thrust_n · 65535) / (cos roll · cos pitch), clamped
 //   yaw rate = clamp(yaw_kp · wrap(yaw_sp − yaw), ±max_yaw_rate)
 //
-// The altitude integral is the hover-thrust correction: hover_thrust() reports the estimate.
+// The vertical velocity integral is the hover-thrust correction: hover_thrust() reports it.
 // Thread context: thread-bound (owned by one controller).
 #pragma once
 
@@ -28,7 +29,7 @@ namespace fbpf::core::control {
 struct InnerLoopInput {
   Eigen::Vector2d velocity_sp_mps = Eigen::Vector2d::Zero();  // world
   double z_sp_m = 0.0;
-  double vz_sp_mps = 0.0;  // rate of the z setpoint (ramps), feed-forward for the D term
+  double vz_sp_mps = 0.0;  // rate of the z setpoint (ramps), feed-forward
   Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();  // estimated, world
   double z_m = 0.0;
   double yaw_rad = 0.0;
@@ -56,16 +57,17 @@ class InnerLoops {
   // Zeroes the integrators (before a take-off).
   void reset();
 
-  // The hover command including the learned correction (altitude integral).
+  // The hover command including the learned correction (vertical velocity integral).
   [[nodiscard]] double hover_thrust() const;
   // Thrust command for a vertical acceleration a_z at level attitude, unclamped.
   [[nodiscard]] double thrust_for(double az_mps2) const;
 
  private:
   VehicleParams vehicle_;
+  AltitudeParams altitude_;
   Pid vx_;
   Pid vy_;
-  Pid z_;
+  Pid vz_;
 };
 
 }  // namespace fbpf::core::control

@@ -42,12 +42,14 @@ class Checker {
     const std::string il = prefix + ".integral_limit";
     const std::string ol = prefix + ".output_limit";
     const std::string dc = prefix + ".derivative_cutoff_hz";
+    const std::string ib = prefix + ".integral_band";
     non_negative(kp.c_str(), p.kp);
     non_negative(ki.c_str(), p.ki);
     non_negative(kd.c_str(), p.kd);
     non_negative(il.c_str(), p.integral_limit);
     positive(ol.c_str(), p.output_limit);
     positive(dc.c_str(), p.derivative_cutoff_hz);
+    non_negative(ib.c_str(), p.integral_band);
   }
   Expected<void> result() const {
     if (error_) {
@@ -92,8 +94,10 @@ Expected<void> validate(const ControlParams& p) {
   c.non_negative("vehicle.yaw_kp", v.yaw_kp_per_s);
   c.in("vehicle.max_yaw_rate_dps", v.max_yaw_rate_rad_s / kDegToRad, 0.0, 360.0,
        "in [0, 360] deg/s");
-  c.pid("velocity", p.velocity_pid);
-  c.pid("altitude", p.altitude_pid);
+  c.pid("velocity_pid", p.velocity_pid);
+  c.pid("vertical_velocity_pid", p.vertical_velocity_pid);
+  c.non_negative("altitude.kp", p.altitude.kp_per_s);
+  c.positive("altitude.max_speed_mps", p.altitude.max_speed_mps);
   c.non_negative("position.kp", p.position.kp_per_s);
   c.positive("position.max_speed_mps", p.position.max_speed_mps);
 

@@ -58,13 +58,16 @@ struct VehicleParams {
 
 // One PID loop: u = kp·e + ki·∫e − kd·d(measurement)/dt (derivative on measurement), the
 // integral term clamped to ±integral_limit and frozen while the output saturates towards the
-// error's sign (anti-windup), u clamped to ±output_limit.
+// error's sign (anti-windup), u clamped to ±output_limit. With integral_band > 0 the integrator
+// sees e clamped to ±integral_band (integral separation: a large step charges it slowly, a
+// steady offset beyond the band still integrates away).
 struct PidParams {
   double kp = 0.0;
   double ki = 0.0;
   double kd = 0.0;
   double integral_limit = 0.0;  // bound on ki·∫e, output units
   double output_limit = 0.0;    // > 0, output units
+  double integral_band = 0.0;   // error units; 0 = no clamping
   // First-order low-pass on the finite-difference derivative (when no rate is supplied), Hz.
   double derivative_cutoff_hz = 10.0;
 };
@@ -75,19 +78,29 @@ inline PidParams default_velocity_pid() {
           .ki = 1.0,
           .kd = 0.0,
           .integral_limit = 1.0,
-          .output_limit = 3.0,
+          .output_limit = 2.5,
+          .integral_band = 0.0,
           .derivative_cutoff_hz = 10.0};
 }
 
-// Altitude loop: height error (m) → vertical acceleration (m/s²), D on the measured vz.
-inline PidParams default_altitude_pid() {
-  return {.kp = 8.0,
+// Vertical velocity loop of the altitude cascade: vz error (m/s) → vertical acceleration
+// (m/s²); its integral is the hover-thrust correction.
+inline PidParams default_vertical_velocity_pid() {
+  return {.kp = 5.0,
           .ki = 2.0,
-          .kd = 5.0,
-          .integral_limit = 2.0,
-          .output_limit = 4.0,
+          .kd = 0.0,
+          .integral_limit = 3.0,
+          .output_limit = 5.0,
+          .integral_band = 0.0,
           .derivative_cutoff_hz = 10.0};
 }
+
+// Altitude: height error → vertical velocity setpoint = ramp rate + kp · error, clamped to
+// ±max_speed; the vertical velocity PID follows it.
+struct AltitudeParams {
+  double kp_per_s = 2.5;
+  double max_speed_mps = 0.5;
+};
 
 // Position hold (hover, take-off, landing): velocity setpoint = kp · position error, saturated.
 struct PositionParams {
@@ -182,7 +195,8 @@ struct ControlParams {
   OutputMode output_mode = OutputMode::kRpyt;
   VehicleParams vehicle;
   PidParams velocity_pid = default_velocity_pid();
-  PidParams altitude_pid = default_altitude_pid();
+  AltitudeParams altitude;
+  PidParams vertical_velocity_pid = default_vertical_velocity_pid();
   PositionParams position;
   GoalParams goal;
   ShapingParams shaping;

@@ -1,6 +1,7 @@
 #include "core/control/pid.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace fbpf::core::control {
 
@@ -29,8 +30,12 @@ double Pid::update_with_rate(double setpoint, double measurement, double measure
 double Pid::finish(double error, double derivative_term, double dt_s) {
   const double limit = params_.output_limit;
   const double proportional = params_.kp * error;
+  // Integral separation: the integrator sees the error clamped to the band, so a large step
+  // charges it slowly while a steady offset beyond the band still integrates away.
+  const double band = params_.integral_band;
+  const double integrated_error = band > 0.0 ? std::clamp(error, -band, band) : error;
   if (dt_s > 0.0 && params_.ki != 0.0) {
-    const double candidate = std::clamp(integral_ + params_.ki * error * dt_s,
+    const double candidate = std::clamp(integral_ + params_.ki * integrated_error * dt_s,
                                         -params_.integral_limit, params_.integral_limit);
     const double unsaturated = proportional + candidate + derivative_term;
     // Conditional integration: while the output is saturated, the integral may only move in

@@ -1,0 +1,2 @@
+fbpf_test(
+    NAME test_control SOURCES blocks_test.cpp flight_controller_test.cpp LIBS fbpf::core_control)
