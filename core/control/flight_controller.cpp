@@ -591,8 +591,8 @@ struct FlightController::Impl {
         break;
     }
     tm.position_sp_m = Vec3(hold_m.x(), hold_m.y(), z_sp_m);
-    if (state == FlightState::kNavigating && !vision_holding) {
-      tm.position_sp_m.head<2>() = goal_xy_m;
+    if (state == FlightState::kNavigating) {
+      tm.position_sp_m.head<2>() = vision_holding ? xy(vision_hold_m) : goal_xy_m;
     }
     const Vec3 velocity = velocity_filter.value();
     if (params.output_mode == OutputMode::kVelocityWorld) {
