@@ -145,9 +145,10 @@ struct FlightController::Impl {
            p.z() <= g.z_max_m - shrink_m;
   }
 
+  // The point inside the fence, twice its margin in (so that holding it clears the breach).
   [[nodiscard]] Vec3 clamp_to_fence(const Vec3& p) const {
     const GeofenceParams& g = params.geofence;
-    const double m = g.margin_m;
+    const double m = 2.0 * g.margin_m;
     return {std::clamp(p.x(), g.x_min_m + m, g.x_max_m - m),
             std::clamp(p.y(), g.y_min_m + m, g.y_max_m - m), std::min(p.z(), g.z_max_m - m)};
   }

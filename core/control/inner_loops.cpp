@@ -59,9 +59,8 @@ InnerLoopOutput InnerLoops::update(const InnerLoopInput& in) {
   out.attitude.roll_rad = std::atan(-ay_body * std::cos(out.attitude.pitch_rad) / kGravityMps2);
   out.attitude.yaw_rate_rad_s = yaw_hold_rate(vehicle_, in.yaw_sp_rad, in.yaw_rad);
 
-  const double vz_sp =
-      std::clamp(in.vz_sp_mps + altitude_.kp_per_s * (in.z_sp_m - in.z_m),
-                 -altitude_.max_speed_mps, altitude_.max_speed_mps);
+  const double vz_sp = std::clamp(in.vz_sp_mps + altitude_.kp_per_s * (in.z_sp_m - in.z_m),
+                                  -altitude_.max_speed_mps, altitude_.max_speed_mps);
   const double az = vz_.update(vz_sp, in.velocity_mps.z(), in.dt_s);
   out.acceleration_sp_mps2 = Eigen::Vector3d(a.x(), a.y(), az);
   const double tilt = std::cos(out.attitude.roll_rad) * std::cos(out.attitude.pitch_rad);

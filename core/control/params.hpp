@@ -179,7 +179,8 @@ struct FailsafeParams {
   std::int64_t max_step_gap_ns = 100 * kNsPerMs;
 };
 
-// Axis-aligned box in the world frame; goals outside are rejected, a breach hovers then lands.
+// Axis-aligned box in the world frame. Goals and heights outside the box less its margin are
+// rejected; a breach hovers at the nearest point twice the margin inside, then lands.
 struct GeofenceParams {
   bool enabled = true;
   double x_min_m = -0.5;

@@ -1,48 +1,535 @@
+// Scenarios replayed at exact times against the plant: take-off, goal, landing, each failsafe
+// and its recovery, guards, output modes, replay determinism, no allocation in step().
 #include "core/control/flight_controller.hpp"
 
 #include <cmath>
-#include <cstdio>
+#include <vector>
 
 #include <gtest/gtest.h>
 
+#include "tests/unit/control/alloc_counter.hpp"
 #include "tests/unit/control/rig.hpp"
 
 namespace fbpf::core::control {
 namespace {
 
 using testing::Rig;
+using S = FlightState;
+constexpr std::int64_t kMs = kNsPerMs;
 
-TEST(FlightScenario, TakeOffGoToLand) {
+// Time of the first event of `kind` (and `reason`) relative to `since`, in ms; −1 if none.
+std::int64_t event_ms(const Rig& rig, EventKind kind, Reason reason, std::int64_t since) {
+  for (const Event& e : rig.events) {
+    if (e.kind == kind && (reason == Reason::kNone || e.reason == reason) && e.t_ns >= since) {
+      return (e.t_ns - since) / kMs;
+    }
+  }
+  return -1;
+}
+
+std::int64_t state_ms(const Rig& rig, S to, std::int64_t since) {
+  for (const Event& e : rig.events) {
+    if (e.kind == EventKind::kStateChanged && e.to == to && e.t_ns >= since) {
+      return (e.t_ns - since) / kMs;
+    }
+  }
+  return -1;
+}
+
+TEST(Scenario, TakeOffGoalLanding) {
+  Rig rig;
+  const std::int64_t t0 = rig.t_ns;
+  const StepOutput& first = rig.command(CommandKind::kTakeOff);
+  EXPECT_EQ(first.state, S::kArmed);
+  EXPECT_EQ(first.setpoint.kind, SetpointKind::kRpyt);
+  EXPECT_EQ(first.setpoint.rpyt.thrust, 0);  // the zero-thrust unlock
+  // The unlock streams for exactly unlock_ms = 200 ms, then the climb starts.
+  EXPECT_EQ(state_ms(rig, S::kTakingOff, t0), -1);
+  ASSERT_TRUE(rig.run_until_state(S::kTakingOff, 1.0));
+  EXPECT_EQ(state_ms(rig, S::kTakingOff, t0), 200);
+  EXPECT_GT(rig.last.setpoint.rpyt.thrust, 10000);
+  // 0.5 m at 0.3 m/s climb: the hover within 1.6 .. 3 s.
+  ASSERT_TRUE(rig.run_until_state(S::kHovering, 5.0));
+  const std::int64_t hover_ms = state_ms(rig, S::kHovering, t0);
+  EXPECT_GE(hover_ms, 1600);
+  EXPECT_LE(hover_ms, 3000);
+  rig.run_for(2.0);
+  EXPECT_NEAR(rig.plant.position_m.z(), 0.5, 0.02);
+  EXPECT_NEAR(rig.plant.position_m.x(), 0.5, 0.02);
+  EXPECT_NEAR(rig.last.telemetry.hover_thrust, 34290.0, 300.0);
+
+  // 3 m at 0.3 m/s with no features: about 10 s plus the slow-down.
+  const std::int64_t t_goto = rig.t_ns;
+  rig.go_to(3.5, 1.5);
+  EXPECT_EQ(rig.last.state, S::kNavigating);
+  rig.run_for(3.0);
+  EXPECT_NEAR(rig.last.telemetry.velocity_mps.x(), 0.3, 0.03);  // cruise
+  EXPECT_DOUBLE_EQ(rig.last.telemetry.lambda, 1.0);             // no vision at all: goal only
+  ASSERT_TRUE(rig.run_until_state(S::kHovering, 20.0));
+  const std::int64_t goal_ms = event_ms(rig, EventKind::kGoalReached, Reason::kNone, t_goto);
+  EXPECT_GE(goal_ms, 9000);
+  EXPECT_LE(goal_ms, 13000);
+  EXPECT_LE(std::hypot(rig.plant.position_m.x() - 3.5, rig.plant.position_m.y() - 1.5), 0.15);
+  rig.run_for(2.0);
+  EXPECT_NEAR(rig.plant.position_m.x(), 3.5, 0.03);
+
+  const std::int64_t t_land = rig.t_ns;
+  rig.command(CommandKind::kLand);
+  ASSERT_TRUE(rig.run_until_state(S::kIdle, 10.0));
+  const std::int64_t land_ms = state_ms(rig, S::kIdle, t_land);
+  EXPECT_GE(land_ms, 2000);  // 0.5 m at 0.2 m/s
+  EXPECT_LE(land_ms, 3500);
+  EXPECT_EQ(rig.last.setpoint.rpyt.thrust, 0);
+  rig.run_for(0.5);
+  EXPECT_LT(rig.plant.position_m.z(), 1e-9);
+  EXPECT_LT(rig.plant.touchdown_speed_mps, 1.0);
+}
+
+TEST(Scenario, PoseStaleDescentAndRecovery) {
   Rig rig;
   ASSERT_TRUE(rig.take_off());
-  std::printf("hover at t=%.2f z=%.3f thrust=%u\n", rig.now_s(), rig.plant.position_m.z(),
-              rig.last.setpoint.rpyt.thrust);
+  rig.run_for(1.0);
+  rig.events.clear();
+  const std::int64_t t_cut = rig.t_ns;  // the last pose is stamped t_cut − 10 ms
+  rig.pose_enabled = false;
+  rig.run_for(0.5);
+  // Age > 100 ms first at t_cut + 100 ms (age 110 ms): raised and descending at once.
+  EXPECT_EQ(event_ms(rig, EventKind::kFailsafeRaised, Reason::kPoseStale, t_cut), 100);
+  EXPECT_EQ(state_ms(rig, S::kLanding, t_cut), 100);
+  EXPECT_EQ(rig.last.state, S::kLanding);
+  EXPECT_LT(rig.last.setpoint.rpyt.thrust, 34290);
+  const double z_before = rig.plant.position_m.z();
+  EXPECT_LT(z_before, 0.5);
+  // Poses return at t_cut + 500 ms; fresh for 200 ms → recovered and hovering.
+  const std::int64_t t_back = rig.t_ns;
+  rig.pose_enabled = true;
+  rig.run_for(0.5);
+  EXPECT_EQ(event_ms(rig, EventKind::kFailsafeCleared, Reason::kNone, t_back), 200);
+  EXPECT_EQ(state_ms(rig, S::kHovering, t_back), 200);
+  EXPECT_EQ(rig.last.failsafes & failsafe_bit(Failsafe::kPoseStale), 0U);
   rig.run_for(2.0);
-  std::printf("z=%.3f x=%.3f y=%.3f\n", rig.plant.position_m.z(), rig.plant.position_m.x(),
-              rig.plant.position_m.y());
+  EXPECT_EQ(rig.last.state, S::kHovering);
+  EXPECT_GT(rig.plant.position_m.z(), 0.1);  // caught before the ground
+}
+
+TEST(Scenario, PoseLostForGoodLandsBlind) {
+  Rig rig;
+  ASSERT_TRUE(rig.take_off());
+  rig.run_for(1.0);
+  rig.pose_enabled = false;
+  const std::int64_t t_cut = rig.t_ns;
+  ASSERT_TRUE(rig.run_until_state(S::kIdle, 10.0));
+  ASSERT_NE(rig.find(EventKind::kStateChanged, Reason::kBlindDescentDone), nullptr);
+  // 0.45 m (to touchdown height) at 0.3 m/s after 0.3 s of 1 m/s² : 0.15 + 1.35 s.
+  EXPECT_NEAR(static_cast<double>(state_ms(rig, S::kIdle, t_cut)), 100.0 + 1650.0, 30.0);
+  rig.run_for(1.0);
+  EXPECT_LT(rig.plant.position_m.z(), 1e-9);
+  EXPECT_LT(rig.plant.touchdown_speed_mps, 1.0);  // a descent, not a drop
+}
+
+// Features that lie in the image like a textured patch on the floor at world `centre`.
+std::vector<pf::Feature> floor_patch(const Rig& rig, const Vec2& centre, double half_m) {
+  std::vector<pf::Feature> out;
+  const Vec3 p = rig.plant.position_m;
+  const double h = std::max(p.z(), 0.05);
+  const double c = std::cos(rig.plant.yaw_rad);
+  const double s = std::sin(rig.plant.yaw_rad);
+  for (int i = -4; i <= 4; ++i) {
+    for (int j = -4; j <= 4; ++j) {
+      const Vec2 w = centre + Vec2(i, j) * (half_m / 4.0) - p.head<2>();
+      const double xb = c * w.x() + s * w.y();
+      const double yb = -s * w.x() + c * w.y();
+      // Downward camera: u = cx − f·y_b/h, v = cy − f·x_b/h.
+      const Vec2 px(360.0 - 208.0 * yb / h, 240.0 - 208.0 * xb / h);
+      if (px.x() >= 0.0 && px.x() < 720.0 && px.y() >= 0.0 && px.y() < 480.0) {
+        out.push_back({.p_px = px, .inlier = true});
+      }
+    }
+  }
+  return out;
+}
+
+struct RouteRun {
+  double max_y_m = 0.0;
+  double max_lambda = 0.0;
+  bool feature_action = false;
+  bool reached = false;
+  Vec3 end_m = Vec3::Zero();
+};
+
+// Flies from (0.5, 1.5) to (3.5, 1.5) with a textured patch beside the straight line, centred
+// at (2.0, 2.2): the FBPF bends the path towards it.
+RouteRun fly_past_patch(const ControlParams& params) {
+  Rig rig(params);
+  std::vector<pf::Feature> features;
+  rig.vision_source = [&](const Rig& r) {
+    features = floor_patch(r, Vec2(2.0, 2.2), 0.4);
+    VisionInput v;
+    v.valid = true;
+    v.stamp_ns = r.t_ns;
+    v.features = features;
+    v.inlier_count = 100;  // localization itself stays fine
+    return v;
+  };
+  RouteRun run;
+  if (!rig.take_off()) {
+    return run;
+  }
   rig.go_to(3.5, 1.5);
-  EXPECT_EQ(rig.last.state, FlightState::kNavigating);
-  ASSERT_TRUE(rig.run_until_state(FlightState::kHovering, 30.0));
-  std::printf("goal at t=%.2f pos=%.3f %.3f %.3f\n", rig.now_s(), rig.plant.position_m.x(),
-              rig.plant.position_m.y(), rig.plant.position_m.z());
-  rig.command(CommandKind::kLand);
-  for (int i = 0; i < 300 && rig.last.state != FlightState::kIdle; ++i) {
-    rig.tick();
-    if (i % 10 == 0 || rig.last.state == FlightState::kIdle)
-      std::printf("t=%.2f z=%.3f vz=%.3f thr=%u zsp=%.3f\n", rig.now_s(), rig.plant.position_m.z(),
-                  rig.plant.velocity_mps.z(), rig.last.setpoint.rpyt.thrust,
-                  rig.last.telemetry.position_sp_m.z());
+  run.reached = rig.run_until(
+      [&](const StepOutput& o) {
+        run.max_y_m = std::max(run.max_y_m, o.telemetry.position_m.y());
+        run.max_lambda = std::max(run.max_lambda, o.telemetry.lambda);
+        run.feature_action = run.feature_action || o.telemetry.feature_present;
+        return o.state == S::kHovering;
+      },
+      40.0);
+  run.end_m = rig.plant.position_m;
+  return run;
+}
+
+TEST(Scenario, FeaturesPullTheRouteSidewaysThenStallAtTheEdge) {
+  // λ = 0.45 < 0.5: leaving the patch its features lie behind, v̄ = (2λ − 1)ĝ points back, and
+  // the vehicle stalls at the patch's edge (research/experiment.md, finding 2).
+  const RouteRun run = fly_past_patch(testing::test_params());
+  EXPECT_TRUE(run.feature_action);
+  EXPECT_GT(run.max_y_m, 1.7);
+  EXPECT_FALSE(run.reached);
+  EXPECT_LT(run.end_m.x(), 3.0);
+  EXPECT_GT(run.end_m.y(), 1.7);  // stalled on the patch, not on the straight line
+  EXPECT_DOUBLE_EQ(run.max_lambda, 0.45);
+}
+
+TEST(Scenario, LambdaAdaptationEscapesTheEdgeStall) {
+  ControlParams params = testing::test_params();
+  params.shaping.lambda_adapt.enabled = true;
+  const RouteRun run = fly_past_patch(params);
+  EXPECT_TRUE(run.feature_action);
+  EXPECT_GT(run.max_y_m, 1.7);  // still drawn to the texture
+  EXPECT_TRUE(run.reached);
+  EXPECT_GT(run.max_lambda, 0.5);  // it had to pass 0.5 to creep forward
+  EXPECT_LE(run.max_lambda, params.shaping.lambda_adapt.lambda_max);
+  EXPECT_LE(std::hypot(run.end_m.x() - 3.5, run.end_m.y() - 1.5), 0.15);
+}
+
+TEST(Scenario, VisionLostGoalOnlyAndRecovery) {
+  Rig rig;
+  std::vector<pf::Feature> features;
+  std::size_t inliers = 100;
+  rig.vision_source = [&](const Rig& r) {
+    features = floor_patch(r, Vec2(2.0, 2.2), 0.4);
+    VisionInput v;
+    v.valid = true;
+    v.stamp_ns = r.t_ns;
+    v.features = features;
+    v.inlier_count = inliers;
+    return v;
+  };
+  ASSERT_TRUE(rig.take_off());
+  rig.go_to(3.5, 1.5);
+  rig.run_for(1.0);
+  rig.events.clear();
+  const std::int64_t t_low = rig.t_ns;
+  inliers = 10;
+  rig.run_for(0.5);
+  EXPECT_EQ(event_ms(rig, EventKind::kFailsafeRaised, Reason::kVisionInliersLow, t_low), 100);
+  EXPECT_EQ(rig.last.state, S::kNavigating);
+  EXPECT_DOUBLE_EQ(rig.last.telemetry.lambda, 1.0);  // goal only
+  EXPECT_FALSE(rig.last.telemetry.feature_present);
+  // Inliers between the thresholds (30 ≤ n < 40) neither raise nor clear.
+  const std::int64_t t_mid = rig.t_ns;
+  inliers = 35;
+  rig.run_for(1.0);
+  EXPECT_EQ(event_ms(rig, EventKind::kFailsafeCleared, Reason::kNone, t_mid), -1);
+  const std::int64_t t_ok = rig.t_ns;
+  inliers = 100;
+  rig.run_for(0.5);
+  EXPECT_EQ(event_ms(rig, EventKind::kFailsafeCleared, Reason::kNone, t_ok), 300);
+  EXPECT_DOUBLE_EQ(rig.last.telemetry.lambda, 0.45);
+  // A stale result (the tracker stopped) raises at once after vision_stale = 300 ms.
+  const std::int64_t t_stale = rig.t_ns;
+  auto source = rig.vision_source;
+  rig.vision_source = nullptr;  // the last result stays, its stamp ages
+  rig.run_for(0.5);
+  EXPECT_EQ(event_ms(rig, EventKind::kFailsafeRaised, Reason::kVisionStale, t_stale), 300);
+  rig.vision_source = source;
+  rig.run_for(0.5);
+  EXPECT_NE(rig.find(EventKind::kFailsafeCleared), nullptr);
+  EXPECT_EQ(rig.last.state, S::kNavigating);
+}
+
+TEST(Scenario, VisionLostHoldThenLand) {
+  ControlParams params = testing::test_params();
+  params.failsafe.vision_action = VisionLossAction::kHold;
+  params.failsafe.vision_hold_timeout_ns = 2 * kNsPerS;
+  Rig rig(params);
+  std::vector<pf::Feature> features;
+  std::size_t inliers = 100;
+  rig.vision_source = [&](const Rig& r) {
+    features = floor_patch(r, Vec2(2.0, 1.5), 0.4);
+    VisionInput v;
+    v.valid = true;
+    v.stamp_ns = r.t_ns;
+    v.features = features;
+    v.inlier_count = inliers;
+    return v;
+  };
+  ASSERT_TRUE(rig.take_off());
+  rig.go_to(3.5, 1.5);
+  rig.run_for(2.0);
+  rig.events.clear();
+  const std::int64_t t_low = rig.t_ns;
+  inliers = 0;
+  rig.run_for(1.0);
+  const double x_hold = rig.plant.position_m.x();
+  rig.run_for(0.5);
+  EXPECT_NEAR(rig.plant.position_m.x(), x_hold, 0.03);  // holding, not flying on
+  ASSERT_TRUE(rig.run_until_state(S::kLanding, 3.0));
+  // Raised at +100 ms, held for 2 s, then landing.
+  EXPECT_EQ(state_ms(rig, S::kLanding, t_low), 2100);
+  EXPECT_NE(rig.find(EventKind::kStateChanged, Reason::kVisionHoldTimeout), nullptr);
+  ASSERT_TRUE(rig.run_until_state(S::kIdle, 10.0));
+}
+
+TEST(Scenario, GeofenceBreachHoversThenLands) {
+  Rig rig;
+  ASSERT_TRUE(rig.take_off());
+  rig.go_to(3.5, 1.5);
+  rig.run_for(1.0);
+  rig.events.clear();
+  // A gust carries it past y_max = 3.5.
+  rig.plant.position_m.y() = 3.55;
+  const std::int64_t t_breach = rig.t_ns;
+  rig.tick();
+  EXPECT_EQ(event_ms(rig, EventKind::kFailsafeRaised, Reason::kGeofenceBreach, t_breach), 0);
+  EXPECT_EQ(rig.last.state, S::kHovering);
+  // A new goal is refused while the breach sequence runs.
+  const StepOutput& refused = rig.go_to(2.0, 1.5, 9);
+  EXPECT_EQ(refused.state, S::kHovering);
+  const Event* rejected = rig.find(EventKind::kCommandRejected);
+  ASSERT_NE(rejected, nullptr);
+  EXPECT_EQ(rejected->reason, Reason::kGeofenceBreach);
+  // It flies back inside the margin (cleared), then lands after the 2 s hover.
+  ASSERT_TRUE(rig.run_until_state(S::kLanding, 3.0));
+  EXPECT_EQ(state_ms(rig, S::kLanding, t_breach), 2000);
+  EXPECT_NE(rig.find(EventKind::kFailsafeCleared), nullptr);
+  EXPECT_LE(rig.plant.position_m.y(), 3.45);
+  ASSERT_TRUE(rig.run_until_state(S::kIdle, 10.0));
+}
+
+TEST(Guards, RejectionsSayWhy) {
+  Rig rig;
+  rig.pose_enabled = false;  // no pose yet
+  rig.command(CommandKind::kArm, 1);
+  ASSERT_NE(rig.find(EventKind::kCommandRejected), nullptr);
+  EXPECT_EQ(rig.find(EventKind::kCommandRejected)->reason, Reason::kPoseStale);
+  EXPECT_EQ(rig.last.state, S::kIdle);
+  rig.pose_enabled = true;
+  rig.run_for(0.3);
+  rig.events.clear();
+
+  Command high;
+  high.kind = CommandKind::kTakeOff;
+  high.height_m = 5.0;  // above the fence's z_max
+  rig.tick(high);
+  EXPECT_EQ(rig.find(EventKind::kCommandRejected)->reason, Reason::kHeightOutOfRange);
+  high.height_m = 0.05;  // below min_height
+  rig.events.clear();
+  rig.tick(high);
+  EXPECT_EQ(rig.find(EventKind::kCommandRejected)->reason, Reason::kHeightOutOfRange);
+
+  ASSERT_TRUE(rig.take_off());
+  rig.events.clear();
+  rig.go_to(10.0, 1.5);
+  EXPECT_EQ(rig.find(EventKind::kCommandRejected)->reason, Reason::kGoalOutsideGeofence);
+  rig.events.clear();
+  rig.go_to(std::nan(""), 1.5);
+  EXPECT_EQ(rig.find(EventKind::kCommandRejected)->reason, Reason::kGoalNotFinite);
+  rig.events.clear();
+  Command low;
+  low.kind = CommandKind::kGoTo;
+  low.goal_xy_m = Vec2(2.0, 1.5);
+  low.z_m = 0.05;
+  rig.tick(low);
+  EXPECT_EQ(rig.find(EventKind::kCommandRejected)->reason, Reason::kHeightOutOfRange);
+  EXPECT_EQ(rig.last.state, S::kHovering);
+  for (const Event& e : rig.events) {
+    EXPECT_STRNE(to_string(e.reason), "?");
   }
-  for (int i = 0; i < 20; ++i) {
-    rig.tick();
-    std::printf("t=%.2f z=%.3f vz=%.3f thr=%u\n", rig.now_s(), rig.plant.position_m.z(),
-                rig.plant.velocity_mps.z(), rig.last.setpoint.rpyt.thrust);
+}
+
+TEST(Guards, ArmTimeoutAndTakeoffTimeout) {
+  Rig rig;
+  rig.tick();
+  const std::int64_t t_arm = rig.t_ns;
+  rig.command(CommandKind::kArm);
+  ASSERT_TRUE(rig.run_until_state(S::kIdle, 31.0));
+  EXPECT_EQ(state_ms(rig, S::kIdle, t_arm), 30000);
+  EXPECT_NE(rig.find(EventKind::kStateChanged, Reason::kArmTimeout), nullptr);
+
+  testing::PlantParams weak;
+  weak.thrust_scale = 0.45;  // cannot lift off
+  Rig heavy(testing::test_params(), pf::FieldParams{}, weak);
+  heavy.command(CommandKind::kTakeOff);
+  ASSERT_TRUE(heavy.run_until_state(S::kTakingOff, 1.0));
+  const std::int64_t t_climb = heavy.t_ns - kNsPerMs * 10;
+  ASSERT_TRUE(heavy.run_until_state(S::kIdle, 12.0));
+  EXPECT_EQ(state_ms(heavy, S::kLanding, t_climb), 10000);
+  EXPECT_NE(heavy.find(EventKind::kStateChanged, Reason::kTakeoffTimeout), nullptr);
+}
+
+TEST(Inputs, StepGapsTimeGoingBackAndBadPoses) {
+  Rig rig;
+  ASSERT_TRUE(rig.take_off());
+  rig.events.clear();
+  rig.t_ns += 140 * kMs;  // the control loop stalled: 150 ms since the last step
+  rig.tick();
+  EXPECT_NE(rig.find(EventKind::kStepGap), nullptr);
+  EXPECT_DOUBLE_EQ(rig.last.telemetry.dt_s, 0.1);  // clamped to max_step_gap
+  rig.events.clear();
+
+  rig.t_ns -= 50 * kMs;  // time goes back
+  rig.tick();
+  EXPECT_NE(rig.find(EventKind::kInputRejected, Reason::kTimeWentBack), nullptr);
+  EXPECT_EQ(rig.last.state, S::kHovering);
+  rig.run_for(0.2);
+  rig.events.clear();
+
+  PoseInput bad = rig.plant.pose(rig.t_ns);
+  bad.position_m.x() = std::nan("");
+  rig.pose_enabled = false;
+  rig.pose = bad;
+  rig.tick();
+  EXPECT_NE(rig.find(EventKind::kInputRejected, Reason::kNonFinite), nullptr);
+  EXPECT_TRUE(std::isfinite(rig.last.telemetry.position_m.x()));
+  rig.events.clear();
+  rig.pose = rig.plant.pose(rig.t_ns - 500 * kMs);  // older than the last accepted
+  rig.tick();
+  EXPECT_NE(rig.find(EventKind::kInputRejected, Reason::kTimeWentBack), nullptr);
+  rig.pose_enabled = true;
+  rig.run_for(0.5);
+  EXPECT_EQ(rig.last.state, S::kHovering);
+}
+
+TEST(Outputs, EveryStepStreamsASetpoint) {
+  Rig rig;
+  std::int64_t last_t = rig.t_ns;
+  std::int64_t max_gap = 0;
+  rig.command(CommandKind::kTakeOff);
+  rig.run_until(
+      [&](const StepOutput& o) {
+        // Each step yields a setpoint the radio sends at once: the gap is the step period.
+        max_gap = std::max(max_gap, rig.t_ns - last_t);
+        last_t = rig.t_ns;
+        EXPECT_TRUE(o.setpoint.kind == SetpointKind::kRpyt);
+        return o.state == S::kHovering;
+      },
+      5.0);
+  EXPECT_LT(max_gap, kFirmwareWatchdogNs / 10);
+  rig.command(CommandKind::kStop);
+  EXPECT_EQ(rig.last.state, S::kEmergency);
+  EXPECT_EQ(rig.last.setpoint.rpyt.thrust, 0);
+  rig.command(CommandKind::kReset);
+  EXPECT_EQ(rig.last.state, S::kIdle);
+  EXPECT_EQ(rig.last.setpoint.rpyt.thrust, 0);
+}
+
+TEST(Outputs, VelocityWorldModeStreamsVelocityAndPose) {
+  ControlParams params = testing::test_params();
+  params.output_mode = OutputMode::kVelocityWorld;
+  Rig rig(params);
+  rig.tick();
+  EXPECT_EQ(rig.last.setpoint.kind, SetpointKind::kStop);
+  EXPECT_TRUE(rig.last.setpoint.pose.valid);  // the estimator gets poses before take-off
+  EXPECT_FLOAT_EQ(rig.last.setpoint.pose.x_m, 0.5F);
+  EXPECT_FLOAT_EQ(rig.last.setpoint.pose.qw, 1.0F);
+  rig.command(CommandKind::kTakeOff);
+  ASSERT_TRUE(rig.run_until_state(S::kTakingOff, 1.0));
+  rig.tick();
+  EXPECT_EQ(rig.last.setpoint.kind, SetpointKind::kVelocityWorld);
+  EXPECT_GT(rig.last.setpoint.velocity.vz_mps, 0.0F);
+  EXPECT_LE(rig.last.setpoint.velocity.vz_mps, params.altitude.max_speed_mps);
+  // Yaw hold in the generic setpoint is counter-clockwise positive (type 8 is not negated).
+  Rig turned(params);
+  turned.plant.yaw_rad = -0.2;  // right of the heading held at take-off? hold is set at start
+  turned.command(CommandKind::kTakeOff);
+  ASSERT_TRUE(turned.run_until_state(S::kTakingOff, 1.0));
+  turned.plant.yaw_rad = -0.4;  // turned clockwise since: the hold turns back CCW
+  turned.tick();
+  EXPECT_GT(turned.last.setpoint.velocity.yaw_rate_dps, 0.0F);
+}
+
+TEST(Replay, SameInputsSameOutputs) {
+  const auto fly = [] {
+    Rig rig;
+    std::vector<pf::Feature> features;
+    rig.vision_source = [&](const Rig& r) {
+      features = floor_patch(r, Vec2(2.0, 2.2), 0.4);
+      VisionInput v;
+      v.valid = true;
+      v.stamp_ns = r.t_ns;
+      v.features = features;
+      v.inlier_count = 100;
+      return v;
+    };
+    rig.take_off();
+    rig.go_to(3.5, 1.5);
+    std::vector<RpytSetpoint> out;
+    for (int i = 0; i < 500; ++i) {
+      out.push_back(rig.tick().setpoint.rpyt);
+    }
+    return out;
+  };
+  const auto a = fly();
+  const auto b = fly();
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].roll_deg, b[i].roll_deg) << i;
+    ASSERT_EQ(a[i].pitch_deg, b[i].pitch_deg) << i;
+    ASSERT_EQ(a[i].thrust, b[i].thrust) << i;
   }
-  std::printf("landed at t=%.2f touchdown %.3f\n", rig.now_s(), rig.plant.touchdown_speed_mps);
-  for (const auto& e : rig.events) {
-    std::printf("%.2f %s %s %s->%s\n", Rig::seconds_at(e.t_ns), to_string(e.kind),
-                to_string(e.reason), to_string(e.from), to_string(e.to));
+}
+
+TEST(Realtime, StepDoesNotAllocate) {
+  if (!testing::counting_allocations()) {
+    GTEST_SKIP() << "allocation counting is off under the sanitizers (they replace operator new)";
   }
+  auto controller =
+      FlightController::create(testing::test_params(), pf::FieldParams{}, testing::test_camera())
+          .value();
+  std::vector<pf::Feature> features;
+  for (int i = 0; i < 100; ++i) {
+    features.push_back({.p_px = Vec2(7.0 * i, 4.7 * i), .inlier = i % 5 != 0});
+  }
+  PoseInput pose;
+  pose.valid = true;
+  pose.position_m = Vec3(0.5, 1.5, 0.0);
+  VisionInput vision;
+  vision.valid = true;
+  vision.features = features;
+  vision.inlier_count = 80;
+  std::int64_t t = kNsPerS;
+  Command none;
+  Command takeoff;
+  takeoff.kind = CommandKind::kTakeOff;
+  Command go;
+  go.kind = CommandKind::kGoTo;
+  go.goal_xy_m = Vec2(3.5, 1.5);
+  std::size_t max_events = 0;
+  const long before = testing::allocation_count();
+  for (int i = 0; i < 2000; ++i) {
+    t += 10 * kMs;
+    pose.stamp_ns = t;
+    vision.stamp_ns = t;
+    pose.position_m.z() = std::min(0.5, i * 0.002);
+    pose.position_m.x() = std::min(3.0, 0.5 + std::max(0, i - 400) * 0.003);
+    const Command& c = i == 1 ? takeoff : (i == 400 ? go : none);
+    const StepOutput out = controller.step(t, pose, vision, c);
+    max_events = std::max(max_events, out.events.size());
+  }
+  EXPECT_EQ(controller.state(), S::kNavigating);
+  EXPECT_GT(max_events, 0U);
+  EXPECT_EQ(testing::allocation_count() - before, 0);
 }
 
 }  // namespace

@@ -173,8 +173,8 @@ TEST_P(StateTable, GeofenceBreach) {
   const bool reacts = state == S::kTakingOff || state == S::kHovering || state == S::kNavigating;
   EXPECT_EQ(rig.last.state, reacts ? S::kHovering : state) << to_string(rig.last.state);
   if (reacts) {
-    // Holds inside the fence, less its margin.
-    EXPECT_NEAR(rig.last.telemetry.position_sp_m.y(), 3.4, 1e-9);
+    // Holds inside the fence, twice its margin in.
+    EXPECT_NEAR(rig.last.telemetry.position_sp_m.y(), 3.3, 1e-9);
   }
 }
 
