@@ -1,5 +1,7 @@
 #include "daemon/common/config.hpp"
 
+#include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <functional>
 #include <sstream>
@@ -30,6 +32,158 @@ void read_fbpf(TableReader& t, core::pf::FieldParams& p) {
   t.check(core::pf::validate(p));
 }
 
+// [control]: the flight controller (core/control/params.hpp). Durations in ms, angles in deg.
+void read_ms(TableReader& t, std::string_view key, std::int64_t& out_ns, double min_ms,
+             double max_ms) {
+  using core::control::kNsPerMs;
+  double ms = static_cast<double>(out_ns) / static_cast<double>(kNsPerMs);
+  t.number(key, ms, {.min = min_ms, .max = max_ms});
+  out_ns = static_cast<std::int64_t>(std::llround(ms * static_cast<double>(kNsPerMs)));
+}
+
+void read_pid(TableReader& t, core::control::PidParams& p) {
+  const Range non_negative{.min = 0.0};
+  t.number("kp", p.kp, non_negative);
+  t.number("ki", p.ki, non_negative);
+  t.number("kd", p.kd, non_negative);
+  t.number("integral_limit", p.integral_limit, non_negative);
+  t.number("output_limit", p.output_limit, {.min = 0.0, .min_open = true});
+  t.number("integral_band", p.integral_band, non_negative);
+  t.number("derivative_cutoff_hz", p.derivative_cutoff_hz, {.min = 0.0, .min_open = true});
+}
+
+void read_control(TableReader& t, core::control::ControlParams& p) {
+  using namespace core::control;
+  const Range positive{.min = 0.0, .min_open = true};
+  const Range non_negative{.min = 0.0};
+  std::string mode = p.output_mode == OutputMode::kRpyt ? "rpyt" : "velocity_world";
+  t.choice("output_mode", mode, {"rpyt", "velocity_world"});
+  p.output_mode = mode == "rpyt" ? OutputMode::kRpyt : OutputMode::kVelocityWorld;
+
+  TableReader vehicle = t.table("vehicle");
+  VehicleParams& v = p.vehicle;
+  vehicle.number("mass_kg", v.mass_kg, positive);
+  vehicle.number("max_thrust_n", v.max_thrust_n, positive);
+  vehicle.number("hover_thrust", v.hover_thrust, {.min = 1000.0, .max = 60000.0});
+  vehicle.number("thrust_min", v.thrust_min, {.min = 1000.0, .max = 60000.0});
+  vehicle.number("thrust_max", v.thrust_max, {.min = 1000.0, .max = 60000.0});
+  double tilt_deg = v.max_tilt_rad / kDegToRad;
+  vehicle.number("max_tilt_deg", tilt_deg, {.min = 1.0, .max = 45.0});
+  v.max_tilt_rad = tilt_deg * kDegToRad;
+  vehicle.number("yaw_kp", v.yaw_kp_per_s, non_negative);
+  double yaw_rate_dps = v.max_yaw_rate_rad_s / kDegToRad;
+  vehicle.number("max_yaw_rate_dps", yaw_rate_dps, {.min = 0.0, .max = 360.0});
+  v.max_yaw_rate_rad_s = yaw_rate_dps * kDegToRad;
+
+  TableReader velocity_pid = t.table("velocity_pid");
+  read_pid(velocity_pid, p.velocity_pid);
+  TableReader vertical_velocity_pid = t.table("vertical_velocity_pid");
+  read_pid(vertical_velocity_pid, p.vertical_velocity_pid);
+
+  TableReader altitude = t.table("altitude");
+  altitude.number("kp", p.altitude.kp_per_s, non_negative);
+  altitude.number("max_speed_mps", p.altitude.max_speed_mps, positive);
+  TableReader position = t.table("position");
+  position.number("kp", p.position.kp_per_s, non_negative);
+  position.number("max_speed_mps", p.position.max_speed_mps, positive);
+
+  TableReader goal = t.table("goal");
+  goal.number("cruise_speed_mps", p.goal.cruise_speed_mps, {.min = 0.01, .max = 3.0});
+  goal.number("slowdown_radius_m", p.goal.slowdown_radius_m, positive);
+  goal.number("min_speed_mps", p.goal.min_speed_mps, non_negative);
+  goal.number("goal_radius_m", p.goal.goal_radius_m, positive);
+
+  TableReader shaping = t.table("shaping");
+  shaping.number("feature_cutoff_hz", p.shaping.feature_cutoff_hz, positive);
+  shaping.number("velocity_cutoff_hz", p.shaping.velocity_cutoff_hz, positive);
+
+  TableReader adapt = t.table("lambda_adapt");
+  LambdaAdaptParams& a = p.shaping.lambda_adapt;
+  adapt.boolean("enabled", a.enabled);
+  adapt.number("lambda_min", a.lambda_min, {.min = 0.0, .max = 1.0});
+  adapt.number("lambda_max", a.lambda_max, {.min = 0.0, .max = 1.0});
+  adapt.number("raise_rate_per_s", a.raise_rate_per_s, {.min = 0.0, .max = 10.0});
+  adapt.number("lower_rate_per_s", a.lower_rate_per_s, {.min = 0.0, .max = 10.0});
+  adapt.number("relax_rate_per_s", a.relax_rate_per_s, {.min = 0.0, .max = 10.0});
+  adapt.number("stall_ratio", a.stall_ratio, {.min = 0.0, .max = 1.0});
+  adapt.number("progress_cutoff_hz", a.progress_cutoff_hz, positive);
+  adapt.integer("thin_inliers", a.thin_inliers, 0, 10000);
+
+  TableReader flight = t.table("flight");
+  FlightParams& f = p.flight;
+  flight.number("takeoff_height_m", f.takeoff_height_m, positive);
+  flight.number("min_height_m", f.min_height_m, positive);
+  flight.number("climb_speed_mps", f.climb_speed_mps, positive);
+  flight.number("descent_speed_mps", f.descent_speed_mps, positive);
+  flight.number("takeoff_tolerance_m", f.takeoff_tolerance_m, positive);
+  read_ms(flight, "takeoff_timeout_ms", f.takeoff_timeout_ns, 100.0, 600000.0);
+  flight.number("touchdown_height_m", f.touchdown_height_m, positive);
+  read_ms(flight, "unlock_ms", f.unlock_ns, 20.0, 5000.0);
+  read_ms(flight, "arm_timeout_ms", f.arm_timeout_ns, 100.0, 3600000.0);
+
+  TableReader failsafe = t.table("failsafe");
+  FailsafeParams& s = p.failsafe;
+  read_ms(failsafe, "pose_stale_ms", s.pose_stale_ns, 10.0, 1000.0);
+  read_ms(failsafe, "pose_recover_ms", s.pose_recover_ns, 0.0, 10000.0);
+  read_ms(failsafe, "vision_stale_ms", s.vision_stale_ns, 10.0, 10000.0);
+  failsafe.integer("lost_inliers", s.lost_inliers, 0, 10000);
+  failsafe.integer("recover_inliers", s.recover_inliers, 0, 10000);
+  read_ms(failsafe, "vision_lost_ms", s.vision_lost_ns, 0.0, 10000.0);
+  read_ms(failsafe, "vision_recover_ms", s.vision_recover_ns, 0.0, 10000.0);
+  std::string action = s.vision_action == VisionLossAction::kGoalOnly ? "goal_only" : "hold";
+  failsafe.choice("vision_action", action, {"goal_only", "hold"});
+  s.vision_action = action == "hold" ? VisionLossAction::kHold : VisionLossAction::kGoalOnly;
+  read_ms(failsafe, "vision_hold_timeout_ms", s.vision_hold_timeout_ns, 0.0, 3600000.0);
+  failsafe.number("blind_descent_speed_mps", s.blind_descent_speed_mps, positive);
+  failsafe.number("blind_descent_accel_mps2", s.blind_descent_accel_mps2, positive);
+  read_ms(failsafe, "max_step_gap_ms", s.max_step_gap_ns, 1.0, 250.0);
+
+  TableReader geofence = t.table("geofence");
+  GeofenceParams& g = p.geofence;
+  geofence.boolean("enabled", g.enabled);
+  geofence.number("x_min_m", g.x_min_m);
+  geofence.number("x_max_m", g.x_max_m);
+  geofence.number("y_min_m", g.y_min_m);
+  geofence.number("y_max_m", g.y_max_m);
+  geofence.number("z_max_m", g.z_max_m, positive);
+  geofence.number("margin_m", g.margin_m, non_negative);
+  read_ms(geofence, "hover_ms", g.hover_ns, 0.0, 600000.0);
+
+  // Cross-field rules: validate() names "sub_table.key"; the error goes to that table's key.
+  struct Sub {
+    std::string_view name;
+    TableReader* reader;
+  };
+  const Sub subs[] = {{"vehicle", &vehicle},
+                      {"velocity_pid", &velocity_pid},
+                      {"vertical_velocity_pid", &vertical_velocity_pid},
+                      {"altitude", &altitude},
+                      {"position", &position},
+                      {"goal", &goal},
+                      {"shaping", &shaping},
+                      {"lambda_adapt", &adapt},
+                      {"flight", &flight},
+                      {"failsafe", &failsafe},
+                      {"geofence", &geofence}};
+  if (const auto ok = validate(p); !ok) {
+    const std::string& field = ok.error().field;
+    const auto dot = field.find('.');
+    bool routed = false;
+    for (const Sub& sub : subs) {
+      if (dot != std::string::npos && field.compare(0, dot, sub.name) == 0) {
+        sub.reader->fail(field.substr(dot + 1), ok.error().message);
+        routed = true;
+      }
+    }
+    if (!routed) {
+      t.fail(field, ok.error().message);
+    }
+  }
+  for (const Sub& sub : subs) {
+    t.adopt(sub.reader->finish());
+  }
+}
+
 // The component tables, each read by its own function. A component adds its line here.
 struct Component {
   std::string_view table;
@@ -39,6 +193,7 @@ struct Component {
 const std::vector<Component>& components() {
   static const std::vector<Component> list = {
       {"fbpf", [](TableReader& t, Config& c) { read_fbpf(t, c.fbpf); }},
+      {"control", [](TableReader& t, Config& c) { read_control(t, c.control); }},
   };
   return list;
 }

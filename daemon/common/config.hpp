@@ -9,12 +9,14 @@
 #include <string_view>
 
 #include "core/common/expected.hpp"
+#include "core/control/params.hpp"
 #include "core/fbpf/params.hpp"
 
 namespace fbpf::config {
 
 struct Config {
-  core::pf::FieldParams fbpf;  // [fbpf]
+  core::pf::FieldParams fbpf;            // [fbpf]
+  core::control::ControlParams control;  // [control] and its sub-tables
 };
 
 // Parses TOML text; `source` names it in errors (a path, or "<command line>").

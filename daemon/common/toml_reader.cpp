@@ -98,6 +98,12 @@ void TableReader::check(const Expected<void>& validated) {
   record(validated.error().field, validated.error().message);
 }
 
+void TableReader::adopt(const Expected<void>& child_finished) {
+  if (!child_finished && !error_) {
+    error_ = child_finished.error();
+  }
+}
+
 void TableReader::number(std::string_view key, double& out, const Range& range) {
   const toml::node* node = find(key);
   if (!node) {

@@ -53,6 +53,8 @@ class TableReader {
   void fail(std::string_view key, std::string_view message);
   // Records the error of a component's own validate(): Error::field names the key.
   void check(const Expected<void>& validated);
+  // Records a finished child table's error as it is (it already names file, line and key).
+  void adopt(const Expected<void>& child_finished);
 
   // Unknown keys are errors. Returns the first error recorded, if any.
   [[nodiscard]] Expected<void> finish();

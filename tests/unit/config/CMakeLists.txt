@@ -1,1 +1,1 @@
-fbpf_test(NAME test_config SOURCES config_test.cpp LIBS fbpf::app_config)
+fbpf_test(NAME test_config SOURCES config_test.cpp control_config_test.cpp LIBS fbpf::app_config)
