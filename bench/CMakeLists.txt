@@ -17,3 +17,4 @@ if(TARGET fbpf::camera_fake_v4l2)
   fbpf_bench(NAME bench_camera SOURCES bench_camera.cpp
              LIBS fbpf_bench_summary fbpf::drivers_camera fbpf::camera_fake_v4l2)
 endif()
+fbpf_bench(NAME bench_control SOURCES bench_control.cpp LIBS fbpf_bench_summary fbpf::core_control)
