@@ -1,0 +1,295 @@
+#include "core/sim/camera_renderer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <opencv2/imgproc.hpp>
+
+namespace fbpf::core::sim {
+
+namespace {
+
+constexpr std::size_t kNoiseTableSize = std::size_t{1} << 21;
+// Rays this close to 90° from the optical axis are treated as not invertible.
+constexpr double kMaxRayAngleRad = std::numbers::pi / 2.0 - 1e-3;
+
+double distortion_at(const std::vector<double>& d, std::size_t i) {
+  return i < d.size() ? d[i] : 0.0;
+}
+
+// θ_d = θ(1 + k1θ² + k2θ⁴ + k3θ⁶ + k4θ⁸) and its derivative.
+double fisheye_theta_d(const std::vector<double>& d, double theta, double* derivative) {
+  const double t2 = theta * theta;
+  const double k1 = distortion_at(d, 0);
+  const double k2 = distortion_at(d, 1);
+  const double k3 = distortion_at(d, 2);
+  const double k4 = distortion_at(d, 3);
+  if (derivative) {
+    *derivative = 1.0 + t2 * (3.0 * k1 + t2 * (5.0 * k2 + t2 * (7.0 * k3 + t2 * 9.0 * k4)));
+  }
+  return theta * (1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4))));
+}
+
+// Radial-tangential distortion of normalized coordinates.
+Eigen::Vector2d distort_pinhole(const std::vector<double>& d, const Eigen::Vector2d& n) {
+  const double k1 = distortion_at(d, 0);
+  const double k2 = distortion_at(d, 1);
+  const double p1 = distortion_at(d, 2);
+  const double p2 = distortion_at(d, 3);
+  const double k3 = distortion_at(d, 4);
+  const double x = n.x();
+  const double y = n.y();
+  const double r2 = x * x + y * y;
+  const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+  return {x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x),
+          y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y};
+}
+
+}  // namespace
+
+bool project(const CameraIntrinsics& k, const Eigen::Vector3d& p, Eigen::Vector2d& pixel) {
+  if (k.model == LensModel::kFisheye) {
+    const double rxy = std::hypot(p.x(), p.y());
+    const double theta = std::atan2(rxy, p.z());
+    if (theta > kMaxRayAngleRad) {
+      return false;
+    }
+    const double theta_d = fisheye_theta_d(k.distortion, theta, nullptr);
+    const double scale = rxy > 0.0 ? theta_d / rxy : 0.0;
+    pixel = {k.fx * scale * p.x() + k.cx, k.fy * scale * p.y() + k.cy};
+    return true;
+  }
+  if (p.z() <= 0.0) {
+    return false;
+  }
+  const Eigen::Vector2d d = distort_pinhole(k.distortion, {p.x() / p.z(), p.y() / p.z()});
+  pixel = {k.fx * d.x() + k.cx, k.fy * d.y() + k.cy};
+  return true;
+}
+
+bool unproject(const CameraIntrinsics& k, const Eigen::Vector2d& pixel,
+               Eigen::Vector2d& normalized) {
+  const Eigen::Vector2d distorted((pixel.x() - k.cx) / k.fx, (pixel.y() - k.cy) / k.fy);
+  if (k.model == LensModel::kFisheye) {
+    const double theta_d = distorted.norm();
+    if (theta_d == 0.0) {
+      normalized.setZero();
+      return true;
+    }
+    double theta = theta_d;
+    for (int i = 0; i < 20; ++i) {
+      double derivative = 1.0;
+      const double error = fisheye_theta_d(k.distortion, theta, &derivative) - theta_d;
+      theta -= error / derivative;
+      if (std::abs(error) < 1e-12) {
+        break;
+      }
+    }
+    if (!(theta >= 0.0 && theta < kMaxRayAngleRad)) {
+      return false;
+    }
+    normalized = distorted * (std::tan(theta) / theta_d);
+    return true;
+  }
+  Eigen::Vector2d n = distorted;
+  for (int i = 0; i < 30; ++i) {
+    const Eigen::Vector2d error = distort_pinhole(k.distortion, n) - distorted;
+    n -= error;
+    if (error.norm() < 1e-12) {
+      break;
+    }
+  }
+  normalized = n;
+  return std::isfinite(n.x()) && std::isfinite(n.y());
+}
+
+CameraPose camera_pose(const Eigen::Vector3d& position_m, const Mat3& R_world_body,
+                       const Mat3& R_camera_body) {
+  return {.position_m = position_m, .R_world_camera = R_world_body * R_camera_body.transpose()};
+}
+
+Expected<CameraRenderer> CameraRenderer::create(const CameraIntrinsics& intrinsics,
+                                                const PhotometricOptions& photometric,
+                                                std::uint64_t noise_seed) {
+  if (intrinsics.width_px <= 0 || intrinsics.height_px <= 0 || intrinsics.width_px > 4096 ||
+      intrinsics.height_px > 4096) {
+    return make_error("camera image size must be in 1..4096 pixels");
+  }
+  if (!(intrinsics.fx > 0.0 && intrinsics.fy > 0.0)) {
+    return make_error("camera focal lengths must be positive");
+  }
+  if (!(photometric.noise_sigma >= 0.0 && photometric.noise_sigma <= 40.0)) {
+    return make_error("noise_sigma must be in [0, 40] grey levels", "noise_sigma");
+  }
+  if (!(photometric.gain > 0.0 && photometric.gain <= 4.0)) {
+    return make_error("gain must be in (0, 4]", "gain");
+  }
+  if (!(photometric.vignetting >= 0.0 && photometric.vignetting < 1.0)) {
+    return make_error("vignetting must be in [0, 1)", "vignetting");
+  }
+  if (!(photometric.blur_sigma_px >= 0.0 && photometric.blur_sigma_px <= 10.0)) {
+    return make_error("blur_sigma_px must be in [0, 10]", "blur_sigma_px");
+  }
+  return CameraRenderer(intrinsics, photometric, noise_seed);
+}
+
+CameraRenderer::CameraRenderer(const CameraIntrinsics& intrinsics,
+                               const PhotometricOptions& photometric, std::uint64_t noise_seed)
+    : intrinsics_(intrinsics), photometric_(photometric), rng_(noise_seed) {
+  const int w = intrinsics.width_px;
+  const int h = intrinsics.height_px;
+  const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+  ray_x_.resize(n);
+  ray_y_.resize(n);
+  valid_.resize(n);
+  footprint_log16_.resize(n);
+  vignette_q8_.resize(n);
+  const double corner2 = std::pow(std::max(intrinsics.cx, w - 1 - intrinsics.cx), 2) +
+                         std::pow(std::max(intrinsics.cy, h - 1 - intrinsics.cy), 2);
+  for (int r = 0; r < h; ++r) {
+    for (int c = 0; c < w; ++c) {
+      const std::size_t i =
+          static_cast<std::size_t>(r) * static_cast<std::size_t>(w) + static_cast<std::size_t>(c);
+      Eigen::Vector2d ray;
+      const bool ok = unproject(intrinsics, {c, r}, ray);
+      valid_[i] = ok ? 1 : 0;
+      ray_x_[i] = ok ? static_cast<float>(ray.x()) : 0.0F;
+      ray_y_[i] = ok ? static_cast<float>(ray.y()) : 0.0F;
+      // At unit height, level, the ray meets the floor at its normalized coordinates: the
+      // footprint is the distance to the neighbours' floor points.
+      Eigen::Vector2d right;
+      Eigen::Vector2d down;
+      double footprint = 1e3;
+      if (ok && unproject(intrinsics, {c + 1.0, r}, right) &&
+          unproject(intrinsics, {c, r + 1.0}, down)) {
+        footprint = std::max((right - ray).norm(), (down - ray).norm());
+      }
+      footprint_log16_[i] = static_cast<std::int16_t>(
+          std::clamp(std::lround(16.0 * std::log2(footprint)), -32000L, 32000L));
+      const double rho2 =
+          (std::pow(c - intrinsics.cx, 2) + std::pow(r - intrinsics.cy, 2)) / corner2;
+      const double fall_off = 1.0 - photometric.vignetting * rho2;
+      vignette_q8_[i] =
+          static_cast<std::uint16_t>(std::lround(256.0 * photometric.gain * fall_off));
+    }
+  }
+  noise_.resize(kNoiseTableSize);
+  std::normal_distribution<double> normal(0.0, photometric.noise_sigma);
+  for (auto& sample : noise_) {
+    sample = static_cast<std::int8_t>(std::clamp(std::lround(normal(rng_)), -127L, 127L));
+  }
+}
+
+void CameraRenderer::render_rows(const FloorMap& floor, const CameraPose& pose, int first_row,
+                                 int row_step, cv::Mat& out) const {
+  // Homography from undistorted normalized coordinates (a, b, 1) to raster coordinates: the ray
+  // d = R·(a, b, 1) meets the floor at C + t·d with t = −C_z / d_z; W = −d_z > 0 looks down.
+  const Eigen::Vector3d& c = pose.position_m;
+  Mat3 to_world_homogeneous;
+  to_world_homogeneous << c.z(), 0.0, -c.x(),  //
+      0.0, c.z(), -c.y(),                      //
+      0.0, 0.0, -1.0;
+  const double res = floor.resolution_m();
+  const double m = floor.margin_m();
+  Mat3 to_raster;
+  to_raster << 1.0 / res, 0.0, m / res - 0.5,                 //
+      0.0, -1.0 / res, (floor.size_m().y() + m) / res - 0.5,  //
+      0.0, 0.0, 1.0;
+  const Mat3 hd = to_raster * to_world_homogeneous * pose.R_world_camera;
+  std::array<float, 9> hm{};
+  for (int i = 0; i < 9; ++i) {
+    hm[static_cast<std::size_t>(i)] = static_cast<float>(hd(i / 3, i % 3));
+  }
+  const std::vector<cv::Mat>& levels = floor.levels();
+  const int level_count = static_cast<int>(levels.size());
+  struct Level {
+    const std::uint8_t* data;
+    std::ptrdiff_t step;
+    float max_x;
+    float max_y;
+    float scale;
+    float offset;
+  };
+  std::array<Level, 16> level{};
+  for (int l = 0; l < level_count && l < 16; ++l) {
+    const cv::Mat& lm = levels[static_cast<std::size_t>(l)];
+    const auto s = static_cast<float>(1.0 / static_cast<double>(1 << l));
+    // Level l pixel j covers level-0 pixels [2^l·j, 2^l·(j+1)): x_l = (x + 0.5)/2^l − 0.5.
+    level[static_cast<std::size_t>(l)] = {lm.data,
+                                          static_cast<std::ptrdiff_t>(lm.step[0]),
+                                          static_cast<float>(lm.cols - 1),
+                                          static_cast<float>(lm.rows - 1),
+                                          s,
+                                          0.5F * s - 0.5F};
+  }
+  const int max_level = std::min(level_count, 16) - 1;
+  const double height_px = std::max(c.z(), 1e-6) / res;
+  const auto level_offset16 = static_cast<int>(std::lround(16.0 * std::log2(height_px)));
+  const Level& l0 = level[0];
+  const int w = intrinsics_.width_px;
+  for (int r = first_row; r < intrinsics_.height_px; r += row_step) {
+    std::uint8_t* dst = out.ptr<std::uint8_t>(r);
+    const std::size_t row0 = static_cast<std::size_t>(r) * static_cast<std::size_t>(w);
+    const float* ax = ray_x_.data() + row0;
+    const float* ay = ray_y_.data() + row0;
+    const std::uint8_t* ok = valid_.data() + row0;
+    const std::int16_t* lg = footprint_log16_.data() + row0;
+    const std::uint16_t* vig = vignette_q8_.data() + row0;
+    for (int i = 0; i < w; ++i) {
+      const float a = ax[i];
+      const float b = ay[i];
+      const float hw = hm[6] * a + hm[7] * b + hm[8];
+      const float inv = 1.0F / hw;
+      float x = (hm[0] * a + hm[1] * b + hm[2]) * inv;
+      float y = (hm[3] * a + hm[4] * b + hm[5]) * inv;
+      if (!(hw > 0.0F) || ok[i] == 0 || !(x >= 0.0F && x < l0.max_x && y >= 0.0F && y < l0.max_y)) {
+        dst[i] = 0;
+        continue;
+      }
+      // The footprint grows with height and (slightly) with tilt; the tilt is neglected.
+      const int li = std::clamp((lg[i] + level_offset16) >> 4, 0, max_level);
+      const Level& lv = level[static_cast<std::size_t>(li)];
+      x = std::min(x * lv.scale + lv.offset, lv.max_x - 1e-3F);
+      y = std::min(y * lv.scale + lv.offset, lv.max_y - 1e-3F);
+      x = std::max(x, 0.0F);
+      y = std::max(y, 0.0F);
+      const int x0 = static_cast<int>(x);
+      const int y0 = static_cast<int>(y);
+      const auto wx = static_cast<int>((x - static_cast<float>(x0)) * 256.0F);
+      const auto wy = static_cast<int>((y - static_cast<float>(y0)) * 256.0F);
+      const std::uint8_t* p = lv.data + y0 * lv.step + x0;
+      const int top = p[0] * (256 - wx) + p[1] * wx;
+      const int bottom = p[lv.step] * (256 - wx) + p[lv.step + 1] * wx;
+      const int value = (top * (256 - wy) + bottom * wy + (1 << 15)) >> 16;
+      dst[i] = static_cast<std::uint8_t>(std::min((value * vig[i] + 128) >> 8, 255));
+    }
+  }
+}
+
+void CameraRenderer::render(const FloorMap& floor, const CameraPose& pose,
+                            const CameraPose& odd_field, cv::Mat& out) {
+  out.create(intrinsics_.height_px, intrinsics_.width_px, CV_8UC1);
+  if (photometric_.interlaced) {
+    render_rows(floor, pose, 0, 2, out);
+    render_rows(floor, odd_field, 1, 2, out);
+  } else {
+    render_rows(floor, pose, 0, 1, out);
+  }
+  if (photometric_.blur_sigma_px > 0.0) {
+    cv::GaussianBlur(out, blur_scratch_, cv::Size(), photometric_.blur_sigma_px);
+    blur_scratch_.copyTo(out);
+  }
+  if (photometric_.noise_sigma > 0.0) {
+    const std::size_t n = out.total();
+    std::uniform_int_distribution<std::size_t> offset(0, noise_.size() - n);
+    const std::int8_t* noise = noise_.data() + offset(rng_);
+    std::uint8_t* pixels = out.ptr<std::uint8_t>(0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const int v = pixels[i] + noise[i];
+      pixels[i] = static_cast<std::uint8_t>(std::clamp(v, 0, 255));
+    }
+  }
+}
+
+}  // namespace fbpf::core::sim

@@ -1,0 +1,172 @@
+#include "core/sim/camera_renderer.hpp"
+
+#include <cmath>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+
+#include "core/sim/quadrotor.hpp"
+#include "tests/unit/sim/sim_fixtures.hpp"
+
+namespace fbpf::core::sim {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// The mounting of fbpf's vehicle (core/fbpf downward_camera_rotation(): image u = −y body,
+// v = −x body, optical axis = −z body), written out so the test does not borrow the code.
+Mat3 downward_mounting() {
+  Mat3 r;
+  r << 0, -1, 0, -1, 0, 0, 0, 0, -1;
+  return r;
+}
+
+// Intensity-weighted centroid of the pixels brighter than `threshold` within `radius` of `near`.
+Eigen::Vector2d bright_centroid(const cv::Mat& image, const Eigen::Vector2d& near, double radius,
+                                int threshold, int background) {
+  double sum = 0.0;
+  Eigen::Vector2d acc = Eigen::Vector2d::Zero();
+  for (int r = 0; r < image.rows; ++r) {
+    for (int c = 0; c < image.cols; ++c) {
+      const int v = image.at<std::uint8_t>(r, c);
+      if ((Eigen::Vector2d(c, r) - near).norm() > radius || v < threshold) continue;
+      const double w = v - background;
+      acc += w * Eigen::Vector2d(c, r);
+      sum += w;
+    }
+  }
+  return sum > 0.0 ? Eigen::Vector2d(acc / sum) : Eigen::Vector2d(-1.0, -1.0);
+}
+
+TEST(CameraRenderer, ProjectionMatchesOpenCvFisheye) {
+  const CameraIntrinsics k = testing::shipped_fisheye();
+  const cv::Matx33d K(k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
+  const cv::Vec4d D(k.distortion[0], k.distortion[1], k.distortion[2], k.distortion[3]);
+  std::vector<cv::Point3d> points = {{0.1, 0.05, 1.0}, {-0.9, 0.4, 0.5}, {1.2, -1.1, 0.45}};
+  std::vector<cv::Point2d> expected;
+  cv::fisheye::projectPoints(points, expected, cv::Vec3d::all(0), cv::Vec3d::all(0), K, D);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    Eigen::Vector2d px;
+    ASSERT_TRUE(project(k, {points[i].x, points[i].y, points[i].z}, px));
+    EXPECT_NEAR(px.x(), expected[i].x, 1e-6);
+    EXPECT_NEAR(px.y(), expected[i].y, 1e-6);
+    Eigen::Vector2d n;
+    ASSERT_TRUE(unproject(k, px, n));
+    EXPECT_NEAR(n.x(), points[i].x / points[i].z, 1e-7);
+    EXPECT_NEAR(n.y(), points[i].y / points[i].z, 1e-7);
+  }
+}
+
+TEST(CameraRenderer, HorizontalFieldOfViewIs120Degrees) {
+  const CameraIntrinsics k = testing::shipped_fisheye();
+  Eigen::Vector2d edge;
+  ASSERT_TRUE(project(k, {std::tan(60.0 * kDeg), 0.0, 1.0}, edge));
+  EXPECT_NEAR(edge.x(), k.cx + 360.0, 0.1);
+}
+
+// A known floor point lands on the pixel the lens model predicts, for a tilted, yawed vehicle.
+TEST(CameraRenderer, FloorPointLandsOnPredictedPixel) {
+  const std::vector<Vec2> markers = {{2.10, 1.45}, {2.45, 1.10}, {1.55, 1.80}};
+  const Arena arena = testing::marker_arena(markers, 0.012);
+  auto floor = FloorMap::build(arena, {.margin_m = 0.6});
+  ASSERT_TRUE(floor) << floor.error().message;
+  const CameraIntrinsics k = testing::shipped_fisheye();
+  auto renderer =
+      CameraRenderer::create(k, {.noise_sigma = 0.0, .vignetting = 0.0, .interlaced = false}, 1);
+  ASSERT_TRUE(renderer) << renderer.error().message;
+
+  const Eigen::Vector3d position(2.0, 1.5, 0.45);
+  const Mat3 r_world_body = rotation_from_euler(4.0 * kDeg, -3.0 * kDeg, 30.0 * kDeg);
+  const CameraPose pose = camera_pose(position, r_world_body, downward_mounting());
+  cv::Mat image;
+  renderer->render(*floor, pose, pose, image);
+  ASSERT_EQ(image.cols, 720);
+  ASSERT_EQ(image.rows, 480);
+  for (const Vec2& m : markers) {
+    const Eigen::Vector3d p_camera =
+        pose.R_world_camera.transpose() * (Eigen::Vector3d(m.x(), m.y(), 0.0) - position);
+    Eigen::Vector2d predicted;
+    ASSERT_TRUE(project(k, p_camera, predicted));
+    ASSERT_GT(predicted.x(), 20.0);
+    ASSERT_LT(predicted.x(), 700.0);
+    ASSERT_GT(predicted.y(), 20.0);
+    ASSERT_LT(predicted.y(), 460.0);
+    const Eigen::Vector2d seen = bright_centroid(image, predicted, 20.0, 60, 40);
+    EXPECT_NEAR(seen.x(), predicted.x(), 0.35) << "marker " << m.transpose();
+    EXPECT_NEAR(seen.y(), predicted.y(), 0.35) << "marker " << m.transpose();
+  }
+}
+
+// The mounting: the top of the image looks towards the nose, the right towards the right wing.
+TEST(CameraRenderer, ImageAxesFollowTheMounting) {
+  const Arena arena = testing::marker_arena({{2.2, 1.5}, {2.0, 1.3}}, 0.02);
+  auto floor = FloorMap::build(arena, {.margin_m = 0.6});
+  ASSERT_TRUE(floor);
+  auto renderer = CameraRenderer::create(testing::shipped_fisheye(),
+                                         {.noise_sigma = 0.0, .vignetting = 0.0}, 1);
+  ASSERT_TRUE(renderer);
+  const CameraPose pose =
+      camera_pose({2.0, 1.5, 0.4}, Mat3::Identity(), downward_mounting());  // nose along +x
+  cv::Mat image;
+  renderer->render(*floor, pose, pose, image);
+  // (2.2, 1.5) is ahead: above the centre. (2.0, 1.3) is to the right (−y): right of centre.
+  const Eigen::Vector2d ahead = bright_centroid(image, {359.5, 120.0}, 120.0, 100, 40);
+  const Eigen::Vector2d right = bright_centroid(image, {500.0, 239.5}, 120.0, 100, 40);
+  EXPECT_NEAR(ahead.x(), 359.5, 0.5);
+  EXPECT_LT(ahead.y(), 200.0);
+  EXPECT_GT(right.x(), 400.0);
+  EXPECT_NEAR(right.y(), 239.5, 0.5);
+}
+
+TEST(CameraRenderer, NoiseHasItsSigmaAndChangesEveryFrame) {
+  Arena arena;
+  arena.floor = {.kind = TextureKind::kPlain, .mean = 100.0, .contrast = 0.0};
+  auto floor = FloorMap::build(arena, {.margin_m = 0.6});
+  ASSERT_TRUE(floor);
+  auto renderer = CameraRenderer::create(testing::shipped_fisheye(),
+                                         {.noise_sigma = 2.5, .vignetting = 0.0}, 3);
+  ASSERT_TRUE(renderer);
+  const CameraPose pose = camera_pose({2.0, 1.5, 0.45}, Mat3::Identity(), downward_mounting());
+  cv::Mat a;
+  cv::Mat b;
+  renderer->render(*floor, pose, pose, a);
+  a = a.clone();
+  renderer->render(*floor, pose, pose, b);
+  cv::Scalar mean;
+  cv::Scalar stddev;
+  cv::meanStdDev(a, mean, stddev);
+  EXPECT_NEAR(mean[0], 100.0, 0.1);
+  EXPECT_NEAR(stddev[0], 2.5, 0.1);
+  cv::Mat diff;
+  cv::absdiff(a, b, diff);
+  EXPECT_GT(cv::mean(diff)[0], 1.5);  // independent draws differ by ≈ 2.5·2/√π
+}
+
+TEST(CameraRenderer, InterlacedOddRowsComeFromTheSecondPose) {
+  const Arena arena = testing::marker_arena({{2.0, 1.5}}, 0.03);
+  auto floor = FloorMap::build(arena, {.margin_m = 0.6});
+  ASSERT_TRUE(floor);
+  auto renderer = CameraRenderer::create(
+      testing::shipped_fisheye(), {.noise_sigma = 0.0, .vignetting = 0.0, .interlaced = true}, 1);
+  ASSERT_TRUE(renderer);
+  const CameraPose even = camera_pose({2.0, 1.5, 0.45}, Mat3::Identity(), downward_mounting());
+  const CameraPose odd = camera_pose({2.0, 1.55, 0.45}, Mat3::Identity(), downward_mounting());
+  cv::Mat image;
+  renderer->render(*floor, even, odd, image);
+  // Moving +y (left) shifts the marker to the right in the odd rows only.
+  EXPECT_GT(image.at<std::uint8_t>(240, 360), 200);
+  EXPECT_LT(image.at<std::uint8_t>(241, 360), 100);
+}
+
+TEST(CameraRenderer, RejectsBadOptions) {
+  EXPECT_FALSE(CameraRenderer::create(testing::shipped_fisheye(), {.noise_sigma = -1.0}, 1));
+  EXPECT_FALSE(CameraRenderer::create(testing::shipped_fisheye(), {.vignetting = 1.0}, 1));
+  CameraIntrinsics bad = testing::shipped_fisheye();
+  bad.fx = 0.0;
+  EXPECT_FALSE(CameraRenderer::create(bad, {}, 1));
+}
+
+}  // namespace
+}  // namespace fbpf::core::sim

@@ -1,0 +1,36 @@
+// Shared fixtures of the core/sim tests: the shipped lens and small arenas.
+#pragma once
+
+#include "core/sim/arena.hpp"
+#include "core/sim/camera_renderer.hpp"
+
+namespace fbpf::core::sim::testing {
+
+// The lens of config/calibration/sim_fisheye_120.yaml.
+inline CameraIntrinsics shipped_fisheye() {
+  CameraIntrinsics k;
+  k.model = LensModel::kFisheye;
+  k.fx = 348.67;
+  k.fy = 316.97;
+  k.cx = 359.5;
+  k.cy = 239.5;
+  k.distortion = {-0.015, 0.002, 0.0, 0.0};
+  return k;
+}
+
+// A dark, perfectly flat floor with bright square markers (side `marker_m`) at `markers`.
+inline Arena marker_arena(const std::vector<Vec2>& markers, double marker_m) {
+  Arena arena;
+  arena.floor = {.kind = TextureKind::kPlain, .mean = 40.0, .contrast = 0.0, .scale_m = 0.01};
+  int n = 0;
+  for (const Vec2& m : markers) {
+    const double h = marker_m / 2.0;
+    arena.regions.push_back(
+        {.name = "marker" + std::to_string(n++),
+         .polygon_m = {m + Vec2(-h, -h), m + Vec2(h, -h), m + Vec2(h, h), m + Vec2(-h, h)},
+         .texture = {.kind = TextureKind::kPlain, .mean = 240.0, .contrast = 0.0}});
+  }
+  return arena;
+}
+
+}  // namespace fbpf::core::sim::testing
