@@ -3,3 +3,4 @@ target_link_libraries(fbpf_bench_summary PUBLIC benchmark::benchmark PRIVATE fbp
 target_include_directories(fbpf_bench_summary PUBLIC ${PROJECT_SOURCE_DIR})
 
 fbpf_bench(NAME bench_fbpf SOURCES bench_fbpf.cpp LIBS fbpf_bench_summary fbpf::core_fbpf)
+fbpf_bench(NAME bench_sim SOURCES bench_sim.cpp LIBS fbpf_bench_summary fbpf::core_sim)

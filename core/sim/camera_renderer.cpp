@@ -11,6 +11,7 @@ namespace fbpf::core::sim {
 namespace {
 
 constexpr std::size_t kNoiseTableSize = std::size_t{1} << 21;
+constexpr int kSpanPx = 8;
 // Rays this close to 90° from the optical axis are treated as not invertible.
 constexpr double kMaxRayAngleRad = std::numbers::pi / 2.0 - 1e-3;
 
@@ -174,10 +175,13 @@ CameraRenderer::CameraRenderer(const CameraIntrinsics& intrinsics,
           static_cast<std::uint16_t>(std::lround(256.0 * photometric.gain * fall_off));
     }
   }
-  noise_.resize(kNoiseTableSize);
+  noise_plus_.create(1, static_cast<int>(kNoiseTableSize), CV_8UC1);
+  noise_minus_.create(1, static_cast<int>(kNoiseTableSize), CV_8UC1);
   std::normal_distribution<double> normal(0.0, photometric.noise_sigma);
-  for (auto& sample : noise_) {
-    sample = static_cast<std::int8_t>(std::clamp(std::lround(normal(rng_)), -127L, 127L));
+  for (std::size_t i = 0; i < kNoiseTableSize; ++i) {
+    const long v = std::clamp(std::lround(normal(rng_)), -255L, 255L);
+    noise_plus_.data[i] = static_cast<std::uint8_t>(std::max(v, 0L));
+    noise_minus_.data[i] = static_cast<std::uint8_t>(std::max(-v, 0L));
   }
 }
 
@@ -228,41 +232,78 @@ void CameraRenderer::render_rows(const FloorMap& floor, const CameraPose& pose, 
   const auto level_offset16 = static_cast<int>(std::lround(16.0 * std::log2(height_px)));
   const Level& l0 = level[0];
   const int w = intrinsics_.width_px;
+  // The exact mapping at span nodes, linear in between: the mapping is smooth, and over
+  // kSpanPx pixels the error stays below 0.05 camera pixels even at the fisheye's edge.
+  const auto map_pixel = [&](std::size_t i, float& x, float& y) {
+    const float a = ray_x_[i];
+    const float b = ray_y_[i];
+    const float hw = hm[6] * a + hm[7] * b + hm[8];
+    if (!(hw > 0.0F) || valid_[i] == 0) {
+      return false;
+    }
+    const float inv = 1.0F / hw;
+    x = (hm[0] * a + hm[1] * b + hm[2]) * inv;
+    y = (hm[3] * a + hm[4] * b + hm[5]) * inv;
+    return x >= 0.0F && x < l0.max_x && y >= 0.0F && y < l0.max_y;
+  };
   for (int r = first_row; r < intrinsics_.height_px; r += row_step) {
     std::uint8_t* dst = out.ptr<std::uint8_t>(r);
     const std::size_t row0 = static_cast<std::size_t>(r) * static_cast<std::size_t>(w);
-    const float* ax = ray_x_.data() + row0;
-    const float* ay = ray_y_.data() + row0;
-    const std::uint8_t* ok = valid_.data() + row0;
     const std::int16_t* lg = footprint_log16_.data() + row0;
     const std::uint16_t* vig = vignette_q8_.data() + row0;
-    for (int i = 0; i < w; ++i) {
-      const float a = ax[i];
-      const float b = ay[i];
-      const float hw = hm[6] * a + hm[7] * b + hm[8];
-      const float inv = 1.0F / hw;
-      float x = (hm[0] * a + hm[1] * b + hm[2]) * inv;
-      float y = (hm[3] * a + hm[4] * b + hm[5]) * inv;
-      if (!(hw > 0.0F) || ok[i] == 0 || !(x >= 0.0F && x < l0.max_x && y >= 0.0F && y < l0.max_y)) {
-        dst[i] = 0;
+    float x1 = 0.0F;
+    float y1 = 0.0F;
+    bool in1 = map_pixel(row0, x1, y1);
+    for (int i0 = 0; i0 < w - 1; i0 += kSpanPx) {
+      const int i1 = std::min(i0 + kSpanPx, w - 1);
+      const float x0 = x1;
+      const float y0 = y1;
+      const bool in0 = in1;
+      in1 = map_pixel(row0 + static_cast<std::size_t>(i1), x1, y1);
+      const int end = i1 == w - 1 ? w : i1;  // the last span includes its end node
+      if (!in0 || !in1) {
+        for (int i = i0; i < end; ++i) {
+          dst[i] = 0;  // a span touching the horizon or the raster's edge stays black
+        }
         continue;
       }
-      // The footprint grows with height and (slightly) with tilt; the tilt is neglected.
-      const int li = std::clamp((lg[i] + level_offset16) >> 4, 0, max_level);
+      // The footprint changes slowly: one pyramid level per span, from its first pixel.
+      const int li = std::clamp((lg[i0] + level_offset16) >> 4, 0, max_level);
       const Level& lv = level[static_cast<std::size_t>(li)];
-      x = std::min(x * lv.scale + lv.offset, lv.max_x - 1e-3F);
-      y = std::min(y * lv.scale + lv.offset, lv.max_y - 1e-3F);
-      x = std::max(x, 0.0F);
-      y = std::max(y, 0.0F);
-      const int x0 = static_cast<int>(x);
-      const int y0 = static_cast<int>(y);
-      const auto wx = static_cast<int>((x - static_cast<float>(x0)) * 256.0F);
-      const auto wy = static_cast<int>((y - static_cast<float>(y0)) * 256.0F);
-      const std::uint8_t* p = lv.data + y0 * lv.step + x0;
-      const int top = p[0] * (256 - wx) + p[1] * wx;
-      const int bottom = p[lv.step] * (256 - wx) + p[lv.step + 1] * wx;
-      const int value = (top * (256 - wy) + bottom * wy + (1 << 15)) >> 16;
-      dst[i] = static_cast<std::uint8_t>(std::min((value * vig[i] + 128) >> 8, 255));
+      // 16.16 fixed point along the span; both ends inside the level (less its last texel) keep
+      // every pixel between inside, the level's rectangle being convex.
+      const float sx0 = x0 * lv.scale + lv.offset;
+      const float sy0 = y0 * lv.scale + lv.offset;
+      const float sx1 = x1 * lv.scale + lv.offset;
+      const float sy1 = y1 * lv.scale + lv.offset;
+      const float hi_x = lv.max_x - 1e-2F;
+      const float hi_y = lv.max_y - 1e-2F;
+      if (!(sx0 >= 0.0F && sx0 < hi_x && sy0 >= 0.0F && sy0 < hi_y && sx1 >= 0.0F && sx1 < hi_x &&
+            sy1 >= 0.0F && sy1 < hi_y)) {
+        for (int i = i0; i < end; ++i) {
+          dst[i] = 0;  // the raster's edge: beyond the margin
+        }
+        continue;
+      }
+      constexpr float kOne = 65536.0F;
+      const float inv_span = 1.0F / static_cast<float>(i1 - i0);
+      auto fx = static_cast<std::int32_t>(sx0 * kOne);
+      auto fy = static_cast<std::int32_t>(sy0 * kOne);
+      const auto dfx = static_cast<std::int32_t>((sx1 - sx0) * inv_span * kOne);
+      const auto dfy = static_cast<std::int32_t>((sy1 - sy0) * inv_span * kOne);
+      const std::ptrdiff_t stride = lv.step;
+      const std::uint8_t* data = lv.data;
+      for (int i = i0; i < end; ++i, fx += dfx, fy += dfy) {
+        const int xi = fx >> 16;
+        const int yi = fy >> 16;
+        const int wx = (fx >> 8) & 0xFF;
+        const int wy = (fy >> 8) & 0xFF;
+        const std::uint8_t* p = data + yi * stride + xi;
+        const int top = (p[0] << 8) + (p[1] - p[0]) * wx;
+        const int bottom = (p[stride] << 8) + (p[stride + 1] - p[stride]) * wx;
+        const int value = ((top << 8) + (bottom - top) * wy + (1 << 15)) >> 16;
+        dst[i] = static_cast<std::uint8_t>(std::min((value * vig[i] + 128) >> 8, 255));
+      }
     }
   }
 }
@@ -282,13 +323,12 @@ void CameraRenderer::render(const FloorMap& floor, const CameraPose& pose,
   }
   if (photometric_.noise_sigma > 0.0) {
     const std::size_t n = out.total();
-    std::uniform_int_distribution<std::size_t> offset(0, noise_.size() - n);
-    const std::int8_t* noise = noise_.data() + offset(rng_);
-    std::uint8_t* pixels = out.ptr<std::uint8_t>(0);
-    for (std::size_t i = 0; i < n; ++i) {
-      const int v = pixels[i] + noise[i];
-      pixels[i] = static_cast<std::uint8_t>(std::clamp(v, 0, 255));
-    }
+    std::uniform_int_distribution<std::size_t> offset(0, kNoiseTableSize - n);
+    const int first = static_cast<int>(offset(rng_));
+    const cv::Range span(first, first + static_cast<int>(n));
+    cv::Mat flat = out.reshape(1, 1);
+    cv::add(flat, noise_plus_.colRange(span), flat);
+    cv::subtract(flat, noise_minus_.colRange(span), flat);
   }
 }
 

@@ -103,7 +103,10 @@ class CameraRenderer {
   // the pyramid level is this plus 16·log2(height / resolution), over 16.
   std::vector<std::int16_t> footprint_log16_;
   std::vector<std::uint16_t> vignette_q8_;  // gain × fall-off, fixed point ×256
-  std::vector<std::int8_t> noise_;          // a long table of noise samples
+  // A long table of noise samples, split into its positive and negative parts so that adding
+  // it is two saturating 8-bit operations (exact: one part is 0 at every sample).
+  cv::Mat noise_plus_;
+  cv::Mat noise_minus_;
   std::mt19937_64 rng_;
   cv::Mat blur_scratch_;
 };
