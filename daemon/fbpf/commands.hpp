@@ -7,5 +7,6 @@
 namespace fbpf::tool {
 
 void add_field_command(CLI::App& app, int& exit_code);
+void add_experiment_command(CLI::App& app, int& exit_code);
 
 }  // namespace fbpf::tool

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   app.add_flag("-v,--verbose", verbosity, "More log output (-v debug, -vv trace)");
   int exit_code = EXIT_SUCCESS;
   fbpf::tool::add_field_command(app, exit_code);
+  fbpf::tool::add_experiment_command(app, exit_code);
   app.parse_complete_callback([&] {
     spdlog::set_level(verbosity >= 2   ? spdlog::level::trace
                       : verbosity == 1 ? spdlog::level::debug

@@ -1,0 +1,186 @@
+// `fbpf experiment`: the paper's experiment in the simulated world (DESIGN.md §4 item 7).
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/utility.hpp>
+#include <spdlog/spdlog.h>
+
+#include "daemon/fbpf/commands.hpp"
+#include "daemon/fbpf/experiment.hpp"
+#include "daemon/fbpf/experiment_report.hpp"
+
+namespace fbpf::tool {
+
+namespace {
+
+struct ExperimentCli {
+  std::string arena = "config/arenas/paper.toml";
+  std::string calibration = "config/calibration/sim_fisheye_120.yaml";
+  std::string modes;
+  std::string out = "out/experiment";
+  int trials = 10;
+  std::uint64_t seed = 1;
+  int threads = 2;
+  double timeout_s = 60.0;
+  bool probe = false;
+};
+
+// A relative path that does not exist here is looked up in the source tree's config/ as well,
+// so that the tool runs from any directory of a build tree.
+std::filesystem::path resolve(const std::string& path) {
+  const std::filesystem::path p(path);
+  if (p.is_absolute() || std::filesystem::exists(p)) {
+    return p;
+  }
+  const std::filesystem::path in_source = std::filesystem::path(FBPF_SOURCE_DIR) / p;
+  return std::filesystem::exists(in_source) ? in_source : p;
+}
+
+std::vector<std::string> split(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+void progress_bar(int done, int total) {
+  static int shown = -1;
+  if (done == shown) {
+    return;
+  }
+  shown = done;
+  constexpr int kWidth = 40;
+  const int filled = total > 0 ? kWidth * done / total : kWidth;
+  std::string bar(static_cast<std::size_t>(filled), '#');
+  bar.resize(kWidth, '.');
+  std::fprintf(stderr, "\r[%s] %d/%d trials", bar.c_str(), done, total);
+  if (done == total) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
+}
+
+// --probe: inliers along the straight line (does the arena make the premise hold?).
+int run_probe(const ExperimentCli& cli) {
+  auto arena = load_arena(resolve(cli.arena));
+  auto camera = load_calibration(resolve(cli.calibration));
+  if (!arena || !camera) {
+    std::cerr << "fbpf experiment: " << (!arena ? arena.error() : camera.error()).message << '\n';
+    return 2;
+  }
+  auto floor = core::sim::FloorMap::build(arena->arena);
+  if (!floor) {
+    std::cerr << "fbpf experiment: " << floor.error().message << '\n';
+    return 2;
+  }
+  auto setup = paper_setup(*arena, *floor, *camera, cli.timeout_s);
+  if (!setup) {
+    std::cerr << "fbpf experiment: " << setup.error().message << '\n';
+    return 2;
+  }
+  auto samples = probe_straight_line(*setup, 0.3);
+  if (!samples) {
+    std::cerr << "fbpf experiment: " << samples.error().message << '\n';
+    return 2;
+  }
+  std::cout << "along_m min_inliers (per 0.1 m, camera level at " << arena->arena.flight_height_m
+            << " m)\n";
+  int bin = -1;
+  int low = 0;
+  for (const ProbeSample& s : *samples) {
+    const int b = static_cast<int>(s.along_m / 0.1);
+    if (b != bin) {
+      if (bin >= 0) std::cout << bin * 0.1 << ' ' << low << '\n';
+      bin = b;
+      low = s.inliers;
+    }
+    low = std::min(low, s.inliers);
+  }
+  std::cout << bin * 0.1 << ' ' << low << '\n';
+  return 0;
+}
+
+int run(const ExperimentCli& cli) {
+  // Trials run on their own threads: OpenCV's inner thread pool would only fight them.
+  cv::setNumThreads(1);
+  if (cli.probe) {
+    return run_probe(cli);
+  }
+  ExperimentOptions options{.arena = resolve(cli.arena),
+                            .calibration = resolve(cli.calibration),
+                            .trials = cli.trials,
+                            .seed = cli.seed,
+                            .modes = split(cli.modes),
+                            .threads = cli.threads,
+                            .timeout_s = cli.timeout_s};
+  std::unique_ptr<core::sim::FloorMap> floor;
+  spdlog::info("experiment: arena {}, {} trials per mode, seed {}, {} threads",
+               options.arena.string(), options.trials, options.seed, options.threads);
+  auto result = run_experiment(options, floor, progress_bar);
+  if (!result) {
+    std::cerr << "fbpf experiment: " << result.error().message << '\n';
+    return 2;
+  }
+  auto figures = write_report(*result, *floor, cli.out);
+  if (!figures) {
+    std::cerr << "fbpf experiment: " << figures.error().message << '\n';
+    return 1;
+  }
+  double sim_s = 0.0;
+  for (const TrialRecord& r : result->trials) {
+    sim_s += r.result.timing.sim_s;
+  }
+  std::cout << "arena " << result->arena->arena.name << " (" << options.arena.string() << ")\n\n"
+            << mode_table(summarize(*result)) << '\n'
+            << result->trials.size() << " trials, " << static_cast<int>(sim_s) << " s simulated in "
+            << static_cast<int>(result->wall_s) << " s on " << result->threads << " threads ("
+            << (result->wall_s > 0 ? static_cast<int>(sim_s / result->wall_s) : 0)
+            << "x real time)\n"
+            << "results: " << (std::filesystem::path(cli.out) / "trials.csv").string() << ", "
+            << (std::filesystem::path(cli.out) / "summary.md").string() << '\n'
+            << "figures:";
+  for (const auto& f : *figures) {
+    std::cout << ' ' << f.string();
+  }
+  std::cout << '\n';
+  return 0;
+}
+
+}  // namespace
+
+void add_experiment_command(CLI::App& app, int& exit_code) {
+  auto cli = std::make_shared<ExperimentCli>();
+  CLI::App* sub = app.add_subcommand(
+      "experiment",
+      "Fly the paper's experiment in simulation: N trials per mode, metrics, figures");
+  sub->add_option("--arena", cli->arena, "Arena file (config/arenas/*.toml)")
+      ->capture_default_str();
+  sub->add_option("--calib", cli->calibration, "Camera calibration (OpenCV YAML/XML)")
+      ->capture_default_str();
+  sub->add_option("--trials", cli->trials, "Trials per mode")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000));
+  sub->add_option("--seed", cli->seed, "Experiment seed")->capture_default_str();
+  sub->add_option("--modes", cli->modes,
+                  "Comma-separated modes: straight, fbpf, fbpf-fmodel, fbpf-repulsive, "
+                  "fbpf-adaptive, fbpf-grid (default: all)");
+  sub->add_option("--out", cli->out, "Output directory")->capture_default_str();
+  sub->add_option("--threads", cli->threads, "Trials run in parallel")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 16));
+  sub->add_option("--timeout", cli->timeout_s, "Navigation time limit per trial, s")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 600.0));
+  sub->add_flag("--probe", cli->probe,
+                "Only print the inliers along the straight line (checks an arena's premise)");
+  sub->callback([cli, &exit_code] { exit_code = run(*cli); });
+}
+
+}  // namespace fbpf::tool

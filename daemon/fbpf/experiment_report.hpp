@@ -1,0 +1,46 @@
+// What `fbpf experiment` writes: DIR/trials.csv (one row per trial), DIR/summary.md (the table
+// per mode, the arena and its surfaces' contrast against the camera noise, the cost), the PNG
+// figures (the arena from above with every trajectory coloured by inlier count, as the paper's
+// Fig. 5c and 6; inliers over time per mode) and the table for stdout.
+// Thread context: thread-bound (the tool's main thread).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/common/expected.hpp"
+#include "core/sim/floor_map.hpp"
+#include "daemon/fbpf/experiment.hpp"
+
+namespace fbpf::tool {
+
+struct ModeSummary {
+  std::string mode;
+  int trials = 0;
+  int reached = 0;
+  int localized = 0;
+  int reached_localized = 0;
+  double median_min_inliers = 0.0;
+  double mean_time_s = 0.0;
+  double mean_path_m = 0.0;
+  double mean_stall_s = 0.0;
+  double mean_reversals = 0.0;
+};
+
+[[nodiscard]] std::vector<ModeSummary> summarize(const ExperimentResult& result);
+
+// The leading columns are fixed: mode,trial,seed,reached,localized,min_inliers,time_s,path_m.
+[[nodiscard]] std::string trials_csv(const ExperimentResult& result);
+// The per-mode table in Markdown.
+[[nodiscard]] std::string mode_table(const std::vector<ModeSummary>& summary);
+[[nodiscard]] std::string summary_markdown(const ExperimentResult& result,
+                                           const core::sim::FloorMap& floor);
+
+// Writes trials.csv, summary.md, top_view.png, top_<mode>.png and inliers.png into `dir`.
+// Returns the paths of the figures.
+[[nodiscard]] Expected<std::vector<std::filesystem::path>> write_report(
+    const ExperimentResult& result, const core::sim::FloorMap& floor,
+    const std::filesystem::path& dir);
+
+}  // namespace fbpf::tool
