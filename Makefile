@@ -57,8 +57,10 @@ test-fuzz: fuzz
 test: test-release test-asan test-tsan test-fuzz
 	@echo "== all suites passed"
 
+# The paper's experiment on the default arena, every mode (fbpf experiment; see README).
 demo: release
-	@$(FBPF) demo --out out/demo
+	@$(FBPF) experiment --arena config/arenas/paper.toml --trials 4 --out out/demo
+	@echo "demo: figures in out/demo/ (top_view.png, inliers.png, top_<mode>.png), table in out/demo/summary.md"
 
 bench: release
 	@for b in build/release/bench/bench_*; do echo "== $$b"; $$b || exit 1; done

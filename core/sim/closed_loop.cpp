@@ -178,7 +178,12 @@ Expected<TrialResult> run_trial(const TrialSetup& setup, const TrialInput& input
       mocap.capture(t, vehicle->state());
       next_mocap += mocap_period;
     }
-    if (t >= next_camera) {
+    const control::FlightState flight_state = controller->state();
+    const bool camera_on = flight_state == control::FlightState::kHovering ||
+                           flight_state == control::FlightState::kNavigating;
+    if (t >= next_camera && !camera_on) {
+      next_camera += camera_period;
+    } else if (t >= next_camera) {
       // Interlaced: the odd field is exposed half a frame later; with 1 ms ticks the pose
       // half a frame ahead is not known yet, so both fields use the vehicle's motion model
       // over that half frame (constant velocity, the attitude held).

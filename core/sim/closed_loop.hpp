@@ -3,7 +3,8 @@
 // the camera at 30 Hz (the renderer), the real tracker (core/vision) on every frame, and the
 // real flight controller (core/control, with the potential field of core/fbpf) at 100 Hz.
 // The vehicle starts on the floor at the start; the controller arms, takes off to the arena's
-// flight height, hovers, then is sent to the goal. The trial ends when the goal is reached,
+// flight height, hovers, then is sent to the goal. The camera is rendered and tracked from the
+// hover on (nothing reads vision before navigation; the take-off frames would only cost time). The trial ends when the goal is reached,
 // navigation ends otherwise, or the navigation time runs out.
 //
 // Deterministic: the same setup and TrialInput give the same result, bit for bit (every random
@@ -51,7 +52,7 @@ struct TrialSetup {
   double control_rate_hz = 100.0;
   // Capture to the tracker's result reaching the controller (frame transfer + processing).
   std::int64_t vision_latency_ns = 20'000'000;
-  double hover_before_goal_s = 1.0;
+  double hover_before_goal_s = 0.5;
   double takeoff_timeout_s = 15.0;
   double timeout_s = 60.0;  // navigation time limit
   LossRule loss;

@@ -1,0 +1,3 @@
+fbpf_test(NAME test_experiment
+  SOURCES arena_file_test.cpp
+  LIBS fbpf::experiment)
