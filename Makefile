@@ -54,11 +54,13 @@ test-fuzz: fuzz
 	@echo "== libFuzzer short runs"
 	@ctest --preset fuzz
 
-test: test-release test-asan test-tsan test-fuzz
-	@echo "== all suites passed"
+# Every suite runs even when an earlier one fails; the last line counts them all.
+test: setup
+	@scripts/test-suites.sh release asan tsan fuzz
 
 # The paper's experiment on the default arena, every mode (fbpf experiment; see README).
 demo: release
+	@$(FBPF) field --synthetic --goal-deg 35 --lambda 0.1 --theta-cs-deg 10 -o out/demo/fig3.png
 	@$(FBPF) experiment --arena config/arenas/paper.toml --trials 4 --out out/demo
 	@echo "demo: figures in out/demo/ (top_view.png, inliers.png, top_<mode>.png), table in out/demo/summary.md"
 
