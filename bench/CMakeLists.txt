@@ -10,3 +10,4 @@ fbpf_bench(NAME bench_vision
 fbpf_bench(NAME bench_rt SOURCES bench_rt.cpp LIBS fbpf_bench_summary fbpf::core_rt)
 fbpf_bench(NAME bench_rt_loop SOURCES bench_rt_loop.cpp LIBS fbpf_bench_summary fbpf::core_rt)
 fbpf_bench(NAME bench_sim SOURCES bench_sim.cpp LIBS fbpf_bench_summary fbpf::core_sim)
+fbpf_bench(NAME bench_control SOURCES bench_control.cpp LIBS fbpf_bench_summary fbpf::core_control)

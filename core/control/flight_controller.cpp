@@ -145,9 +145,10 @@ struct FlightController::Impl {
            p.z() <= g.z_max_m - shrink_m;
   }
 
+  // The point inside the fence, twice its margin in (so that holding it clears the breach).
   [[nodiscard]] Vec3 clamp_to_fence(const Vec3& p) const {
     const GeofenceParams& g = params.geofence;
-    const double m = g.margin_m;
+    const double m = 2.0 * g.margin_m;
     return {std::clamp(p.x(), g.x_min_m + m, g.x_max_m - m),
             std::clamp(p.y(), g.y_min_m + m, g.y_max_m - m), std::min(p.z(), g.z_max_m - m)};
   }
@@ -591,8 +592,8 @@ struct FlightController::Impl {
         break;
     }
     tm.position_sp_m = Vec3(hold_m.x(), hold_m.y(), z_sp_m);
-    if (state == FlightState::kNavigating && !vision_holding) {
-      tm.position_sp_m.head<2>() = goal_xy_m;
+    if (state == FlightState::kNavigating) {
+      tm.position_sp_m.head<2>() = vision_holding ? xy(vision_hold_m) : goal_xy_m;
     }
     const Vec3 velocity = velocity_filter.value();
     if (params.output_mode == OutputMode::kVelocityWorld) {

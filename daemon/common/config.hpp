@@ -10,6 +10,7 @@
 #include <string_view>
 
 #include "core/common/expected.hpp"
+#include "core/control/params.hpp"
 #include "core/fbpf/params.hpp"
 #include "core/vision/camera_model.hpp"
 #include "core/vision/tracker.hpp"
@@ -26,8 +27,9 @@ struct VisionConfig {
 };
 
 struct Config {
-  core::pf::FieldParams fbpf;  // [fbpf]
-  VisionConfig vision;         // [vision], [camera_model]
+  core::pf::FieldParams fbpf;            // [fbpf]
+  VisionConfig vision;                   // [vision], [camera_model]
+  core::control::ControlParams control;  // [control] and its sub-tables
 };
 
 // Parses TOML text; `source` names it in errors (a path, or "<command line>").
