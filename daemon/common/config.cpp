@@ -131,6 +131,8 @@ void read_camera_model(TableReader& t, VisionConfig& v) {
   }
   t.check(without_field_prefix(validate(p)));
   v.camera = p;
+}
+
 // [control]: the flight controller (core/control/params.hpp). Durations in ms, angles in deg.
 void read_ms(TableReader& t, std::string_view key, std::int64_t& out_ns, double min_ms,
              double max_ms) {
