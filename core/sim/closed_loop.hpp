@@ -4,8 +4,9 @@
 // real flight controller (core/control, with the potential field of core/fbpf) at 100 Hz.
 // The vehicle starts on the floor at the start; the controller arms, takes off to the arena's
 // flight height, hovers, then is sent to the goal. The camera is rendered and tracked from the
-// hover on (nothing reads vision before navigation; the take-off frames would only cost time). The trial ends when the goal is reached,
-// navigation ends otherwise, or the navigation time runs out.
+// hover on (nothing reads vision before navigation; the take-off frames would only cost time).
+// The trial ends when the goal is reached, navigation ends otherwise, or the navigation time
+// runs out.
 //
 // Deterministic: the same setup and TrialInput give the same result, bit for bit (every random
 // draw comes from the input's seed; core reads no clock).
