@@ -58,8 +58,11 @@ test-fuzz: fuzz
 test: setup
 	@scripts/test-suites.sh release asan tsan fuzz
 
+# The paper's experiment on the default arena, every mode (fbpf experiment; see README).
 demo: release
 	@$(FBPF) field --synthetic --goal-deg 35 --lambda 0.1 --theta-cs-deg 10 -o out/demo/fig3.png
+	@$(FBPF) experiment --arena config/arenas/paper.toml --trials 4 --out out/demo
+	@echo "demo: figures in out/demo/ (top_view.png, inliers.png, top_<mode>.png), table in out/demo/summary.md"
 
 bench: release
 	@for b in build/release/bench/bench_*; do echo "== $$b"; $$b || exit 1; done

@@ -11,5 +11,6 @@ void add_natnet_command(CLI::App& app, int& exit_code);
 void add_radio_command(CLI::App& app, int& exit_code);
 void add_camera_command(CLI::App& app, int& exit_code);
 void add_track_command(CLI::App& app, int& exit_code);
+void add_experiment_command(CLI::App& app, int& exit_code);
 
 }  // namespace fbpf::tool
