@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 #include <string>
 #include <thread>
@@ -27,6 +28,7 @@
 #include "core/rt/event_log.hpp"
 #include "core/rt/latency_histogram.hpp"
 #include "core/rt/latest_cell.hpp"
+#include "core/rt/rt_thread.hpp"
 #include "core/rt/seqlock.hpp"
 #include "core/rt/spsc_ring.hpp"
 #include "core/rt/trace_buffer.hpp"
@@ -36,35 +38,87 @@ namespace {
 namespace rt = fbpf::core::rt;
 
 constexpr std::size_t kQueueCapacity = 4096;
-constexpr std::int64_t kThroughputItems = 2'000'000;
-constexpr std::int64_t kRoundTrips = 100'000;
+constexpr std::int64_t kThroughputItems = 1'000'000;
+constexpr std::int64_t kRoundTrips = 50'000;
 constexpr int kMainCpu = 0;
 constexpr int kHelperCpu = 1;
 
-// Pins the calling thread to `cpu` when the machine has it (no-op on a one-CPU machine).
-void pin_to(int cpu) {
-  if (cpu >= static_cast<int>(std::thread::hardware_concurrency())) {
-    return;
-  }
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  CPU_SET(static_cast<std::size_t>(cpu), &set);
-  pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+// Two-thread benchmarks spin. On a shared machine a spinning thread is preempted by other users'
+// processes for whole time slices, and then the figure measures the scheduler, not the queue;
+// so when permitted (and FBPF_BENCH_FIFO is not 0) the pinned threads run SCHED_FIFO at priority
+// 1 for the short bursts they run (about 2 s in all; RT throttling keeps 5 % for everyone else).
+constexpr int kSpinPriority = 1;
+
+bool spin_fifo() {
+  static const bool allowed = [] {
+    const char* env = std::getenv("FBPF_BENCH_FIFO");
+    // On one CPU two SCHED_FIFO threads spinning for each other would never let the other run.
+    if ((env != nullptr && std::string(env) == "0") || std::thread::hardware_concurrency() < 2) {
+      return false;
+    }
+    sched_param probe{};
+    probe.sched_priority = kSpinPriority;
+    int policy = 0;
+    sched_param saved{};
+    pthread_getschedparam(pthread_self(), &policy, &saved);
+    const bool ok = pthread_setschedparam(pthread_self(), SCHED_FIFO, &probe) == 0;
+    pthread_setschedparam(pthread_self(), policy, &saved);
+    return ok;
+  }();
+  return allowed;
 }
 
-// Restores the benchmark thread's affinity when a benchmark ends.
+// Pins the calling thread to `cpu` when the machine has it (no-op on a one-CPU machine) and
+// makes it SCHED_FIFO when spin_fifo().
+void pin_to(int cpu) {
+  if (cpu < static_cast<int>(std::thread::hardware_concurrency())) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(static_cast<std::size_t>(cpu), &set);
+    pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+  }
+  if (spin_fifo()) {
+    sched_param param{};
+    param.sched_priority = kSpinPriority;
+    pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
+  }
+}
+
+// The other thread of a two-thread benchmark, pinned to kHelperCpu (SCHED_FIFO when
+// spin_fifo()). RtThread::start returns once the thread has moved there, so the calling thread
+// may spin at once even when it is SCHED_FIFO on the CPU the new thread started on.
+rt::RtThread start_helper(rt::RtThread::Body body) {
+  const bool two_cpus = std::thread::hardware_concurrency() > kHelperCpu;
+  auto thread = rt::RtThread::start({.name = "bench-helper",
+                                     .fifo_priority = spin_fifo() ? kSpinPriority : 0,
+                                     .cpu = two_cpus ? kHelperCpu : -1},
+                                    std::move(body));
+  if (!thread) {
+    std::fprintf(stderr, "bench_rt: %s\n", thread.error().message.c_str());
+    std::abort();
+  }
+  return std::move(thread).value();
+}
+
+// Restores the benchmark thread's affinity and scheduling when a benchmark ends.
 class PinnedScope {
  public:
   explicit PinnedScope(int cpu) {
-    pthread_getaffinity_np(pthread_self(), sizeof saved_, &saved_);
+    pthread_getaffinity_np(pthread_self(), sizeof saved_cpus_, &saved_cpus_);
+    pthread_getschedparam(pthread_self(), &saved_policy_, &saved_param_);
     pin_to(cpu);
   }
   PinnedScope(const PinnedScope&) = delete;
   PinnedScope& operator=(const PinnedScope&) = delete;
-  ~PinnedScope() { pthread_setaffinity_np(pthread_self(), sizeof saved_, &saved_); }
+  ~PinnedScope() {
+    pthread_setschedparam(pthread_self(), saved_policy_, &saved_param_);
+    pthread_setaffinity_np(pthread_self(), sizeof saved_cpus_, &saved_cpus_);
+  }
 
  private:
-  cpu_set_t saved_{};
+  cpu_set_t saved_cpus_{};
+  int saved_policy_ = SCHED_OTHER;
+  sched_param saved_param_{};
 };
 
 // The three queues behind one interface: push / pop that fail instead of waiting.
@@ -91,8 +145,7 @@ void BM_throughput(benchmark::State& state) {
   std::int64_t sum_errors = 0;
   for (auto _ : state) {
     Queue queue;
-    std::thread producer([&] {
-      pin_to(kHelperCpu);
+    rt::RtThread producer = start_helper([&](std::stop_token) {
       for (std::int64_t i = 0; i < kThroughputItems; ++i) {
         while (!queue.push(i)) {
           rt::cpu_relax();
@@ -124,8 +177,7 @@ void BM_round_trip(benchmark::State& state) {
   for (auto _ : state) {
     Queue ping;
     Queue pong;
-    std::thread echo([&] {
-      pin_to(kHelperCpu);
+    rt::RtThread echo = start_helper([&](std::stop_token) {
       std::int64_t v = 0;
       for (std::int64_t i = 0; i < kRoundTrips; ++i) {
         while (!ping.pop(v)) {
@@ -201,11 +253,9 @@ BENCHMARK(BM_cell_read)->Repetitions(kRepeats)->ReportAggregatesOnly(true);
 void BM_cell_read_contended(benchmark::State& state) {
   PinnedScope pinned(kMainCpu);
   rt::LatestCell<Pose> cell;
-  std::atomic<bool> stop{false};
-  std::thread writer([&] {
-    pin_to(kHelperCpu);
+  rt::RtThread writer = start_helper([&](std::stop_token stop) {
     Pose pose{};
-    while (!stop.load(std::memory_order_relaxed)) {
+    while (!stop.stop_requested()) {
       pose.stamp_ns += 1;
       cell.publish(pose);
     }
@@ -216,21 +266,19 @@ void BM_cell_read_contended(benchmark::State& state) {
   for (auto _ : state) {
     busy += reader.read(out).status == rt::ReadStatus::kBusy ? 1U : 0U;
   }
-  stop.store(true, std::memory_order_relaxed);
+  writer.request_stop();
   writer.join();
   state.counters["busy"] = static_cast<double>(busy);
 }
-BENCHMARK(BM_cell_read_contended)->Repetitions(kRepeats)->ReportAggregatesOnly(true);
+BENCHMARK(BM_cell_read_contended)->MinTime(0.1)->Repetitions(kRepeats)->ReportAggregatesOnly(true);
 
 void BM_cell_write_contended(benchmark::State& state) {
   PinnedScope pinned(kMainCpu);
   rt::LatestCell<Pose> cell;
-  std::atomic<bool> stop{false};
-  std::thread reader_thread([&] {
-    pin_to(kHelperCpu);
+  rt::RtThread reader_thread = start_helper([&](std::stop_token stop) {
     rt::LatestReader<Pose> reader(cell);
     Pose out{};
-    while (!stop.load(std::memory_order_relaxed)) {
+    while (!stop.stop_requested()) {
       benchmark::DoNotOptimize(reader.read(out));
     }
   });
@@ -239,10 +287,10 @@ void BM_cell_write_contended(benchmark::State& state) {
     pose.stamp_ns += 1;
     cell.publish(pose);
   }
-  stop.store(true, std::memory_order_relaxed);
+  reader_thread.request_stop();
   reader_thread.join();
 }
-BENCHMARK(BM_cell_write_contended)->Repetitions(kRepeats)->ReportAggregatesOnly(true);
+BENCHMARK(BM_cell_write_contended)->MinTime(0.1)->Repetitions(kRepeats)->ReportAggregatesOnly(true);
 
 std::vector<std::int64_t> latencies() {
   std::mt19937_64 rng(5);
@@ -322,11 +370,12 @@ std::string summarize(const fbpf::bench::Figures& f) {
                 "spsc_vs_moodycamel=%.2f cell_write_ns=%.1f cell_read_ns=%.1f "
                 "cell_write_contended_ns=%.1f cell_read_contended_ns=%.1f "
                 "histogram_record_ns=%.1f trace_record_ns=%.1f trace_scope_ns=%.1f "
-                "event_log_push_pop_ns=%.1f",
+                "event_log_push_pop_ns=%.1f spin_fifo=%d",
                 spsc, boost, moody, spsc_rtt, boost_rtt, moody_rtt, spsc / boost, spsc / moody,
                 cpu_ns("BM_cell_write"), cpu_ns("BM_cell_read"), cpu_ns("BM_cell_write_contended"),
                 cpu_ns("BM_cell_read_contended"), cpu_ns("BM_histogram_record"),
-                cpu_ns("BM_trace_record"), cpu_ns("BM_trace_scope"), cpu_ns("BM_event_log_push"));
+                cpu_ns("BM_trace_record"), cpu_ns("BM_trace_scope"), cpu_ns("BM_event_log_push"),
+                spin_fifo() ? 1 : 0);
   return line;
 }
 

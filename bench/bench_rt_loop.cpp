@@ -1,7 +1,7 @@
 // Our periodic loop against cyclictest (rt-tests), same run, same priority, same interval, same
 // CPU: the ratio of their p99 wake-up latencies at 100 Hz and 1 kHz (research/rt.md §3).
 //
-// Each measurement alternates: our loop, then cyclictest, then ours, then cyclictest, so that a
+// Each measurement alternates: our loop, then cyclictest, four times over, so that a
 // change of load on a shared machine falls on both. Our loop runs in an RtThread (SCHED_FIFO at
 // kPriority when permitted, else SCHED_OTHER, and cyclictest is then run at -p 0 too), pinned to
 // kCpu; the process locks its memory when safe and cyclictest gets -m exactly then. cyclictest
@@ -31,7 +31,7 @@ namespace rt = fbpf::core::rt;
 
 constexpr int kPriority = 80;
 constexpr int kCpu = 1;
-constexpr int kRounds = 2;
+constexpr int kRounds = 4;
 constexpr std::int64_t kHistogramMaxUs = 100'000;  // cyclictest -h: buckets of 1 µs up to this
 
 struct Setup {
@@ -140,17 +140,18 @@ void BM_loop_vs_cyclictest(benchmark::State& state) {
   state.counters["samples"] = static_cast<double>(a.count);
   state.counters["fifo"] = setup().fifo ? 1 : 0;
 }
-// {interval µs, cycles per run}: 100 Hz for 5 s, 1 kHz for 3 s, each run twice per contender.
+// {interval µs, cycles per run}: 100 Hz for 3 s, 1 kHz for 1.5 s, each run kRounds times per
+// contender, alternating.
 BENCHMARK(BM_loop_vs_cyclictest)
-    ->Args({10'000, 500})
-    ->Args({1'000, 3'000})
+    ->Args({10'000, 300})
+    ->Args({1'000, 1'500})
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
 
 std::string summarize(const fbpf::bench::Figures& f) {
   using fbpf::bench::counter;
-  const std::string khz = "BM_loop_vs_cyclictest/1000/3000/iterations:1";
-  const std::string hz = "BM_loop_vs_cyclictest/10000/500/iterations:1";
+  const std::string khz = "BM_loop_vs_cyclictest/1000/1500/iterations:1";
+  const std::string hz = "BM_loop_vs_cyclictest/10000/300/iterations:1";
   const double loop_1k = counter(f, khz, "loop_p99_us");
   const double cyc_1k = counter(f, khz, "cyclictest_p99_us");
   const double loop_100 = counter(f, hz, "loop_p99_us");

@@ -167,6 +167,11 @@ struct RtThread::State {
       }
       r.sched = classify_sched_error(r.sched_errno, options.fifo_priority, r.rlimit_rtprio,
                                      r.has_cap_sys_nice);
+    } else {
+      // A new thread inherits its creator's policy: one started from an RT thread would
+      // otherwise run SCHED_FIFO unasked. Lowering to SCHED_OTHER needs no privilege.
+      sched_param param{};
+      pthread_setschedparam(pthread_self(), SCHED_OTHER, &param);
     }
     sched_param actual{};
     pthread_getschedparam(pthread_self(), &r.policy, &actual);

@@ -102,12 +102,20 @@ class SpscRing {
 
   // Consumer: moves the oldest element into `out` and pops it; false when empty.
   bool try_pop(T& out) noexcept(std::is_nothrow_move_assignable_v<T>) {
-    T* element = front();
-    if (element == nullptr) {
-      return false;
+    // front() and pop() in one: the own index is loaded once.
+    const std::size_t read = read_index_.load(std::memory_order_relaxed);
+    if (read == write_index_cache_) {
+      // Acquire pairs with the producer's release in try_emplace().
+      write_index_cache_ = write_index_.load(std::memory_order_acquire);
+      if (read == write_index_cache_) {
+        return false;
+      }
     }
+    T* element = std::launder(reinterpret_cast<T*>(slot(read)));
     out = std::move(*element);
-    pop();
+    element->~T();
+    // Release: the destruction above happens before the producer reuses the slot.
+    read_index_.store(advance(read), std::memory_order_release);
     return true;
   }
 

@@ -131,6 +131,23 @@ TEST(RtThread, SchedFifoWhereThisMachinePermitsIt) {
   EXPECT_NE(thread->report().describe().find("SCHED_FIFO 10"), std::string::npos);
 }
 
+TEST(RtThread, PriorityZeroIsSchedOtherEvenWhenStartedFromAnRtThread) {
+  if (!has_capability(CAP_SYS_NICE) && rtprio_limit() < kTestPriority) {
+    GTEST_SKIP() << "no SCHED_FIFO here to start from";
+  }
+  std::atomic<int> inner_policy{-1};
+  auto outer =
+      RtThread::start({.name = "fbpf-outer", .fifo_priority = kTestPriority}, [&](std::stop_token) {
+        auto inner = RtThread::start(
+            {.name = "fbpf-inner"}, [&](std::stop_token) { inner_policy = sched_getscheduler(0); });
+        static_cast<void>(inner);
+      });
+  ASSERT_TRUE(outer.has_value());
+  outer->join();
+  EXPECT_TRUE(outer->report().realtime());
+  EXPECT_EQ(inner_policy.load(), SCHED_OTHER) << "not inherited from the creator";
+}
+
 TEST(RtThread, FallsBackToNormalPriorityAndSaysRlimitRtprio) {
   const int code = in_child([] {
     // Unprivileged as CI runs: no CAP_SYS_NICE, RLIMIT_RTPRIO 0.
