@@ -372,8 +372,9 @@ std::string summarize(const fbpf::bench::Figures& f) {
                 "histogram_record_ns=%.1f trace_record_ns=%.1f trace_scope_ns=%.1f "
                 "event_log_push_pop_ns=%.1f spin_fifo=%d",
                 spsc, boost, moody, spsc_rtt, boost_rtt, moody_rtt, spsc / boost, spsc / moody,
-                cpu_ns("BM_cell_write"), cpu_ns("BM_cell_read"), cpu_ns("BM_cell_write_contended"),
-                cpu_ns("BM_cell_read_contended"), cpu_ns("BM_histogram_record"),
+                cpu_ns("BM_cell_write"), cpu_ns("BM_cell_read"),
+                cpu_ns("BM_cell_write_contended/min_time:0.100"),
+                cpu_ns("BM_cell_read_contended/min_time:0.100"), cpu_ns("BM_histogram_record"),
                 cpu_ns("BM_trace_record"), cpu_ns("BM_trace_scope"), cpu_ns("BM_event_log_push"),
                 spin_fifo() ? 1 : 0);
   return line;
