@@ -54,11 +54,12 @@ test-fuzz: fuzz
 	@echo "== libFuzzer short runs"
 	@ctest --preset fuzz
 
-test: test-release test-asan test-tsan test-fuzz
-	@echo "== all suites passed"
+# Every suite runs even when an earlier one fails; the last line counts them all.
+test: setup
+	@scripts/test-suites.sh release asan tsan fuzz
 
 demo: release
-	@$(FBPF) demo --out out/demo
+	@$(FBPF) field --synthetic --goal-deg 35 --lambda 0.1 --theta-cs-deg 10 -o out/demo/fig3.png
 
 bench: release
 	@for b in build/release/bench/bench_*; do echo "== $$b"; $$b || exit 1; done

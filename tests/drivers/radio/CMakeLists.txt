@@ -1,0 +1,30 @@
+# The radio links through their real code paths: UDP against a peer on loopback, the Crazyradio
+# through the real libusb against a behavioural fake dongle served by umockdev.
+fbpf_test(NAME test_radio_udp SOURCES uri_test.cpp udp_link_test.cpp
+  LIBS fbpf::drivers_radio LABELS unit threads)
+fbpf_test(NAME test_radio_udev_rules SOURCES udev_rules_test.cpp)
+
+pkg_check_modules(UMOCKDEV IMPORTED_TARGET umockdev-1.0)
+if(UMOCKDEV_FOUND)
+  add_library(fbpf_fake_crazyradio STATIC fake_crazyradio.cpp)
+  target_include_directories(fbpf_fake_crazyradio PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(fbpf_fake_crazyradio PUBLIC fbpf::core_proto_crtp
+                        PRIVATE fbpf::build_flags PkgConfig::UMOCKDEV)
+  # Also labelled `unit`, so the ASan+UBSan suite runs them too. umockdev-wrapper puts the
+  # preload library before ASan's runtime, which ASan refuses by default: the wrapper turns that
+  # check off (verify_asan_link_order=0) and keeps the asan preset's other options. Other builds
+  # ignore ASAN_OPTIONS.
+  set(umockdev_wrapper env ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=1:abort_on_error=1
+      umockdev-wrapper)
+  fbpf_test(NAME test_crazyradio SOURCES crazyradio_test.cpp
+    LIBS fbpf::drivers_radio fbpf_fake_crazyradio
+    LABELS umockdev unit WRAPPER ${umockdev_wrapper} TIMEOUT 120)
+else()
+  message(STATUS "umockdev-1.0 not found: the fake-Crazyradio tests are not built "
+                 "(scripts/deps/radio.txt lists the packages)")
+endif()
+if(UMOCKDEV_FOUND)
+  fbpf_test(NAME test_radio_tool SOURCES radio_tool_test.cpp
+    LIBS fbpf::core_proto_crtp fbpf_fake_crazyradio
+    LABELS umockdev integration WRAPPER ${umockdev_wrapper} TIMEOUT 120 DEPENDS fbpf)
+endif()
