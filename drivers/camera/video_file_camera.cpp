@@ -19,6 +19,9 @@ namespace fbpf::drivers::camera {
 namespace {
 constexpr double kNsPerS = 1e9;
 constexpr double kMaxPlausibleFps = 1000.0;
+// FFmpeg reads every file format that matters; CAP_ANY would also try camera backends
+// (gphoto2 enumerates USB devices, and leaks doing it).
+constexpr int kBackend = cv::CAP_FFMPEG;
 }  // namespace
 
 struct VideoFileCamera::Decoder {
@@ -45,7 +48,7 @@ bool VideoFileCamera::rewind() noexcept {
   if (kind_ == Kind::kImages) return !files_.empty();
   try {
     decoder_->capture.release();
-    return decoder_->capture.open(path_, cv::CAP_ANY) && decoder_->capture.isOpened();
+    return decoder_->capture.open(path_, kBackend) && decoder_->capture.isOpened();
   } catch (...) {
     return false;
   }
@@ -105,7 +108,7 @@ Expected<void> VideoFileCamera::start() {
   } else {
     bool opened = false;
     try {
-      opened = decoder_->capture.open(path_, cv::CAP_ANY) && decoder_->capture.isOpened();
+      opened = decoder_->capture.open(path_, kBackend) && decoder_->capture.isOpened();
     } catch (const cv::Exception& e) {
       return make_error("file://" + path_ + ": " + e.what());
     }

@@ -532,8 +532,9 @@ std::unique_ptr<FakeV4l2Device> FakeV4l2Device::create(const FakeV4l2Config& con
   s->name = name;
   s->set_format(s->config.formats.front(), V4L2_FIELD_INTERLACED);
   s->testbed = umockdev_testbed_new();
-  const gchar* root = umockdev_testbed_get_root_dir(s->testbed);
+  gchar* root = umockdev_testbed_get_root_dir(s->testbed);  // a copy: ours to free
   s->node_path = std::string(root) + "/dev/" + name;
+  g_free(root);
   s->handler = umockdev_ioctl_base_new();
   g_signal_connect(s->handler, "handle-ioctl", G_CALLBACK(on_ioctl), s.get());
   g_signal_connect(s->handler, "client-vanished", G_CALLBACK(on_vanished), s.get());
