@@ -7,6 +7,9 @@
 namespace fbpf::tool {
 
 void add_field_command(CLI::App& app, int& exit_code);
+void add_natnet_command(CLI::App& app, int& exit_code);
+void add_radio_command(CLI::App& app, int& exit_code);
 void add_camera_command(CLI::App& app, int& exit_code);
+void add_track_command(CLI::App& app, int& exit_code);
 
 }  // namespace fbpf::tool
