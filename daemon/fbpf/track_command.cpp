@@ -21,6 +21,7 @@
 #include "daemon/common/camera_calibration.hpp"
 #include "daemon/common/config.hpp"
 #include "daemon/fbpf/commands.hpp"
+#include "drivers/camera/open_camera.hpp"
 
 namespace fbpf::tool {
 
@@ -39,12 +40,21 @@ struct TrackOptions {
   long max_frames = -1;
 };
 
-// Frames from a video file or a directory of images (sorted by name).
+// Frames from a video file, a directory of images (sorted by name), or any camera URI
+// (drivers/camera/open_camera.hpp: v4l2://, file://, images://, sim://).
 class FrameSource {
  public:
   static Expected<FrameSource> open(const std::string& input) {
     FrameSource s;
     namespace fs = std::filesystem;
+    if (input.find("://") != std::string::npos) {
+      auto camera = drivers::camera::open_camera(input);
+      if (!camera) return Unexpected(camera.error());
+      if (auto started = (*camera)->start(); !started) return Unexpected(started.error());
+      s.fps_ = (*camera)->format().rate_hz;
+      s.camera_ = std::move(*camera);
+      return s;
+    }
     if (fs::is_directory(input)) {
       for (const auto& entry : fs::directory_iterator(input)) {
         std::string ext = entry.path().extension().string();
@@ -73,6 +83,21 @@ class FrameSource {
   // The next frame as 8-bit grey; empty at the end. `error` is set for an unreadable image.
   cv::Mat next(std::string& error) {
     cv::Mat frame;
+    if (camera_) {
+      constexpr std::int64_t kCameraTimeoutNs = 2'000'000'000;
+      drivers::camera::FrameView view;
+      const auto status = camera_->next(view, kCameraTimeoutNs);
+      if (status == drivers::camera::Status::kEndOfStream) return {};
+      if (status != drivers::camera::Status::kFrame) {
+        error = std::string(drivers::camera::to_string(status)) + ": " + camera_->last_error();
+        return {};
+      }
+      frame = cv::Mat(view.height_px, view.width_px, CV_8U, const_cast<std::uint8_t*>(view.luma),
+                      static_cast<std::size_t>(view.stride_bytes))
+                  .clone();
+      camera_->release(view);
+      return frame;
+    }
     if (video_) {
       if (!video_->read(frame)) return {};
     } else {
@@ -101,6 +126,7 @@ class FrameSource {
   std::vector<std::string> files_;
   std::size_t index_ = 0;
   std::unique_ptr<cv::VideoCapture> video_;
+  std::shared_ptr<drivers::camera::Camera> camera_;
   double fps_ = 0.0;
 };
 
@@ -338,9 +364,17 @@ void add_track_command(CLI::App& app, int& exit_code) {
       "Run the feature tracker on a video file or an image sequence (a directory, sorted by "
       "name). --json prints one object per frame: frame, inliers, model, features (id, u, v in "
       "raw pixels, inlier), ms (detect, track, model, total).");
-  cmd->add_option("CLIP", o->input, "Video file (anything OpenCV's videoio reads) or directory")
+  cmd->add_option("CLIP", o->input,
+                  "Video file (anything OpenCV's videoio reads), directory, or camera URI "
+                  "(v4l2:///dev/..., file://..., images:///dir/*.png, sim://SOCKET)")
       ->required()
-      ->check(CLI::ExistingPath);
+      ->check(CLI::ExistingPath | CLI::Validator(
+                                      [](std::string& v) {
+                                        return v.find("://") != std::string::npos
+                                                   ? std::string()
+                                                   : std::string("not a camera URI");
+                                      },
+                                      "URI"));
   cmd->add_flag("--json", o->json, "One JSON object per frame on stdout");
   cmd->add_option("--overlay", o->overlay,
                   "Write frames with the features drawn: a video (.avi, .mp4, .mkv, .mov) or a "
