@@ -90,8 +90,10 @@ struct Quality {
     const std::int64_t t0 = now_ns();
     run();
     const std::int64_t t1 = now_ns();
-    cpu_ms.push_back(static_cast<double>(thread_cpu_ns() - c0) * 1e-6);
+    const std::int64_t c1 = thread_cpu_ns();
+    // Read before this function's own bookkeeping (which may grow its vectors).
     allocations += fbpf::test::allocation_count() - a0;
+    cpu_ms.push_back(static_cast<double>(c1 - c0) * 1e-6);
     state.SetIterationTime(static_cast<double>(t1 - t0) * 1e-9);
     frame_ms.push_back(static_cast<double>(t1 - t0) * 1e-6);
     ++frames;
