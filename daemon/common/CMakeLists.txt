@@ -1,4 +1,5 @@
 # Shared by the executables: configuration loading, logging set-up.
 fbpf_library(NAME app_config
   SOURCES config.cpp toml_reader.cpp camera_calibration.cpp
-  PUBLIC fbpf::core_fbpf fbpf::core_vision fbpf::tomlpp)
+  PUBLIC fbpf::core_fbpf fbpf::core_vision fbpf::core_control fbpf::tomlpp
+         fbpf::drivers_mocap_natnet fbpf::drivers_radio fbpf::drivers_camera)

@@ -10,9 +10,13 @@
 #include <string_view>
 
 #include "core/common/expected.hpp"
+#include "core/control/params.hpp"
 #include "core/fbpf/params.hpp"
 #include "core/vision/camera_model.hpp"
 #include "core/vision/tracker.hpp"
+#include "drivers/camera/options.hpp"
+#include "drivers/mocap/natnet/natnet_options.hpp"
+#include "drivers/radio/radio_config.hpp"
 
 namespace fbpf::config {
 
@@ -26,8 +30,12 @@ struct VisionConfig {
 };
 
 struct Config {
-  core::pf::FieldParams fbpf;  // [fbpf]
-  VisionConfig vision;         // [vision], [camera_model]
+  core::pf::FieldParams fbpf;                   // [fbpf]
+  drivers::mocap::natnet::NatNetOptions mocap;  // [mocap]
+  drivers::radio::RadioConfig radio;            // [radio]
+  drivers::camera::Options camera;              // [camera]
+  VisionConfig vision;                          // [vision], [camera_model]
+  core::control::ControlParams control;         // [control] and its sub-tables
 };
 
 // Parses TOML text; `source` names it in errors (a path, or "<command line>").
