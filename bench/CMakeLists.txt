@@ -13,6 +13,7 @@ fbpf_bench(NAME bench_natnet SOURCES bench_natnet.cpp LIBS fbpf_bench_summary fb
 if(TARGET fbpf_fake_crazyradio)
   fbpf_bench(NAME bench_radio SOURCES bench_radio.cpp
     LIBS fbpf_bench_summary fbpf::drivers_radio fbpf_fake_crazyradio)
+endif()
 if(TARGET fbpf::camera_fake_v4l2)
   fbpf_bench(NAME bench_camera SOURCES bench_camera.cpp
              LIBS fbpf_bench_summary fbpf::drivers_camera fbpf::camera_fake_v4l2)
