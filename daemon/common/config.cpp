@@ -135,6 +135,7 @@ void read_camera(TableReader& t, drivers::camera::Options& o) {
 template <class Int>
 void read_int(TableReader& t, std::string_view key, Int& out, std::int64_t min, std::int64_t max) {
   std::int64_t value = static_cast<std::int64_t>(out);
+  t.integer(key, value, min, max);
   out = static_cast<Int>(value);
 }
 
@@ -250,6 +251,7 @@ void read_pid(TableReader& t, core::control::PidParams& p) {
 
 void read_control(TableReader& t, core::control::ControlParams& p) {
   using namespace core::control;
+  const Range positive{.min = 0.0, .min_open = true};
   const Range non_negative{.min = 0.0};
   std::string mode = p.output_mode == OutputMode::kRpyt ? "rpyt" : "velocity_world";
   t.choice("output_mode", mode, {"rpyt", "velocity_world"});
