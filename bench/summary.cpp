@@ -4,6 +4,8 @@
 #include <iostream>
 #include <limits>
 
+#include <unistd.h>
+
 namespace fbpf::bench {
 
 namespace {
@@ -24,7 +26,10 @@ double to_ns(double value, benchmark::TimeUnit unit) {
 
 class RecordingReporter : public benchmark::ConsoleReporter {
  public:
-  explicit RecordingReporter(Figures& figures) : figures_(figures) {}
+  // Colour only on a terminal: piped output must keep `summary:` at the start of its line.
+  explicit RecordingReporter(Figures& figures)
+      : ConsoleReporter(isatty(STDOUT_FILENO) != 0 ? OO_ColorTabular : OO_Tabular),
+        figures_(figures) {}
 
   void ReportRuns(const std::vector<Run>& runs) override {
     ConsoleReporter::ReportRuns(runs);

@@ -246,14 +246,13 @@ void add_field_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(4, 200));
   cmd->add_flag("--json", o->json, "Print the field at p_c as one JSON object");
   cmd->add_option("-o,--output", o->output, "Write the figure to this PNG");
-  cmd->callback([o, cmd, &exit_code] {
+  cmd->callback([o, &exit_code] {
     if (o->image.empty() == !o->synthetic) {
       throw CLI::ValidationError("IMAGE", "give exactly one of IMAGE and --synthetic");
     }
     if (!o->json && o->output.empty()) {
       throw CLI::ValidationError("-o", "nothing to do: give -o OUT.png, --json, or both");
     }
-    (void)cmd;
     exit_code = run_field(*o);
   });
 }
