@@ -10,6 +10,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/vision/corners.hpp"
+
 namespace fbpf::tool {
 
 namespace {
@@ -212,6 +214,48 @@ cv::Mat grid(const std::vector<cv::Mat>& panels, int columns, cv::Size cell) {
 
 }  // namespace
 
+double surface_corner_strength(const core::sim::Texture& texture, double resolution_m,
+                               double pixel_m, double noise_sigma,
+                               const core::vision::TrackerConfig& tracker, int& selected) {
+  // A 720 × 480 frame and the 16 px the detector may read beyond its edges.
+  constexpr int kBorder = 16;
+  const cv::Size frame(720, 480);
+  const cv::Size padded(frame.width + 2 * kBorder, frame.height + 2 * kBorder);
+  const double scale = pixel_m / resolution_m;  // floor texels per camera pixel
+  const cv::Size texels(static_cast<int>(std::ceil(padded.width * scale)) + 2,
+                        static_cast<int>(std::ceil(padded.height * scale)) + 2);
+  selected = 0;
+  auto patch = core::sim::draw_texture(texture, texels, resolution_m);
+  if (!patch) {
+    return 0.0;
+  }
+  cv::Mat view;
+  cv::resize(*patch, view, padded, 0.0, 0.0, scale < 1.0 ? cv::INTER_LINEAR : cv::INTER_AREA);
+  cv::Mat noisy(padded, CV_32F);
+  cv::RNG rng(0x5eed);
+  rng.fill(noisy, cv::RNG::NORMAL, 0.0, noise_sigma);
+  cv::Mat grey;
+  view.convertTo(grey, CV_32F);
+  cv::Mat(grey + noisy).convertTo(grey, CV_8U);
+  core::vision::CornerDetector detector;
+  const core::vision::CornerParams params{.quality_level = tracker.quality_level,
+                                          .min_eigen_floor = tracker.min_eigen_floor,
+                                          .min_distance_px = tracker.min_distance_px};
+  detector.allocate(frame, params, 0, tracker.max_features);
+  detector.compute_strength(grey(cv::Rect(kBorder, kBorder, frame.width, frame.height)));
+  std::vector<core::vision::Corner> corners(static_cast<std::size_t>(tracker.max_features));
+  selected = detector.select({}, tracker.max_features, corners);
+  if (selected == 0) {
+    return 0.0;
+  }
+  std::vector<float> strengths;
+  for (int i = 0; i < selected; ++i) {
+    strengths.push_back(corners[static_cast<std::size_t>(i)].strength);
+  }
+  std::nth_element(strengths.begin(), strengths.begin() + selected / 2, strengths.end());
+  return strengths[static_cast<std::size_t>(selected / 2)];
+}
+
 std::vector<ModeSummary> summarize(const ExperimentResult& result) {
   std::vector<ModeSummary> out;
   for (const std::string& mode : result.modes) {
@@ -318,17 +362,28 @@ std::string summary_markdown(const ExperimentResult& result, const FloorMap& flo
      << fixed(arena.flight_height_m / base.camera.fx_px * 1000.0, 1)
      << " mm at the image centre) against the sensor noise σ = "
      << fixed(base.photometric.noise_sigma, 1) << " grey levels re-drawn every frame.\n\n"
-     << "| surface | kind | contrast (grey levels) | detail contrast | detail / noise |\n"
-     << "|---|---|---|---|---|\n";
+     << " The corner strength is the median Shi-Tomasi strength of the "
+     << base.tracker.max_features
+     << " corners the tracker selects in a frame filled with the surface (the noise included; "
+        "the tracker's absolute floor is "
+     << base.tracker.min_eigen_floor
+     << "): the paper takes the globally strongest corners of each frame, so surfaces in view "
+        "together compete by it (research/experiment.md, finding 4).\n\n"
+     << "| surface | kind | contrast (grey levels) | detail contrast | detail / noise | corner "
+        "strength | corners selected |\n"
+     << "|---|---|---|---|---|---|---|\n";
   const double pixel_m = arena.flight_height_m / base.camera.fx_px;
   const auto row = [&](const std::string& name, const core::sim::Texture& t) {
     auto patch = core::sim::draw_texture(t, cv::Size(400, 400), floor.resolution_m());
     const double detail =
         patch ? core::sim::detail_contrast(*patch, floor.resolution_m(), pixel_m) : 0.0;
+    int selected = 0;
+    const double strength = surface_corner_strength(
+        t, floor.resolution_m(), pixel_m, base.photometric.noise_sigma, base.tracker, selected);
     md << "| " << name << " | " << core::sim::texture_kind_name(t.kind) << " | "
        << fixed(t.contrast, 1) << " | " << fixed(detail, 2) << " | "
        << fixed(base.photometric.noise_sigma > 0 ? detail / base.photometric.noise_sigma : 0.0, 2)
-       << " |\n";
+       << " | " << fixed(strength, 4) << " | " << selected << " |\n";
   };
   row("floor", arena.floor);
   for (const auto& region : arena.regions) {

@@ -37,6 +37,18 @@ struct ModeSummary {
 [[nodiscard]] std::string summary_markdown(const ExperimentResult& result,
                                            const core::sim::FloorMap& floor);
 
+// How strongly a surface competes for the tracker's N features: the median Shi-Tomasi strength
+// (cornerMinEigenVal units, as TrackerConfig::min_eigen_floor) of the N corners the tracker's
+// detector selects in a camera frame filled with the texture, seen at the image centre's pixel
+// footprint `pixel_m` with the camera noise; `selected` receives how many passed the thresholds.
+// The paper's selection takes the N globally strongest corners of the frame, so a route whose
+// corners are much weaker than a carpet's beside it (or a goal carpet weaker than the route
+// leading to it) never enters the feature set (research/experiment.md, finding 4).
+[[nodiscard]] double surface_corner_strength(const core::sim::Texture& texture, double resolution_m,
+                                             double pixel_m, double noise_sigma,
+                                             const core::vision::TrackerConfig& tracker,
+                                             int& selected);
+
 // Writes trials.csv, summary.md, top_view.png, top_<mode>.png and inliers.png into `dir`.
 // Returns the paths of the figures.
 [[nodiscard]] Expected<std::vector<std::filesystem::path>> write_report(
