@@ -361,10 +361,12 @@ std::string summary_markdown(const ExperimentResult& result, const FloorMap& flo
         "floor's grey-level variation at the pixel's footprint, "
      << fixed(arena.flight_height_m / base.camera.fx_px * 1000.0, 1)
      << " mm at the image centre) against the sensor noise σ = "
-     << fixed(base.photometric.noise_sigma, 1) << " grey levels re-drawn every frame.\n\n"
-     << " The corner strength is the median Shi-Tomasi strength of the "
+     << fixed(base.photometric.noise_sigma, 1)
+     << " grey levels re-drawn every frame. The corner strength is the median Shi-Tomasi strength "
+        "of the "
      << base.tracker.max_features
-     << " corners the tracker selects in a frame filled with the surface (the noise included; "
+     << " corners the tracker selects in a frame filled with the surface at that footprint (the "
+        "noise included; "
         "the tracker's absolute floor is "
      << base.tracker.min_eigen_floor
      << "): the paper takes the globally strongest corners of each frame, so surfaces in view "
