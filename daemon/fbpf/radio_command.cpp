@@ -40,8 +40,10 @@ constexpr std::uint16_t kUdpScanFirstPort = 19850;
 constexpr int kUdpScanPorts = 10;
 constexpr int kUdpScanTimeoutMs = 100;
 constexpr std::uint8_t kMaxScanChannel = 125;
-// The zero-thrust packets that unlock the RPYT commander, streamed for this long first.
+// The zero-thrust packets that unlock the RPYT commander, streamed for this long first, and
+// longer until one was delivered (at most kUnlockMaxS: then the tool gives up before any thrust).
 constexpr double kUnlockS = 0.1;
+constexpr double kUnlockMaxS = 2.0;
 
 struct CommonOptions {
   std::string uri;
@@ -348,10 +350,23 @@ int run_setpoint(const SetpointOptions& o) {
                                     .yaw_rate_cw_dps = o.yaw_rate_dps,
                                     .thrust = static_cast<std::uint16_t>(o.thrust)});
   const auto unlock_ticks = static_cast<long>(std::ceil(kUnlockS * o.rate_hz));
+  const auto max_unlock_ticks = static_cast<long>(std::ceil(kUnlockMaxS * o.rate_hz));
   const auto ticks = static_cast<long>(std::llround(o.duration_s * o.rate_hz));
   std::int64_t next_ns = radio::monotonic_ns();
-  for (long tick = 0; tick < unlock_ticks + ticks; ++tick) {
-    worker.publish_setpoint(tick < unlock_ticks ? unlock : command, next_ns);
+  long published = 0;
+  long unlock_sent = 0;
+  for (; published < max_unlock_ticks && (published < unlock_ticks || unlock_sent == 0);
+       ++published) {
+    worker.publish_setpoint(unlock, next_ns);
+    next_ns += period_ns;
+    sleep_until(next_ns);
+    unlock_sent = static_cast<long>(worker.status().setpoints_sent);
+  }
+  if (unlock_sent == 0) {
+    spdlog::error("no unlock setpoint was delivered in {} s: not sending thrust", kUnlockMaxS);
+  }
+  for (long tick = 0; unlock_sent > 0 && tick < ticks; ++tick, ++published) {
+    worker.publish_setpoint(command, next_ns);
     next_ns += period_ns;
     sleep_until(next_ns);
   }
@@ -361,12 +376,13 @@ int run_setpoint(const SetpointOptions& o) {
   sleep_until(radio::monotonic_ns() + 20 * period_ns);
   worker.stop();
   const radio::LinkStatus s = worker.status();
-  std::printf("setpoints: published=%ld sent=%llu superseded=%llu dropped=%llu\n",
-              unlock_ticks + ticks + 1, static_cast<unsigned long long>(s.setpoints_sent),
+  std::printf("setpoints: published=%ld sent=%llu overwritten=%llu superseded=%llu dropped=%llu\n",
+              published + 1, static_cast<unsigned long long>(s.setpoints_sent),
+              static_cast<unsigned long long>(s.setpoints_overwritten),
               static_cast<unsigned long long>(s.setpoints_superseded),
-              static_cast<unsigned long long>(s.packets_dropped));
+              static_cast<unsigned long long>(s.setpoints_dropped));
   print_counters(s.counters);
-  return s.setpoints_sent > 0 ? 0 : 1;
+  return unlock_sent > 0 && s.setpoints_sent > 0 ? 0 : 1;
 }
 
 void add_common(CLI::App* cmd, CommonOptions& o) {

@@ -55,7 +55,11 @@ void RadioWorker::publish_setpoint(const crtp::Packet& packet, std::int64_t t_ns
 }
 
 bool RadioWorker::enqueue(const crtp::Packet& packet) {
-  return uplink_.try_push(packet);
+  if (uplink_.try_push(packet)) {
+    return true;
+  }
+  enqueue_rejected_.add();
+  return false;
 }
 
 bool RadioWorker::pop_downlink(crtp::Packet& out) {
@@ -75,7 +79,11 @@ void RadioWorker::send(const crtp::Packet& packet, bool is_setpoint, std::int64_
   if (e.error == LinkError::kNone) {
     retry_pending_ = false;
     resends_ = 0;
-    local_.setpoints_sent += is_setpoint ? 1 : 0;
+    if (is_setpoint) {
+      ++local_.setpoints_sent;
+    } else if (!packet.is_null()) {
+      ++local_.packets_sent;
+    }
   } else if (!packet.is_null()) {
     // Resend the same packet next turn (null polls are not worth resending).
     if (retry_pending_) {
@@ -87,7 +95,7 @@ void RadioWorker::send(const crtp::Packet& packet, bool is_setpoint, std::int64_
     if (resends_ >= options_.max_resends) {
       retry_pending_ = false;
       resends_ = 0;
-      ++local_.packets_dropped;
+      ++(is_setpoint ? local_.setpoints_dropped : local_.packets_dropped);
     }
   }
   if (e.has_downlink && !downlink_.try_push(e.downlink)) {
@@ -110,14 +118,20 @@ void RadioWorker::run() {
       resends_ = 0;
       ++local_.setpoints_superseded;
     }
+    // A fresh setpoint goes before queued packets: there is at most one per publish, so the
+    // queue gets the rest of the link, and a backlog of queued packets (a link slower than the
+    // traffic) can never starve the setpoint stream the Crazyflie's watchdog depends on.
     if (retry_pending_) {
       packet = retry_;
       send(packet, retry_is_setpoint_, now_ns);
-    } else if (uplink_.try_pop(packet)) {
-      send(packet, false, now_ns);
     } else if (setpoints.updated() &&
                setpoints.read(setpoint).status == core::rt::ReadStatus::kFresh) {
-      send(setpoint.packet, true, now_ns);
+      const std::int64_t send_ns = monotonic_ns();
+      local_.setpoint_age_ns = send_ns - setpoint.t_ns;
+      setpoint_age_.record(local_.setpoint_age_ns);
+      send(setpoint.packet, true, send_ns);
+    } else if (uplink_.try_pop(packet)) {
+      send(packet, false, now_ns);
     } else if (link_->needs_polling() && now_ns - last_send_ns_ >= options_.poll_period_ns) {
       send(crtp::null_packet(), false, now_ns);
     } else if (!link_->needs_polling()) {
@@ -129,6 +143,8 @@ void RadioWorker::run() {
       sleep_for_ns(options_.idle_wait_ns);
     }
     local_.counters = link_->counters();
+    local_.setpoints_overwritten = setpoints.missed_total();
+    local_.enqueue_rejected = enqueue_rejected_.load();
     local_.t_ns = now_ns;
     status_.publish(local_);
   }

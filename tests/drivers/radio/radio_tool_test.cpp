@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cstdio>
 #include <cstring>
+#include <mutex>
 #include <string>
 #include <thread>
 
@@ -66,6 +67,12 @@ class UdpCrazyflie {
   [[nodiscard]] std::uint16_t port() const { return port_; }
   [[nodiscard]] int setpoints() const { return setpoints_.load(std::memory_order_acquire); }
   [[nodiscard]] int stops() const { return stops_.load(std::memory_order_acquire); }
+  // What the commander got, in order: U unlock (legacy, thrust 0), S legacy with thrust,
+  // X stop setpoint, N notify-setpoints-stop (runs of U and S collapsed to one letter).
+  [[nodiscard]] std::string commander_log() const {
+    std::lock_guard lock(mutex_);
+    return log_;
+  }
 
  private:
   void serve() {
@@ -100,10 +107,14 @@ class UdpCrazyflie {
         } else {
           reply = {0xDD, 0x02, 'C', 'F', '2', '.', '1'};
         }
-      } else if (q.is(crtp::Port::kCommander, 0)) {
+      } else if (auto legacy = crtp::decode_legacy_setpoint(q)) {
         setpoints_.fetch_add(1, std::memory_order_acq_rel);
+        note(legacy->thrust == 0 ? 'U' : 'S');
       } else if (q.is(crtp::Port::kGenericSetpoint, 0) && q.size == 1 && q.data[0] == 0) {
         stops_.fetch_add(1, std::memory_order_acq_rel);
+        note('X');
+      } else if (q.is(crtp::Port::kGenericSetpoint, 1)) {
+        note('N');
       }
       if (!reply.empty()) {
         sendto(fd_, reply.data(), reply.size(), 0, reinterpret_cast<sockaddr*>(&from), n);
@@ -111,8 +122,17 @@ class UdpCrazyflie {
     }
   }
 
+  void note(char kind) {
+    std::lock_guard lock(mutex_);
+    if (log_.empty() || log_.back() != kind || (kind != 'U' && kind != 'S')) {
+      log_ += kind;
+    }
+  }
+
   int fd_ = -1;
   std::uint16_t port_ = 0;
+  mutable std::mutex mutex_;
+  std::string log_;
   std::atomic<bool> running_{true};
   std::atomic<int> setpoints_{0};
   std::atomic<int> stops_{0};
@@ -146,6 +166,8 @@ TEST(RadioTool, SetpointStreamsUnlockThenStops) {
   EXPECT_EQ(status, 0) << out;
   EXPECT_GT(cf.setpoints(), 0);
   EXPECT_EQ(cf.stops(), 1);
+  // The zero-thrust unlock first, the commanded thrust, then the stop and its notification.
+  EXPECT_EQ(cf.commander_log(), "USXN");
 }
 
 TEST(RadioTool, BadUriIsAnError) {

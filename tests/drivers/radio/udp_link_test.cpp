@@ -169,3 +169,43 @@ TEST(RadioWorker, StreamsSetpointsAndQueuedPacketsOverUdp) {
   EXPECT_EQ(s.setpoints_sent, 20U);
   EXPECT_EQ(s.counters.downlink_packets, 1U);
 }
+
+// Latest-value and bounded-queue accounting, deterministically: before the radio thread starts,
+// five setpoints replace each other in the cell and a two-packet ring refuses the third packet.
+TEST(RadioWorker, CountsOverwrittenSetpointsAndRefusedPackets) {
+  Peer peer;
+  auto link = UdpLink::open({"127.0.0.1", peer.port()});
+  ASSERT_TRUE(link);
+  WorkerOptions o;
+  o.uplink_capacity = 2;
+  RadioWorker worker(std::move(*link), o);
+  for (std::uint16_t thrust = 1; thrust <= 5; ++thrust) {
+    worker.publish_setpoint(crtp::encode_legacy_setpoint({.thrust = thrust}), monotonic_ns());
+  }
+  const auto a = crtp::encode_external_position({1.0F, 0.0F, 0.0F});
+  const auto b = crtp::encode_external_position({2.0F, 0.0F, 0.0F});
+  EXPECT_TRUE(worker.enqueue(a));
+  EXPECT_TRUE(worker.enqueue(b));
+  EXPECT_FALSE(worker.enqueue(crtp::encode_external_position({3.0F, 0.0F, 0.0F})));
+  worker.start();
+  // The newest setpoint only, first (it never waits behind the queue), then the queue in order.
+  EXPECT_EQ(peer.receive(), frame(crtp::encode_legacy_setpoint({.thrust = 5})));
+  EXPECT_EQ(peer.receive(), frame(a));
+  EXPECT_EQ(peer.receive(), frame(b));
+  LinkStatus s;
+  for (int i = 0; i < 5000 && s.setpoints_sent == 0; ++i) {
+    s = worker.status();
+    if (s.setpoints_sent == 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  }
+  worker.stop();
+  s = worker.status();
+  EXPECT_EQ(s.setpoints_sent, 1U);
+  EXPECT_EQ(s.setpoints_overwritten, 4U);
+  EXPECT_EQ(s.packets_sent, 2U);
+  EXPECT_EQ(s.enqueue_rejected, 1U);
+  EXPECT_EQ(s.packets_dropped, 0U);
+  EXPECT_EQ(worker.setpoint_age().count(), 1U);
+  EXPECT_GE(s.setpoint_age_ns, 0);
+}
