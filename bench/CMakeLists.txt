@@ -12,7 +12,7 @@ fbpf_bench(NAME bench_rt_loop SOURCES bench_rt_loop.cpp LIBS fbpf_bench_summary 
 fbpf_bench(NAME bench_natnet SOURCES bench_natnet.cpp LIBS fbpf_bench_summary fbpf::core_proto_natnet)
 if(TARGET fbpf_fake_crazyradio)
   fbpf_bench(NAME bench_radio SOURCES bench_radio.cpp
-    LIBS fbpf_bench_summary fbpf::drivers_radio fbpf_fake_crazyradio)
+    LIBS fbpf_bench_summary fbpf::drivers_radio fbpf_fake_crazyradio fbpf_radio_traffic)
 endif()
 if(TARGET fbpf::camera_fake_v4l2)
   fbpf_bench(NAME bench_camera SOURCES bench_camera.cpp

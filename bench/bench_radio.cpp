@@ -1,8 +1,13 @@
 // CRTP encoding and the radio path: encoding one legacy setpoint plus one external pose (the
 // control thread's work per tick; target <= 200 ns), and one packet round trip through the
 // real libusb against the fake Crazyradio (umockdev; not the real dongle's timing: it measures
-// the driver's own overhead plus the fake's socket hop). Re-executes itself under
-// umockdev-wrapper when the preload is missing.
+// the driver's own overhead plus the fake's socket hop). Then fbpfd's load (issue 8 point 5):
+// the radio thread on the fake while a caller publishes the newest setpoint and queues an
+// external pose at 100 Hz each for 3 s; frames over the air per second by kind, acks, setpoints
+// never sent (overwritten in the cell), poses dropped, the caller's cost per call and the time
+// from publish to the bulk OUT reaching the fake. To tell the fake's cost from the driver's, one
+// bare usbdevfs ioctl through umockdev is timed and the ioctls per round trip are counted.
+// Re-executes itself under umockdev-wrapper when the preload is missing.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -11,6 +16,9 @@
 #include <vector>
 
 #include <benchmark/benchmark.h>
+#include <fcntl.h>
+#include <linux/usbdevice_fs.h>
+#include <sys/ioctl.h>
 #include <unistd.h>
 
 #include "bench/summary.hpp"
@@ -19,6 +27,7 @@
 #include "drivers/radio/radio_link.hpp"
 #include "drivers/radio/radio_worker.hpp"
 #include "tests/drivers/radio/fake_crazyradio.hpp"
+#include "tests/drivers/radio/radio_traffic.hpp"
 
 namespace {
 
@@ -57,13 +66,92 @@ void BM_fake_roundtrip(benchmark::State& state) {
   }
   const crtp::Packet sp = crtp::encode_legacy_setpoint({.thrust = 0});
   std::int64_t failures = 0;
+  const fbpf::tests::FakeIoctlCounts before = fake.ioctl_counts();
   for (auto _ : state) {
     failures +=
         (*link)->exchange(sp, radio::monotonic_ns()).error == radio::LinkError::kNone ? 0 : 1;
   }
+  const fbpf::tests::FakeIoctlCounts after = fake.ioctl_counts();
+  const auto per_exchange = [&](std::uint64_t a, std::uint64_t b) {
+    return static_cast<double>(a - b) / static_cast<double>(state.iterations());
+  };
   state.counters["failures"] = static_cast<double>(failures);
+  state.counters["ioctls"] = per_exchange(after.total, before.total);
+  state.counters["empty_reaps"] = per_exchange(after.empty_reaps, before.empty_reaps);
 }
 BENCHMARK(BM_fake_roundtrip)->Iterations(300)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+// One usbdevfs ioctl that the fake answers at once, through umockdev's socket: the fake's floor
+// per ioctl, which libusb pays several times per transfer.
+void BM_fake_ioctl(benchmark::State& state) {
+  if (!fbpf::tests::FakeCrazyradio::available()) {
+    state.SkipWithError("no umockdev preload (umockdev-wrapper not found?)");
+    return;
+  }
+  fbpf::tests::FakeCrazyradio fake;
+  const int fd = open(fbpf::tests::FakeCrazyradio::device_node(), O_RDWR | O_CLOEXEC);
+  if (fd < 0) {
+    state.SkipWithError("cannot open the fake's device node");
+    return;
+  }
+  std::uint32_t caps = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(ioctl(fd, USBDEVFS_GET_CAPABILITIES, &caps));
+  }
+  close(fd);
+}
+BENCHMARK(BM_fake_ioctl)->Iterations(1000)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+// fbpfd's radio load for 3 s: 100 setpoints/s (latest value) plus 100 external poses/s (queued).
+void BM_traffic_100hz(benchmark::State& state) {
+  if (!fbpf::tests::FakeCrazyradio::available()) {
+    state.SkipWithError("no umockdev preload (umockdev-wrapper not found?)");
+    return;
+  }
+  constexpr int kTicks = 300;
+  fbpf::tests::FakeCrazyradio fake;
+  radio::RadioLinkOptions options;
+  options.uri = std::get<radio::RadioUri>(*radio::parse_link_uri("radio://0/80/2M/E7E7E7E7E7"));
+  auto link = radio::RadioLink::open(options, radio::monotonic_ns());
+  if (!link) {
+    state.SkipWithError(link.error().message.c_str());
+    return;
+  }
+  radio::RadioWorker worker(std::move(*link));
+  worker.start();
+  fbpf::tests::TrafficResult r;
+  for (auto _ : state) {
+    r = fbpf::tests::run_traffic(fake, worker, {.ticks = kTicks});
+  }
+  worker.stop();
+  const radio::LinkStatus& s = r.status;
+  const auto rate = [&](double n) { return n / r.duration_s; };
+  const auto us = [](std::int64_t ns) { return static_cast<double>(ns) / 1000.0; };
+  using fbpf::tests::percentile;
+  state.counters["setpoint_hz"] = rate(static_cast<double>(r.setpoint_frames));
+  state.counters["pose_hz"] = rate(static_cast<double>(r.pose_frames));
+  state.counters["null_hz"] = rate(static_cast<double>(r.null_frames));
+  state.counters["ack_hz"] = rate(static_cast<double>(r.acks));
+  state.counters["no_acks"] = static_cast<double>(s.counters.no_ack + s.counters.timeouts);
+  state.counters["overwritten"] = static_cast<double>(s.setpoints_overwritten);
+  state.counters["superseded"] = static_cast<double>(s.setpoints_superseded);
+  state.counters["pose_drops"] = static_cast<double>(s.packets_dropped + s.enqueue_rejected);
+  state.counters["publish_ns"] = static_cast<double>(percentile(r.publish_ns, 0.5));
+  state.counters["publish_p99_ns"] = static_cast<double>(percentile(r.publish_ns, 0.99));
+  state.counters["publish_max_ns"] = static_cast<double>(percentile(r.publish_ns, 1.0));
+  state.counters["enqueue_ns"] = static_cast<double>(percentile(r.enqueue_ns, 0.5));
+  state.counters["enqueue_max_ns"] = static_cast<double>(percentile(r.enqueue_ns, 1.0));
+  state.counters["out_p50_us"] = us(percentile(r.setpoint_out_ns, 0.5));
+  state.counters["out_p99_us"] = us(percentile(r.setpoint_out_ns, 0.99));
+  state.counters["pose_out_p50_us"] = us(percentile(r.pose_out_ns, 0.5));
+  state.counters["pose_out_p99_us"] = us(percentile(r.pose_out_ns, 0.99));
+  // The radio thread's own view: publish to the hand-over to the link (excludes the ioctl hop).
+  state.counters["age_p99_us"] = us(worker.setpoint_age().quantile_ns(0.99));
+  state.counters["ioctls_per_packet"] =
+      static_cast<double>(r.ioctls.total) / static_cast<double>(std::max<std::uint64_t>(r.sent, 1));
+  state.counters["drained"] = r.drained ? 1.0 : 0.0;
+}
+BENCHMARK(BM_traffic_100hz)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
@@ -78,11 +166,22 @@ int main(int argc, char** argv) {
   }
   return fbpf::bench::run_with_summary(argc, argv, [](const fbpf::bench::Figures& f) {
     const double encode_ns = fbpf::bench::real_ns(f, "BM_encode_setpoint_and_pose");
-    const double roundtrip_us =
-        fbpf::bench::real_ns(f, "BM_fake_roundtrip/iterations:300/real_time") / 1000.0;
-    char line[128];
-    std::snprintf(line, sizeof line, "encode_ns=%.1f fake_roundtrip_us=%.1f", encode_ns,
-                  roundtrip_us);
+    const std::string roundtrip = "BM_fake_roundtrip/iterations:300/real_time";
+    const double roundtrip_us = fbpf::bench::real_ns(f, roundtrip) / 1000.0;
+    const double ioctl_us =
+        fbpf::bench::real_ns(f, "BM_fake_ioctl/iterations:1000/real_time") / 1000.0;
+    const std::string traffic = "BM_traffic_100hz/iterations:1/real_time";
+    const auto t = [&](const char* key) { return fbpf::bench::counter(f, traffic, key); };
+    char line[640];
+    std::snprintf(line, sizeof line,
+                  "encode_ns=%.1f fake_roundtrip_us=%.1f setpoint_hz=%.1f pose_hz=%.1f "
+                  "null_hz=%.1f ack_hz=%.1f overwritten=%.0f pose_drops=%.0f publish_ns=%.0f "
+                  "publish_max_ns=%.0f enqueue_ns=%.0f out_p50_us=%.0f out_p99_us=%.0f "
+                  "pose_out_p99_us=%.0f ioctl_us=%.1f roundtrip_ioctls=%.1f",
+                  encode_ns, roundtrip_us, t("setpoint_hz"), t("pose_hz"), t("null_hz"),
+                  t("ack_hz"), t("overwritten") + t("superseded"), t("pose_drops"), t("publish_ns"),
+                  t("publish_max_ns"), t("enqueue_ns"), t("out_p50_us"), t("out_p99_us"),
+                  t("pose_out_p99_us"), ioctl_us, fbpf::bench::counter(f, roundtrip, "ioctls"));
     return std::string(line);
   });
 }

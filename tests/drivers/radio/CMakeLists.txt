@@ -10,6 +10,10 @@ if(UMOCKDEV_FOUND)
   target_include_directories(fbpf_fake_crazyradio PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(fbpf_fake_crazyradio PUBLIC fbpf::core_proto_crtp
                         PRIVATE fbpf::build_flags PkgConfig::UMOCKDEV)
+  # fbpfd's traffic (100 Hz setpoints plus queued poses) through a RadioWorker on the fake.
+  add_library(fbpf_radio_traffic STATIC radio_traffic.cpp)
+  target_link_libraries(fbpf_radio_traffic PUBLIC fbpf::drivers_radio fbpf_fake_crazyradio
+                        PRIVATE fbpf::build_flags)
   # Also labelled `unit`, so the ASan+UBSan suite runs them too. umockdev-wrapper puts the
   # preload library before ASan's runtime, which ASan refuses by default: the wrapper turns that
   # check off (verify_asan_link_order=0) and keeps the asan preset's other options. Other builds
@@ -17,7 +21,7 @@ if(UMOCKDEV_FOUND)
   set(umockdev_wrapper env ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=1:abort_on_error=1
       umockdev-wrapper)
   fbpf_test(NAME test_crazyradio SOURCES crazyradio_test.cpp
-    LIBS fbpf::drivers_radio fbpf_fake_crazyradio
+    LIBS fbpf::drivers_radio fbpf_fake_crazyradio fbpf_radio_traffic
     LABELS umockdev unit WRAPPER ${umockdev_wrapper} TIMEOUT 120)
 else()
   message(STATUS "umockdev-1.0 not found: the fake-Crazyradio tests are not built "

@@ -3,6 +3,7 @@
 // Runs under umockdev-wrapper (CTest does that); skips with the reason otherwise.
 #include "drivers/radio/crazyradio.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <thread>
 
@@ -14,6 +15,7 @@
 #include "drivers/radio/radio_link.hpp"
 #include "drivers/radio/radio_worker.hpp"
 #include "tests/drivers/radio/fake_crazyradio.hpp"
+#include "tests/drivers/radio/radio_traffic.hpp"
 
 using namespace fbpf::drivers::radio;
 using fbpf::tests::ControlRequest;
@@ -228,6 +230,25 @@ TEST_F(CrazyradioTest, SafelinkDownlinkIsDeliveredOnceEvenWhenAnAckIsLost) {
   EXPECT_EQ(echoes, 1);
 }
 
+TEST_F(CrazyradioTest, GarbageFromTheDongleIsAnErrorAndCounted) {
+  FakeCrazyradio fake;
+  auto link = RadioLink::open(options("radio://0/80/2M/E7E7E7E7E7?safelink=0"), 0);
+  ASSERT_TRUE(link);
+  // An empty IN transfer, a payload longer than an ack can be, and a payload without the ack
+  // bit: each is a bad response, never a downlink packet; the next packet goes through.
+  fake.answer_in_with({{}, Bytes(40, 0x11), {0x00, 0xFC, 0x01}});
+  for (int i = 0; i < 3; ++i) {
+    const Exchange e = (*link)->exchange(crtp::null_packet(), i);
+    EXPECT_EQ(e.error, LinkError::kBadResponse) << i;
+    EXPECT_FALSE(e.has_downlink) << i;
+  }
+  EXPECT_EQ((*link)->counters().bad_responses, 3U);
+  EXPECT_EQ((*link)->counters().consecutive_failures, 3U);
+  EXPECT_EQ((*link)->exchange(crtp::null_packet(), 3).error, LinkError::kNone);
+  EXPECT_EQ((*link)->counters().consecutive_failures, 0U);
+  EXPECT_EQ((*link)->counters().downlink_packets, 0U);
+}
+
 TEST_F(CrazyradioTest, WithoutSafelinkWhenAsked) {
   FakeCrazyradio fake;
   auto link = RadioLink::open(options("radio://0/80/2M/E7E7E7E7E7?safelink=0"), 0);
@@ -300,6 +321,51 @@ TEST_F(CrazyradioTest, WorkerStreamsSetpointsAndReadsAcks) {
   EXPECT_EQ(status.setpoints_sent, setpoints);
   EXPECT_GT(status.counters.acked, setpoints);  // null polls too
   EXPECT_EQ(status.counters.no_ack, 0U);
+}
+
+// Issue 8 point 5, the mechanism (bench_radio measures the rates and times): 100 Hz setpoints
+// plus 100 Hz queued poses through the radio thread with safelink. Every setpoint is sent or
+// overwritten (never twice, never out of order), every pose reaches the vehicle once and in order
+// or is counted, and the caller's calls never failed or waited on the link.
+TEST_F(CrazyradioTest, WorkerCarriesSetpointsAndPosesAt100Hz) {
+  FakeCrazyradio fake;
+  auto link = RadioLink::open(options("radio://0/80/2M/E7E7E7E7E7"), 0);
+  ASSERT_TRUE(link);
+  RadioWorker worker(std::move(*link));
+  worker.start();
+  const fbpf::tests::TrafficResult r = run_traffic(fake, worker, {.ticks = 40});
+  worker.stop();
+  const LinkStatus& s = r.status;
+  ASSERT_TRUE(r.drained) << "sent " << s.setpoints_sent << " overwritten "
+                         << s.setpoints_overwritten << " poses " << s.packets_sent;
+  EXPECT_EQ(r.setpoints_published, 40);
+  EXPECT_EQ(
+      s.setpoints_sent + s.setpoints_overwritten + s.setpoints_superseded + s.setpoints_dropped,
+      40U);
+  EXPECT_EQ(s.setpoints_dropped, 0U);
+  EXPECT_EQ(worker.setpoint_age().count(), s.setpoints_sent + s.setpoints_superseded);
+  // The vehicle got the sent setpoints once each, in order, the newest last.
+  ASSERT_EQ(r.setpoints_accepted.size(), s.setpoints_sent);
+  EXPECT_TRUE(std::is_sorted(r.setpoints_accepted.begin(), r.setpoints_accepted.end()));
+  EXPECT_EQ(std::adjacent_find(r.setpoints_accepted.begin(), r.setpoints_accepted.end()),
+            r.setpoints_accepted.end());
+  EXPECT_EQ(r.setpoints_accepted.back(), 40);
+  EXPECT_EQ(r.setpoint_out_ns.size(), s.setpoints_sent);
+  // Poses: queued, so none is lost unless counted; those sent arrive in order, once.
+  EXPECT_EQ(r.poses_enqueued, 40);
+  EXPECT_EQ(s.enqueue_rejected, static_cast<std::uint64_t>(r.poses_rejected));
+  EXPECT_EQ(s.packets_sent + s.packets_dropped + s.enqueue_rejected, 40U);
+  ASSERT_EQ(r.poses_accepted.size(), s.packets_sent);
+  for (std::size_t i = 1; i < r.poses_accepted.size(); ++i) {
+    EXPECT_LT(r.poses_accepted[i - 1], r.poses_accepted[i]);
+  }
+  EXPECT_EQ(r.pose_out_ns.size(), s.packets_sent);
+  EXPECT_GE(r.pose_frames, s.packets_sent);
+  EXPECT_GE(r.acks, s.setpoints_sent + s.packets_sent);
+  EXPECT_EQ(s.counters.no_ack, 0U);
+  EXPECT_EQ(s.last_error, LinkError::kNone);
+  EXPECT_EQ(r.publish_ns.size(), 40U);
+  EXPECT_EQ(r.enqueue_ns.size(), 40U);
 }
 
 TEST_F(CrazyradioTest, HotUnplugIsReportedAndReplugReopens) {

@@ -10,6 +10,7 @@
 
 #include <linux/usbdevice_fs.h>
 #include <sys/ioctl.h>
+#include <time.h>
 #include <umockdev.h>
 
 namespace fbpf::tests {
@@ -22,6 +23,13 @@ constexpr std::uint8_t kUpBit = 0x08;
 constexpr std::uint8_t kDownBit = 0x04;
 constexpr std::size_t kSetupBytes = 8;
 constexpr std::size_t kInlineHeaderBytes = 8;
+
+std::int64_t monotonic_ns() {
+  constexpr std::int64_t kNsPerS = 1'000'000'000;
+  timespec t{};
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return std::int64_t{t.tv_sec} * kNsPerS + t.tv_nsec;
+}
 
 std::string hex(const std::vector<std::uint8_t>& bytes) {
   std::string out;
@@ -213,7 +221,8 @@ struct FakeCrazyradio::Impl {
   Vehicle vehicle;
   bool plugged = true;
   std::vector<ControlRequest> requests;
-  std::vector<std::vector<std::uint8_t>> air;
+  std::vector<AirFrame> air;
+  FakeIoctlCounts ioctls;
   int bulk_outs = 0;
   int drop_acks = 0;
   int stall_in = 0;
@@ -221,6 +230,7 @@ struct FakeCrazyradio::Impl {
   std::deque<UMockdevIoctlData*> pending_in;
   std::deque<UMockdevIoctlData*> completed;
   std::deque<std::vector<std::uint8_t>> in_answers;
+  std::deque<std::vector<std::uint8_t>> forced_answers;
 
   static gboolean on_ioctl(UMockdevIoctlBase* /*base*/, UMockdevIoctlClient* client,
                            gpointer self) {
@@ -247,6 +257,7 @@ struct FakeCrazyradio::Impl {
 
   // Queues the IN answer for one radio packet; no answer at all in legacy no-ack mode.
   void radio_packet(const std::uint8_t* bytes, std::size_t size) {
+    const std::int64_t t_ns = monotonic_ns();
     ++bulk_outs;
     std::vector<std::uint8_t> frame(bytes, bytes + size);
     if (radio.inline_mode) {
@@ -269,7 +280,7 @@ struct FakeCrazyradio::Impl {
     std::vector<std::uint8_t> payload;
     bool acked = false;
     if (heard) {
-      air.push_back(frame);
+      air.push_back({t_ns, frame});
       payload = vehicle.receive(frame);
       acked = radio.ack_enabled;
       if (drop_acks > 0) {
@@ -297,6 +308,10 @@ struct FakeCrazyradio::Impl {
     if (stall_in > 0) {
       --stall_in;
       return;
+    }
+    if (!forced_answers.empty()) {
+      answer = std::move(forced_answers.front());
+      forced_answers.pop_front();
     }
     in_answers.push_back(answer);
   }
@@ -404,14 +419,17 @@ struct FakeCrazyradio::Impl {
     const unsigned long request = umockdev_ioctl_client_get_request(client);
     UMockdevIoctlData* arg = umockdev_ioctl_client_get_arg(client);
     std::lock_guard lock(mutex);
+    ++ioctls.total;
     const auto finish = [client](long result, int error) {
       umockdev_ioctl_client_complete(client, result, error);
       return TRUE;
     };
     if (request == USBDEVFS_REAPURB || request == USBDEVFS_REAPURBNDELAY) {
       if (completed.empty()) {
+        ++ioctls.empty_reaps;
         return finish(-1, plugged ? EAGAIN : ENODEV);
       }
+      ++ioctls.reaps;
       UMockdevIoctlData* urb_data = completed.front();
       completed.pop_front();
       UMockdevIoctlData* pointer = umockdev_ioctl_data_resolve(arg, 0, sizeof(void*), nullptr);
@@ -456,6 +474,7 @@ struct FakeCrazyradio::Impl {
         return finish(-1, EINVAL);
       }
       case USBDEVFS_SUBMITURB:
+        ++ioctls.submits;
         return submit(arg) ? finish(0, 0) : finish(-1, EINVAL);
       default:
         return finish(-1, ENOTTY);
@@ -567,6 +586,16 @@ FakeRadioState FakeCrazyradio::radio_state() const {
 
 std::vector<std::vector<std::uint8_t>> FakeCrazyradio::air_frames() const {
   std::lock_guard lock(impl_->mutex);
+  std::vector<std::vector<std::uint8_t>> out;
+  out.reserve(impl_->air.size());
+  for (const AirFrame& f : impl_->air) {
+    out.push_back(f.bytes);
+  }
+  return out;
+}
+
+std::vector<AirFrame> FakeCrazyradio::air_log() const {
+  std::lock_guard lock(impl_->mutex);
   return impl_->air;
 }
 
@@ -585,6 +614,15 @@ int FakeCrazyradio::bulk_out_count() const {
   return impl_->bulk_outs;
 }
 
+FakeIoctlCounts FakeCrazyradio::ioctl_counts() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->ioctls;
+}
+
+const char* FakeCrazyradio::device_node() {
+  return kDevNode;
+}
+
 void FakeCrazyradio::drop_acks(int n) {
   std::lock_guard lock(impl_->mutex);
   impl_->drop_acks = n;
@@ -593,6 +631,11 @@ void FakeCrazyradio::drop_acks(int n) {
 void FakeCrazyradio::stall_in(int n) {
   std::lock_guard lock(impl_->mutex);
   impl_->stall_in = n;
+}
+
+void FakeCrazyradio::answer_in_with(std::vector<std::vector<std::uint8_t>> answers) {
+  std::lock_guard lock(impl_->mutex);
+  impl_->forced_answers.assign(answers.begin(), answers.end());
 }
 
 void FakeCrazyradio::queue_downlink(const crtp::Packet& packet) {

@@ -63,6 +63,20 @@ struct FakeRadioState {
   bool inline_mode = false;
 };
 
+// One frame sent over the air, stamped (CLOCK_MONOTONIC) when its bulk OUT reached the fake.
+struct AirFrame {
+  std::int64_t t_ns = 0;
+  std::vector<std::uint8_t> bytes;
+};
+
+// The usbdevfs ioctls the fake answered: each is one round trip through umockdev's socket.
+struct FakeIoctlCounts {
+  std::uint64_t total = 0;
+  std::uint64_t submits = 0;      // USBDEVFS_SUBMITURB (control, bulk OUT, bulk IN)
+  std::uint64_t reaps = 0;        // REAPURB / REAPURBNDELAY that handed back a URB
+  std::uint64_t empty_reaps = 0;  // ... that found none (EAGAIN): libusb polling the node
+};
+
 class FakeCrazyradio {
  public:
   // True when the umockdev preload is active (LD_PRELOAD names libumockdev-preload).
@@ -83,15 +97,23 @@ class FakeCrazyradio {
   // Every frame sent over the air on the vehicle's channel/rate/address, as sent (with the
   // safelink bits), duplicates and null packets included.
   [[nodiscard]] std::vector<std::vector<std::uint8_t>> air_frames() const;
+  // The same frames with the time each bulk OUT arrived.
+  [[nodiscard]] std::vector<AirFrame> air_log() const;
   // Packets the vehicle accepted (safelink duplicates removed; no null packets).
   [[nodiscard]] std::vector<crtp::Packet> accepted() const;
   [[nodiscard]] bool vehicle_safelink() const;
   [[nodiscard]] int bulk_out_count() const;
+  [[nodiscard]] FakeIoctlCounts ioctl_counts() const;
+  // The dongle's device node in the testbed (open it under the preload to reach the fake).
+  [[nodiscard]] static const char* device_node();
 
   // The next `n` packets reach the vehicle but their acks are lost.
   void drop_acks(int n);
   // The next `n` bulk IN transfers get no answer at all (libusb times out).
   void stall_in(int n);
+  // The next bulk IN answers carry these bytes instead of the dongle's status and ack (garbage,
+  // oversize or empty transfers), one per packet sent.
+  void answer_in_with(std::vector<std::vector<std::uint8_t>> answers);
   // Puts a packet in the vehicle's downlink queue (sent in a later ack).
   void queue_downlink(const crtp::Packet& packet);
   // Moves the vehicle (it then acks only on the new settings).
