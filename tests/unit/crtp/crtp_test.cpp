@@ -280,3 +280,51 @@ TEST(CrtpService, VersionEchoSafelink) {
   const std::vector<std::uint8_t> long_payload(40, 9);
   EXPECT_EQ(crtp::encode_echo(long_payload).size, crtp::kMaxDataBytes);
 }
+
+TEST(CrtpGenericSetpoint, EveryTypeRoundTripsForOldAndNewProtocols) {
+  // Property over several value sets: each encoder's output decodes to its type and values
+  // (yaw rates counter-clockwise whatever the protocol's wire sign).
+  const float sets[][4] = {
+      {0.0F, 0.0F, 0.0F, 0.0F}, {1.5F, -2.25F, 30.0F, 0.75F}, {-0.125F, 4.0F, -90.0F, 2.5F}};
+  for (const auto& v : sets) {
+    for (int version : {8, 9, 10, 12}) {
+      const bool fresh = version >= crtp::kProtocolNewYawTypes;
+      const auto check = [&](const crtp::Packet& p, crtp::SetpointType type) {
+        auto back = crtp::decode_generic_setpoint(p);
+        ASSERT_TRUE(back) << "type " << int{p.data[0]} << " version " << version;
+        EXPECT_EQ(back->type, type);
+        for (std::size_t i = 0; i < 4; ++i) {
+          EXPECT_EQ(back->values[i], v[i]) << "type " << int{p.data[0]} << " value " << i;
+        }
+      };
+      check(crtp::encode_velocity_world({v[0], v[1], v[2], v[3]}, version),
+            fresh ? crtp::SetpointType::kVelocityWorld : crtp::SetpointType::kVelocityWorldLegacy);
+      check(crtp::encode_zdistance({v[0], v[1], v[2], v[3]}, version),
+            fresh ? crtp::SetpointType::kZDistance : crtp::SetpointType::kZDistanceLegacy);
+      check(crtp::encode_hover({v[0], v[1], v[2], v[3]}, version),
+            fresh ? crtp::SetpointType::kHover : crtp::SetpointType::kHoverLegacy);
+    }
+    auto position = crtp::decode_generic_setpoint(crtp::encode_position({v[0], v[1], v[2], v[3]}));
+    ASSERT_TRUE(position);
+    EXPECT_EQ(position->type, crtp::SetpointType::kPosition);
+    for (std::size_t i = 0; i < 4; ++i) {
+      EXPECT_EQ(position->values[i], v[i]);
+    }
+    auto manual = crtp::decode_generic_setpoint(crtp::encode_manual(
+        {.roll_deg = v[0], .pitch_deg = v[1], .yaw_rate_ccw_dps = v[2], .thrust = 1234}));
+    ASSERT_TRUE(manual);
+    EXPECT_EQ(manual->type, crtp::SetpointType::kManual);
+    EXPECT_EQ(manual->values[2], v[2]);
+    EXPECT_EQ(manual->thrust, 1234);
+    EXPECT_FALSE(manual->rate_mode);
+    auto legacy = crtp::decode_legacy_setpoint(crtp::encode_legacy_setpoint(
+        {.roll_right_down_deg = v[0], .pitch_nose_down_deg = v[1], .yaw_rate_cw_dps = v[2]}));
+    ASSERT_TRUE(legacy);
+    EXPECT_EQ(legacy->roll_right_down_deg, v[0]);
+    EXPECT_EQ(legacy->pitch_nose_down_deg, v[1]);
+    EXPECT_EQ(legacy->yaw_rate_cw_dps, v[2]);
+  }
+  auto stop = crtp::decode_generic_setpoint(crtp::encode_stop_setpoint());
+  ASSERT_TRUE(stop);
+  EXPECT_EQ(stop->type, crtp::SetpointType::kStop);
+}
