@@ -343,7 +343,9 @@ TEST_F(CrazyradioTest, WorkerCarriesSetpointsAndPosesAt100Hz) {
       s.setpoints_sent + s.setpoints_overwritten + s.setpoints_superseded + s.setpoints_dropped,
       40U);
   EXPECT_EQ(s.setpoints_dropped, 0U);
-  EXPECT_EQ(worker.setpoint_age().count(), s.setpoints_sent + s.setpoints_superseded);
+  // One age per setpoint taken from the cell, whatever became of it.
+  EXPECT_EQ(worker.setpoint_age().count(),
+            s.setpoints_sent + s.setpoints_superseded + s.setpoints_dropped);
   // The vehicle got the sent setpoints once each, in order, the newest last.
   ASSERT_EQ(r.setpoints_accepted.size(), s.setpoints_sent);
   EXPECT_TRUE(std::is_sorted(r.setpoints_accepted.begin(), r.setpoints_accepted.end()));

@@ -251,7 +251,9 @@ struct FakeCrazyradio::Impl {
   void answer_in(UMockdevIoctlData* urb_data, const std::vector<std::uint8_t>& bytes) {
     usbdevfs_urb* urb = urb_of(urb_data);
     const std::size_t n = std::min(bytes.size(), static_cast<std::size_t>(urb->buffer_length));
-    std::memcpy(urb->buffer, bytes.data(), n);
+    if (n > 0) {  // an empty answer has no data pointer to copy from
+      std::memcpy(urb->buffer, bytes.data(), n);
+    }
     complete_urb(urb_data, 0, static_cast<int>(n));
   }
 
