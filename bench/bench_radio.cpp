@@ -103,13 +103,15 @@ void BM_fake_ioctl(benchmark::State& state) {
 BENCHMARK(BM_fake_ioctl)->Iterations(1000)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 // fbpfd's radio load for 3 s: 100 setpoints/s (latest value) plus 100 external poses/s (queued).
+// The argument slows every bulk OUT by that many microseconds: with 5000 the link carries fewer
+// than the 200 packets/s asked of it, which shows what gives way (the queue, not the setpoints).
 void BM_traffic_100hz(benchmark::State& state) {
   if (!fbpf::tests::FakeCrazyradio::available()) {
     state.SkipWithError("no umockdev preload (umockdev-wrapper not found?)");
     return;
   }
   constexpr int kTicks = 300;
-  fbpf::tests::FakeCrazyradio fake;
+  fbpf::tests::FakeCrazyradio fake({.bulk_out_delay_us = state.range(0)});
   radio::RadioLinkOptions options;
   options.uri = std::get<radio::RadioUri>(*radio::parse_link_uri("radio://0/80/2M/E7E7E7E7E7"));
   auto link = radio::RadioLink::open(options, radio::monotonic_ns());
@@ -151,7 +153,12 @@ void BM_traffic_100hz(benchmark::State& state) {
       static_cast<double>(r.ioctls.total) / static_cast<double>(std::max<std::uint64_t>(r.sent, 1));
   state.counters["drained"] = r.drained ? 1.0 : 0.0;
 }
-BENCHMARK(BM_traffic_100hz)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_traffic_100hz)
+    ->Arg(0)
+    ->Arg(5000)
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 
@@ -170,18 +177,24 @@ int main(int argc, char** argv) {
     const double roundtrip_us = fbpf::bench::real_ns(f, roundtrip) / 1000.0;
     const double ioctl_us =
         fbpf::bench::real_ns(f, "BM_fake_ioctl/iterations:1000/real_time") / 1000.0;
-    const std::string traffic = "BM_traffic_100hz/iterations:1/real_time";
+    const std::string traffic = "BM_traffic_100hz/0/iterations:1/real_time";
+    const std::string slow = "BM_traffic_100hz/5000/iterations:1/real_time";
     const auto t = [&](const char* key) { return fbpf::bench::counter(f, traffic, key); };
-    char line[640];
+    const auto sl = [&](const char* key) { return fbpf::bench::counter(f, slow, key); };
+    char line[900];
     std::snprintf(line, sizeof line,
                   "encode_ns=%.1f fake_roundtrip_us=%.1f setpoint_hz=%.1f pose_hz=%.1f "
                   "null_hz=%.1f ack_hz=%.1f overwritten=%.0f pose_drops=%.0f publish_ns=%.0f "
                   "publish_max_ns=%.0f enqueue_ns=%.0f out_p50_us=%.0f out_p99_us=%.0f "
-                  "pose_out_p99_us=%.0f ioctl_us=%.1f roundtrip_ioctls=%.1f",
+                  "pose_out_p99_us=%.0f ioctl_us=%.1f roundtrip_ioctls=%.1f "
+                  "slow_setpoint_hz=%.1f slow_pose_hz=%.1f slow_overwritten=%.0f "
+                  "slow_pose_drops=%.0f slow_out_p99_us=%.0f slow_pose_out_p99_us=%.0f",
                   encode_ns, roundtrip_us, t("setpoint_hz"), t("pose_hz"), t("null_hz"),
                   t("ack_hz"), t("overwritten") + t("superseded"), t("pose_drops"), t("publish_ns"),
                   t("publish_max_ns"), t("enqueue_ns"), t("out_p50_us"), t("out_p99_us"),
-                  t("pose_out_p99_us"), ioctl_us, fbpf::bench::counter(f, roundtrip, "ioctls"));
+                  t("pose_out_p99_us"), ioctl_us, fbpf::bench::counter(f, roundtrip, "ioctls"),
+                  sl("setpoint_hz"), sl("pose_hz"), sl("overwritten") + sl("superseded"),
+                  sl("pose_drops"), sl("out_p99_us"), sl("pose_out_p99_us"));
     return std::string(line);
   });
 }

@@ -1,12 +1,14 @@
 #include "tests/drivers/radio/fake_crazyradio.hpp"
 
 #include <cerrno>
+#include <chrono>
 #include <cstddef>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 #include <string_view>
+#include <thread>
 
 #include <linux/usbdevice_fs.h>
 #include <sys/ioctl.h>
@@ -504,6 +506,9 @@ struct FakeCrazyradio::Impl {
       const int status = control(urb_data, bytes, actual);
       complete_urb(urb_data, status, actual);
     } else if (urb->type == USBDEVFS_URB_TYPE_BULK && urb->endpoint == 0x01) {
+      if (options.bulk_out_delay_us > 0) {
+        std::this_thread::sleep_for(std::chrono::microseconds(options.bulk_out_delay_us));
+      }
       radio_packet(bytes, static_cast<std::size_t>(urb->buffer_length));
       complete_urb(urb_data, 0, urb->buffer_length);
       flush_in();

@@ -48,6 +48,8 @@ struct FakeRadioOptions {
   std::uint16_t bcd_device = 0x9955;  // PA dev firmware; 0x0504 = Crazyradio 2.0 fw 5.4
   std::string serial = "FBPF0001";
   FakeVehicleOptions vehicle;
+  // Each bulk OUT takes this much longer before the dongle answers: a slow link (benchmarks).
+  std::int64_t bulk_out_delay_us = 0;
 };
 
 // The dongle's radio state as set by vendor requests (or inline headers).
