@@ -323,13 +323,16 @@ TEST_F(CrazyradioTest, WorkerStreamsSetpointsAndReadsAcks) {
   EXPECT_EQ(status.counters.no_ack, 0U);
 }
 
+namespace {
+
 // Issue 8 point 5, the mechanism (bench_radio measures the rates and times): 100 Hz setpoints
-// plus 100 Hz queued poses through the radio thread with safelink. Every setpoint is sent or
-// overwritten (never twice, never out of order), every pose reaches the vehicle once and in order
-// or is counted, and the caller's calls never failed or waited on the link.
-TEST_F(CrazyradioTest, WorkerCarriesSetpointsAndPosesAt100Hz) {
-  FakeCrazyradio fake;
-  auto link = RadioLink::open(options("radio://0/80/2M/E7E7E7E7E7"), 0);
+// plus 100 Hz queued poses through the radio thread with safelink, on a PA and on a Crazyradio
+// 2.0 in inline mode. Every setpoint is sent or overwritten (never twice, never out of order),
+// every pose reaches the vehicle once and in order or is counted as dropped or refused.
+
+void check_traffic_at_100hz(std::uint16_t bcd_device, const RadioLinkOptions& link_options) {
+  FakeCrazyradio fake({.bcd_device = bcd_device});
+  auto link = RadioLink::open(link_options, 0);
   ASSERT_TRUE(link);
   RadioWorker worker(std::move(*link));
   worker.start();
@@ -368,6 +371,16 @@ TEST_F(CrazyradioTest, WorkerCarriesSetpointsAndPosesAt100Hz) {
   EXPECT_EQ(s.last_error, LinkError::kNone);
   EXPECT_EQ(r.publish_ns.size(), 40U);
   EXPECT_EQ(r.enqueue_ns.size(), 40U);
+}
+
+}  // namespace
+
+TEST_F(CrazyradioTest, WorkerCarriesSetpointsAndPosesAt100Hz) {
+  check_traffic_at_100hz(0x9955, options("radio://0/80/2M/E7E7E7E7E7"));
+}
+
+TEST_F(CrazyradioTest, WorkerCarriesSetpointsAndPosesAt100HzInline) {
+  check_traffic_at_100hz(0x0504, options("radio://0/80/2M/E7E7E7E7E7"));
 }
 
 TEST_F(CrazyradioTest, HotUnplugIsReportedAndReplugReopens) {
