@@ -38,8 +38,12 @@ namespace {
 namespace rt = fbpf::core::rt;
 
 constexpr std::size_t kQueueCapacity = 4096;
-constexpr std::int64_t kThroughputItems = 1'000'000;
-constexpr std::int64_t kRoundTrips = 50'000;
+// Many short repetitions rather than a few long ones: on this kind of shared VM the cost of moving
+// a cache line between the two vCPUs changes several-fold from second to second (where the host
+// runs them), so each queue must sample the same mix of moments; the summary takes medians.
+constexpr std::int64_t kThroughputItems = 250'000;
+constexpr std::int64_t kRoundTrips = 10'000;
+constexpr int kQueueRepeats = 21;
 constexpr int kMainCpu = 0;
 constexpr int kHelperCpu = 1;
 
@@ -145,7 +149,15 @@ void BM_throughput(benchmark::State& state) {
   std::int64_t sum_errors = 0;
   for (auto _ : state) {
     Queue queue;
+    // The producer starts when the clock does: left to start at once it would fill the queue
+    // untimed, and the figure would depend on how fast each queue fills up while the consumer
+    // is still being set up.
+    std::atomic<bool> go{false};
     rt::RtThread producer = start_helper([&](std::stop_token) {
+      // Acquire/release: only the handshake; the queue orders its own elements.
+      while (!go.load(std::memory_order_acquire)) {
+        rt::cpu_relax();
+      }
       for (std::int64_t i = 0; i < kThroughputItems; ++i) {
         while (!queue.push(i)) {
           rt::cpu_relax();
@@ -153,6 +165,7 @@ void BM_throughput(benchmark::State& state) {
       }
     });
     const std::int64_t start_ns = rt::now_ns();
+    go.store(true, std::memory_order_release);
     std::int64_t value = 0;
     for (std::int64_t i = 0; i < kThroughputItems; ++i) {
       while (!queue.pop(value)) {
@@ -211,7 +224,7 @@ constexpr int kRepeats = 5;
       ->Name(#func "/" #queue)        \
       ->UseManualTime()               \
       ->Iterations(1)                 \
-      ->Repetitions(kRepeats)         \
+      ->Repetitions(kQueueRepeats)    \
       ->ReportAggregatesOnly(true)
 FBPF_QUEUE_BENCH(BM_throughput, OurRing);
 FBPF_QUEUE_BENCH(BM_throughput, BoostQueue);

@@ -1,8 +1,13 @@
 // Our periodic loop against cyclictest (rt-tests), same run, same priority, same interval, same
 // CPU: the ratio of their p99 wake-up latencies at 100 Hz and 1 kHz (research/rt.md §3).
 //
-// Each measurement alternates: our loop, then cyclictest, four times over, so that a
-// change of load on a shared machine falls on both. Our loop runs in an RtThread (SCHED_FIFO at
+// The two run at the same time, on the same CPU, at the same priority: on a shared VM the wake-up
+// latency is mostly the host's scheduling of the vCPU, which changes from second to second, and
+// only simultaneous runs see the same host. (Run one after the other, the p99 ratio swung between
+// 0.5 and 2.5 from run to run here.) cyclictest starts first; our loop starts kMarginMs later and
+// stops kMarginMs before it, so every cycle of ours has cyclictest running beside it; both have
+// random phases, so on the rare cycle where both wake together, either may wait a few µs for the
+// other, alike. kRounds rounds per interval. Our loop runs in an RtThread (SCHED_FIFO at
 // kPriority when permitted, else SCHED_OTHER, and cyclictest is then run at -p 0 too), pinned to
 // kCpu; the process locks its memory when safe and cyclictest gets -m exactly then. cyclictest
 // runs with --default-system (it does not hold /dev/cpu_dma_latency at 0), as our loop does not.
@@ -31,7 +36,8 @@ namespace rt = fbpf::core::rt;
 
 constexpr int kPriority = 80;
 constexpr int kCpu = 1;
-constexpr int kRounds = 4;
+constexpr int kRounds = 8;
+constexpr std::int64_t kMarginMs = 150;
 constexpr std::int64_t kHistogramMaxUs = 100'000;  // cyclictest -h: buckets of 1 µs up to this
 
 struct Setup {
@@ -74,10 +80,13 @@ void run_ours(std::int64_t interval_us, std::int64_t cycles, rt::LatencyHistogra
   into.merge_from(loop.wake_latency());
 }
 
-// cyclictest for `cycles` loops of `interval_us`; its histogram (µs) merged into `into` (ns).
-// False when cyclictest could not run.
-bool run_cyclictest(std::int64_t interval_us, std::int64_t cycles, rt::LatencyHistogram& into) {
+// cyclictest for `cycles` loops of `interval_us`, and our loop beside it for the same interval
+// minus kMarginMs at each end; their histograms merged into `ours` and `theirs` (ns). False when
+// cyclictest could not run.
+bool run_side_by_side(std::int64_t interval_us, std::int64_t cycles, rt::LatencyHistogram& ours,
+                      rt::LatencyHistogram& theirs) {
   const Setup& s = setup();
+  rt::LatencyHistogram& into = theirs;
   const std::string command = "cyclictest -q --default-system -t 1 -a " + std::to_string(s.cpu) +
                               " -p " + std::to_string(s.fifo ? kPriority : 0) + " -i " +
                               std::to_string(interval_us) + " -l " + std::to_string(cycles) +
@@ -87,6 +96,9 @@ bool run_cyclictest(std::int64_t interval_us, std::int64_t cycles, rt::LatencyHi
   if (pipe == nullptr) {
     return false;
   }
+  const std::int64_t margin_cycles = kMarginMs * 1000 / interval_us;
+  rt::sleep_until_ns(rt::now_ns() + kMarginMs * rt::kNsPerMs);
+  run_ours(interval_us, std::max<std::int64_t>(cycles - 2 * margin_cycles, 1), ours);
   char line[256];
   std::uint64_t total = 0;
   std::int64_t max_us = -1;
@@ -118,9 +130,8 @@ void BM_loop_vs_cyclictest(benchmark::State& state) {
   rt::LatencyHistogram theirs;
   bool cyclictest_ok = true;
   for (auto _ : state) {
-    for (int round = 0; round < kRounds; ++round) {
-      run_ours(interval_us, cycles, ours);
-      cyclictest_ok = cyclictest_ok && run_cyclictest(interval_us, cycles, theirs);
+    for (int round = 0; round < kRounds && cyclictest_ok; ++round) {
+      cyclictest_ok = run_side_by_side(interval_us, cycles, ours, theirs);
     }
   }
   if (!cyclictest_ok) {
@@ -140,10 +151,10 @@ void BM_loop_vs_cyclictest(benchmark::State& state) {
   state.counters["samples"] = static_cast<double>(a.count);
   state.counters["fifo"] = setup().fifo ? 1 : 0;
 }
-// {interval µs, cycles per run}: 100 Hz for 3 s, 1 kHz for 1.5 s, each run kRounds times per
-// contender, alternating.
+// {interval µs, cycles per cyclictest run}: 100 Hz for 6 s, 1 kHz for 1.5 s, each kRounds times
+// (ours 0.3 s shorter each time).
 BENCHMARK(BM_loop_vs_cyclictest)
-    ->Args({10'000, 300})
+    ->Args({10'000, 600})
     ->Args({1'000, 1'500})
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
@@ -151,7 +162,7 @@ BENCHMARK(BM_loop_vs_cyclictest)
 std::string summarize(const fbpf::bench::Figures& f) {
   using fbpf::bench::counter;
   const std::string khz = "BM_loop_vs_cyclictest/1000/1500/iterations:1";
-  const std::string hz = "BM_loop_vs_cyclictest/10000/300/iterations:1";
+  const std::string hz = "BM_loop_vs_cyclictest/10000/600/iterations:1";
   const double loop_1k = counter(f, khz, "loop_p99_us");
   const double cyc_1k = counter(f, khz, "cyclictest_p99_us");
   const double loop_100 = counter(f, hz, "loop_p99_us");
