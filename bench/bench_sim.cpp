@@ -70,6 +70,18 @@ BENCHMARK(BM_render)
     ->Repetitions(3)
     ->ReportAggregatesOnly(true);
 
+// A trial's set-up of its renderer: every pixel's ray, footprint and vignetting, the noise table.
+void BM_renderer_create(benchmark::State& state) {
+  for (auto _ : state) {
+    auto renderer = CameraRenderer::create(fisheye(), {}, 1);
+    benchmark::DoNotOptimize(renderer->intrinsics().width_px);
+  }
+}
+BENCHMARK(BM_renderer_create)
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true);
+
 void BM_dynamics_second(benchmark::State& state) {
   fbpf::core::sim::QuadrotorState s;
   s.position_m = {1.0, 1.0, 0.5};
@@ -92,11 +104,14 @@ BENCHMARK(BM_dynamics_second)
 int main(int argc, char** argv) {
   textured_floor();  // built before timing
   return fbpf::bench::run_with_summary(argc, argv, [](const fbpf::bench::Figures& f) {
-    char line[160];
-    std::snprintf(
-        line, sizeof line, "render_ms=%.3f render_interlaced_ms=%.3f dynamics_us_per_sim_s=%.1f",
-        fbpf::bench::real_ns(f, "BM_render/0") / 1e6, fbpf::bench::real_ns(f, "BM_render/1") / 1e6,
-        fbpf::bench::real_ns(f, "BM_dynamics_second") / 1e3);
+    char line[200];
+    std::snprintf(line, sizeof line,
+                  "render_ms=%.3f render_interlaced_ms=%.3f renderer_create_ms=%.1f "
+                  "dynamics_us_per_sim_s=%.1f",
+                  fbpf::bench::real_ns(f, "BM_render/0") / 1e6,
+                  fbpf::bench::real_ns(f, "BM_render/1") / 1e6,
+                  fbpf::bench::real_ns(f, "BM_renderer_create") / 1e6,
+                  fbpf::bench::real_ns(f, "BM_dynamics_second") / 1e3);
     return std::string(line);
   });
 }

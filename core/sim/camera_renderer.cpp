@@ -6,6 +6,15 @@
 
 #include <opencv2/imgproc.hpp>
 
+// The renderer's inner loop has an AVX2 version, chosen at run time (the build targets plain
+// x86-64); elsewhere the portable loop alone.
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define FBPF_RENDER_AVX2 1
+#include <immintrin.h>
+#else
+#define FBPF_RENDER_AVX2 0
+#endif
+
 namespace fbpf::core::sim {
 
 namespace {
@@ -46,6 +55,85 @@ Eigen::Vector2d distort_pinhole(const std::vector<double>& d, const Eigen::Vecto
   return {x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x),
           y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y};
 }
+
+// `n` bilinear samples of a texture level along a line in 16.16 fixed point (texel coordinates,
+// 8-bit weights, rounded), times the vignetting gain (fixed point ×256), saturated to 8 bits.
+void sample_span(const std::uint8_t* data, std::ptrdiff_t stride, std::int32_t fx, std::int32_t fy,
+                 std::int32_t dfx, std::int32_t dfy, const std::uint16_t* vig, std::uint8_t* dst,
+                 int n) {
+  for (int i = 0; i < n; ++i, fx += dfx, fy += dfy) {
+    const int xi = fx >> 16;
+    const int yi = fy >> 16;
+    const int wx = (fx >> 8) & 0xFF;
+    const int wy = (fy >> 8) & 0xFF;
+    const std::uint8_t* p = data + yi * stride + xi;
+    const int top = (p[0] << 8) + (p[1] - p[0]) * wx;
+    const int bottom = (p[stride] << 8) + (p[stride + 1] - p[stride]) * wx;
+    const int value = ((top << 8) + (bottom - top) * wy + (1 << 15)) >> 16;
+    dst[i] = static_cast<std::uint8_t>(std::min((value * vig[i] + 128) >> 8, 255));
+  }
+}
+
+#if FBPF_RENDER_AVX2
+// sample_span() for kSpanPx = 8 pixels at once, the same integers lane by lane: the texel pairs
+// come from two 32-bit gathers (each reads 2 bytes beyond the pair: the caller leaves room).
+__attribute__((target("avx2"))) void sample_span8_avx2(const std::uint8_t* data,
+                                                       std::ptrdiff_t stride, std::int32_t fx,
+                                                       std::int32_t fy, std::int32_t dfx,
+                                                       std::int32_t dfy, const std::uint16_t* vig,
+                                                       std::uint8_t* dst) {
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256i x =
+      _mm256_add_epi32(_mm256_set1_epi32(fx), _mm256_mullo_epi32(lane, _mm256_set1_epi32(dfx)));
+  const __m256i y =
+      _mm256_add_epi32(_mm256_set1_epi32(fy), _mm256_mullo_epi32(lane, _mm256_set1_epi32(dfy)));
+  const __m256i byte = _mm256_set1_epi32(0xFF);
+  const __m256i wx = _mm256_and_si256(_mm256_srai_epi32(x, 8), byte);
+  const __m256i wy = _mm256_and_si256(_mm256_srai_epi32(y, 8), byte);
+  const __m256i offset =
+      _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srai_epi32(y, 16),
+                                          _mm256_set1_epi32(static_cast<std::int32_t>(stride))),
+                       _mm256_srai_epi32(x, 16));
+  const __m256i g0 = _mm256_i32gather_epi32(reinterpret_cast<const int*>(data), offset, 1);
+  const __m256i g1 = _mm256_i32gather_epi32(reinterpret_cast<const int*>(data + stride), offset, 1);
+  const __m256i p00 = _mm256_and_si256(g0, byte);
+  const __m256i p01 = _mm256_and_si256(_mm256_srli_epi32(g0, 8), byte);
+  const __m256i p10 = _mm256_and_si256(g1, byte);
+  const __m256i p11 = _mm256_and_si256(_mm256_srli_epi32(g1, 8), byte);
+  const __m256i top = _mm256_add_epi32(_mm256_slli_epi32(p00, 8),
+                                       _mm256_mullo_epi32(_mm256_sub_epi32(p01, p00), wx));
+  const __m256i bottom = _mm256_add_epi32(_mm256_slli_epi32(p10, 8),
+                                          _mm256_mullo_epi32(_mm256_sub_epi32(p11, p10), wx));
+  const __m256i value = _mm256_srai_epi32(
+      _mm256_add_epi32(_mm256_add_epi32(_mm256_slli_epi32(top, 8),
+                                        _mm256_mullo_epi32(_mm256_sub_epi32(bottom, top), wy)),
+                       _mm256_set1_epi32(1 << 15)),
+      16);
+  const __m256i gain =
+      _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(vig)));
+  const __m256i out = _mm256_min_epi32(
+      _mm256_srai_epi32(_mm256_add_epi32(_mm256_mullo_epi32(value, gain), _mm256_set1_epi32(128)),
+                        8),
+      _mm256_set1_epi32(255));
+  const __m128i words =
+      _mm_packus_epi32(_mm256_castsi256_si128(out), _mm256_extracti128_si256(out, 1));
+  _mm_storel_epi64(reinterpret_cast<__m128i*>(dst), _mm_packus_epi16(words, words));
+}
+
+bool cpu_has_avx2() {
+  return __builtin_cpu_supports("avx2") != 0;
+}
+#else
+void sample_span8_avx2(const std::uint8_t* data, std::ptrdiff_t stride, std::int32_t fx,
+                       std::int32_t fy, std::int32_t dfx, std::int32_t dfy,
+                       const std::uint16_t* vig, std::uint8_t* dst) {
+  sample_span(data, stride, fx, fy, dfx, dfy, vig, dst, kSpanPx);
+}
+
+bool cpu_has_avx2() {
+  return false;
+}
+#endif
 
 }  // namespace
 
@@ -137,7 +225,10 @@ Expected<CameraRenderer> CameraRenderer::create(const CameraIntrinsics& intrinsi
 
 CameraRenderer::CameraRenderer(const CameraIntrinsics& intrinsics,
                                const PhotometricOptions& photometric, std::uint64_t noise_seed)
-    : intrinsics_(intrinsics), photometric_(photometric), rng_(noise_seed) {
+    : intrinsics_(intrinsics),
+      photometric_(photometric),
+      use_avx2_(cpu_has_avx2()),
+      rng_(noise_seed) {
   const int w = intrinsics.width_px;
   const int h = intrinsics.height_px;
   const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
@@ -148,23 +239,39 @@ CameraRenderer::CameraRenderer(const CameraIntrinsics& intrinsics,
   vignette_q8_.resize(n);
   const double corner2 = std::pow(std::max(intrinsics.cx, w - 1 - intrinsics.cx), 2) +
                          std::pow(std::max(intrinsics.cy, h - 1 - intrinsics.cy), 2);
+  // Every pixel's ray, and the footprint from its right and lower neighbours' rays: rays are
+  // solved once per point of a (w + 1) × (h + 1) grid, two grid rows at a time.
+  struct GridRay {
+    Eigen::Vector2d ray = Eigen::Vector2d::Zero();
+    bool ok = false;
+  };
+  std::vector<GridRay> row(static_cast<std::size_t>(w) + 1);
+  std::vector<GridRay> below(row.size());
+  const auto solve_row = [&](int r, std::vector<GridRay>& out) {
+    for (int c = 0; c <= w; ++c) {
+      GridRay& g = out[static_cast<std::size_t>(c)];
+      g.ok = unproject(intrinsics, {c, r}, g.ray);
+    }
+  };
+  solve_row(0, row);
   for (int r = 0; r < h; ++r) {
+    solve_row(r + 1, below);
     for (int c = 0; c < w; ++c) {
       const std::size_t i =
           static_cast<std::size_t>(r) * static_cast<std::size_t>(w) + static_cast<std::size_t>(c);
-      Eigen::Vector2d ray;
-      const bool ok = unproject(intrinsics, {c, r}, ray);
+      const GridRay& g = row[static_cast<std::size_t>(c)];
+      const Eigen::Vector2d& ray = g.ray;
+      const bool ok = g.ok;
       valid_[i] = ok ? 1 : 0;
       ray_x_[i] = ok ? static_cast<float>(ray.x()) : 0.0F;
       ray_y_[i] = ok ? static_cast<float>(ray.y()) : 0.0F;
       // At unit height, level, the ray meets the floor at its normalized coordinates: the
       // footprint is the distance to the neighbours' floor points.
-      Eigen::Vector2d right;
-      Eigen::Vector2d down;
+      const GridRay& right = row[static_cast<std::size_t>(c) + 1];
+      const GridRay& down = below[static_cast<std::size_t>(c)];
       double footprint = 1e3;
-      if (ok && unproject(intrinsics, {c + 1.0, r}, right) &&
-          unproject(intrinsics, {c, r + 1.0}, down)) {
-        footprint = std::max((right - ray).norm(), (down - ray).norm());
+      if (ok && right.ok && down.ok) {
+        footprint = std::max((right.ray - ray).norm(), (down.ray - ray).norm());
       }
       footprint_log16_[i] = static_cast<std::int16_t>(
           std::clamp(std::lround(16.0 * std::log2(footprint)), -32000L, 32000L));
@@ -174,6 +281,7 @@ CameraRenderer::CameraRenderer(const CameraIntrinsics& intrinsics,
       vignette_q8_[i] =
           static_cast<std::uint16_t>(std::lround(256.0 * photometric.gain * fall_off));
     }
+    std::swap(row, below);
   }
   noise_plus_.create(1, static_cast<int>(kNoiseTableSize), CV_8UC1);
   noise_minus_.create(1, static_cast<int>(kNoiseTableSize), CV_8UC1);
@@ -292,17 +400,13 @@ void CameraRenderer::render_rows(const FloorMap& floor, const CameraPose& pose, 
       const auto dfx = static_cast<std::int32_t>((sx1 - sx0) * inv_span * kOne);
       const auto dfy = static_cast<std::int32_t>((sy1 - sy0) * inv_span * kOne);
       const std::ptrdiff_t stride = lv.step;
-      const std::uint8_t* data = lv.data;
-      for (int i = i0; i < end; ++i, fx += dfx, fy += dfy) {
-        const int xi = fx >> 16;
-        const int yi = fy >> 16;
-        const int wx = (fx >> 8) & 0xFF;
-        const int wy = (fy >> 8) & 0xFF;
-        const std::uint8_t* p = data + yi * stride + xi;
-        const int top = (p[0] << 8) + (p[1] - p[0]) * wx;
-        const int bottom = (p[stride] << 8) + (p[stride + 1] - p[stride]) * wx;
-        const int value = ((top << 8) + (bottom - top) * wy + (1 << 15)) >> 16;
-        dst[i] = static_cast<std::uint8_t>(std::min((value * vig[i] + 128) >> 8, 255));
+      const int n = end - i0;
+      // The vector path reads 4 bytes from each texel pair: it needs 2 texels of room on the
+      // right (convexity again: both ends inside keep the span inside).
+      if (use_avx2_ && n == kSpanPx && sx0 < hi_x - 2.0F && sx1 < hi_x - 2.0F) {
+        sample_span8_avx2(lv.data, stride, fx, fy, dfx, dfy, vig + i0, dst + i0);
+      } else {
+        sample_span(lv.data, stride, fx, fy, dfx, dfy, vig + i0, dst + i0, n);
       }
     }
   }

@@ -96,6 +96,7 @@ class CameraRenderer {
 
   CameraIntrinsics intrinsics_;
   PhotometricOptions photometric_;
+  bool use_avx2_ = false;  // the sampling loop's AVX2 version (same integers), where the CPU has it
   std::vector<float> ray_x_;  // undistorted normalized coordinates per pixel, row-major
   std::vector<float> ray_y_;
   std::vector<std::uint8_t> valid_;

@@ -134,15 +134,18 @@ int run(const ExperimentCli& cli) {
     return 1;
   }
   double sim_s = 0.0;
+  double trial_s = 0.0;  // the trials' thread time
   for (const TrialRecord& r : result->trials) {
     sim_s += r.result.timing.sim_s;
+    trial_s += static_cast<double>(r.result.timing.total_ns) / 1e9;
   }
   std::cout << "arena " << result->arena->arena.name << " (" << options.arena.string() << ")\n\n"
             << mode_table(summarize(*result)) << '\n'
             << result->trials.size() << " trials, " << static_cast<int>(sim_s) << " s simulated in "
             << static_cast<int>(result->wall_s) << " s on " << result->threads << " threads ("
             << (result->wall_s > 0 ? static_cast<int>(sim_s / result->wall_s) : 0)
-            << "x real time)\n"
+            << "x real time; one trial on one thread: "
+            << (trial_s > 0 ? static_cast<int>(sim_s / trial_s) : 0) << "x)\n"
             << "results: " << (std::filesystem::path(cli.out) / "trials.csv").string() << ", "
             << (std::filesystem::path(cli.out) / "summary.md").string() << '\n'
             << "figures:";

@@ -338,17 +338,21 @@ std::string summary_markdown(const ExperimentResult& result, const FloorMap& flo
   double render_ns = 0;
   double track_ns = 0;
   double sim_s = 0;
+  double trial_ns = 0;
   for (const TrialRecord& r : result.trials) {
     frames += r.result.timing.frames;
     render_ns += static_cast<double>(r.result.timing.render_ns);
     track_ns += static_cast<double>(r.result.timing.track_ns);
+    trial_ns += static_cast<double>(r.result.timing.total_ns);
     sim_s += r.result.timing.sim_s;
   }
   md << "\n## Cost\n\n"
      << result.trials.size() << " trials, " << fixed(sim_s, 0) << " s simulated in "
      << fixed(result.wall_s, 1) << " s wall on " << result.threads
      << " worker threads: " << fixed(result.wall_s > 0 ? sim_s / result.wall_s : 0.0, 1)
-     << "× real time. Per camera frame: rendering "
+     << "× real time (the whole experiment, all workers); one trial on one thread runs "
+     << fixed(trial_ns > 0 ? sim_s / (trial_ns / 1e9) : 0.0, 1)
+     << "× real time (its thread time). Per camera frame: rendering "
      << fixed(frames > 0 ? render_ns / frames / 1e6 : 0.0, 2) << " ms, tracking "
      << fixed(frames > 0 ? track_ns / frames / 1e6 : 0.0, 2) << " ms (thread time, "
      << "shared 2-core machine).\n\n"

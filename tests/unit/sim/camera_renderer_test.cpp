@@ -14,14 +14,7 @@ namespace fbpf::core::sim {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
-
-// The mounting of fbpf's vehicle (core/fbpf downward_camera_rotation(): image u = −y body,
-// v = −x body, optical axis = −z body), written out so the test does not borrow the code.
-Mat3 downward_mounting() {
-  Mat3 r;
-  r << 0, -1, 0, -1, 0, 0, 0, 0, -1;
-  return r;
-}
+using testing::downward_mounting;
 
 // Intensity-weighted centroid of the pixels brighter than `threshold` within `radius` of `near`.
 Eigen::Vector2d bright_centroid(const cv::Mat& image, const Eigen::Vector2d& near, double radius,

@@ -18,6 +18,14 @@ inline CameraIntrinsics shipped_fisheye() {
   return k;
 }
 
+// The mounting of fbpf's vehicle (core/fbpf downward_camera_rotation(): image u = −y body,
+// v = −x body, optical axis = −z body), written out so the tests do not borrow the code.
+inline Mat3 downward_mounting() {
+  Mat3 r;
+  r << 0, -1, 0, -1, 0, 0, 0, 0, -1;
+  return r;
+}
+
 // A dark, perfectly flat floor with bright square markers (side `marker_m`) at `markers`.
 inline Arena marker_arena(const std::vector<Vec2>& markers, double marker_m) {
   Arena arena;
