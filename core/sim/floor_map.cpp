@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <numbers>
 #include <random>
 #include <utility>
@@ -10,6 +11,10 @@
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 namespace fbpf::core::sim {
 
@@ -278,6 +283,33 @@ FloorMap::FloorMap(cv::Mat raster, double resolution_m, double margin_m, const V
       margin_m_(margin_m),
       size_m_(size_m) {}
 
+void FloorMap::move_to_huge_pages() {
+#ifdef __linux__
+  // The renderer reads texels all over the levels (several MB) every frame, between the
+  // tracker's passes over its own buffers: with 4 KiB pages most of its time went to TLB
+  // misses. One 2 MiB-aligned block, advised for transparent huge pages before it is touched.
+  constexpr std::size_t kHuge = std::size_t{2} << 20;
+  std::size_t bytes = 0;
+  for (const cv::Mat& level : levels_) {
+    bytes += (level.total() + 63) / 64 * 64;
+  }
+  bytes = (bytes + kHuge - 1) / kHuge * kHuge;
+  void* block = std::aligned_alloc(kHuge, bytes);
+  if (block == nullptr) {
+    return;  // the levels stay where they are
+  }
+  madvise(block, bytes, MADV_HUGEPAGE);  // advice only: without it the block still works
+  storage_.reset(block, [](void* p) { std::free(p); });
+  auto* at = static_cast<std::uint8_t*>(block);
+  for (cv::Mat& level : levels_) {
+    cv::Mat moved(level.rows, level.cols, CV_8UC1, at);
+    level.copyTo(moved);
+    level = moved;
+    at += (level.total() + 63) / 64 * 64;
+  }
+#endif
+}
+
 Vec2 FloorMap::world_to_raster(const Vec2& p_m) const {
   return {(p_m.x() + margin_m_) / resolution_m_ - 0.5,
           (size_m_.y() + margin_m_ - p_m.y()) / resolution_m_ - 0.5};
@@ -338,6 +370,7 @@ Expected<FloorMap> FloorMap::build(const Arena& arena, const FloorMapOptions& op
     cv::pyrDown(map.levels_.back(), down);
     map.levels_.push_back(std::move(down));
   }
+  map.move_to_huge_pages();
   return map;
 }
 

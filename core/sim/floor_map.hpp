@@ -5,6 +5,7 @@
 // number of threads.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include <opencv2/core/mat.hpp>
@@ -43,7 +44,11 @@ class FloorMap {
  private:
   FloorMap(cv::Mat raster, double resolution_m, double margin_m, const Vec2& size_m);
 
+  // Copies the levels into one block on transparent huge pages (Linux; elsewhere nothing).
+  void move_to_huge_pages();
+
   std::vector<cv::Mat> levels_;
+  std::shared_ptr<void> storage_;  // the levels' pixels when moved to huge pages
   double resolution_m_;
   double margin_m_;
   Vec2 size_m_;
