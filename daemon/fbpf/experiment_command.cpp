@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <iomanip>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -141,11 +142,11 @@ int run(const ExperimentCli& cli) {
   }
   std::cout << "arena " << result->arena->arena.name << " (" << options.arena.string() << ")\n\n"
             << mode_table(summarize(*result)) << '\n'
-            << result->trials.size() << " trials, " << static_cast<int>(sim_s) << " s simulated in "
-            << static_cast<int>(result->wall_s) << " s on " << result->threads << " threads ("
-            << (result->wall_s > 0 ? static_cast<int>(sim_s / result->wall_s) : 0)
-            << "x real time; one trial on one thread: "
-            << (trial_s > 0 ? static_cast<int>(sim_s / trial_s) : 0) << "x)\n"
+            << result->trials.size() << " trials, " << std::fixed << std::setprecision(1) << sim_s
+            << " s simulated in " << result->wall_s << " s on " << result->threads << " threads ("
+            << (result->wall_s > 0 ? sim_s / result->wall_s : 0.0)
+            << "x real time; one trial on one thread: " << (trial_s > 0 ? sim_s / trial_s : 0.0)
+            << "x)\n"
             << "results: " << (std::filesystem::path(cli.out) / "trials.csv").string() << ", "
             << (std::filesystem::path(cli.out) / "summary.md").string() << '\n'
             << "figures:";
