@@ -6,6 +6,7 @@
 #include "core/common/expected.hpp"
 #include "core/proto/natnet/cursor.hpp"
 #include "core/proto/natnet/decode.hpp"
+#include "core/proto/natnet/types.hpp"
 
 namespace fbpf::core::proto::natnet::detail {
 
@@ -34,6 +35,20 @@ inline bool close_sized(Cursor& c, const Version& v, std::size_t declared_end, c
     return c.skip(declared_end - c.offset(), field);
   }
   return c.fail(DecodeErrorCode::kSizeMismatch, field);
+}
+
+// Keeps `item`, which the cursor has just read, in `list`: true when stored. Nothing is kept once
+// the cursor has failed; a full list keeps counting the packet's items but sets `truncated`.
+template <class T, class U>
+bool keep(const Cursor& c, BoundedVec<T>& list, const U& item, bool& truncated) {
+  if (!c.ok()) {
+    return false;
+  }
+  if (list.push_back(item)) {
+    return true;
+  }
+  truncated = true;
+  return false;
 }
 
 }  // namespace fbpf::core::proto::natnet::detail

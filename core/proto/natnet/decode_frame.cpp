@@ -82,10 +82,8 @@ void read_rigid_body(Cursor& c, const Version& v, RigidBody& body,
     std::uint32_t stored = 0;
     for (std::uint32_t i = 0; i < n && c.ok(); ++i) {
       const Vec3 p = c.vec3("rigid_body.marker_position");
-      if (markers.push_back(RigidBodyMarker{p, 0, 0.0F})) {
+      if (detail::keep(c, markers, RigidBodyMarker{p, 0, 0.0F}, frame.truncated)) {
         ++stored;
-      } else {
-        frame.truncated = true;
       }
     }
     body.marker_count = stored;
@@ -119,12 +117,8 @@ std::uint32_t read_rigid_bodies(Cursor& c, const Version& v, std::uint32_t n,
   for (std::uint32_t i = 0; i < n && c.ok(); ++i) {
     RigidBody body;
     read_rigid_body(c, v, body, frame.rigid_body_markers, frame);
-    if (c.ok()) {
-      if (out.push_back(body)) {
-        ++stored;
-      } else {
-        frame.truncated = true;
-      }
+    if (detail::keep(c, out, body, frame.truncated)) {
+      ++stored;
     }
   }
   return stored;
@@ -140,15 +134,11 @@ void read_marker_sets(Cursor& c, const Version& v, FrameOfData& f) {
     set.first_marker = static_cast<std::uint32_t>(f.marker_set_markers.size());
     for (std::uint32_t m = 0; m < n && c.ok(); ++m) {
       const Vec3 p = c.vec3("marker_set.marker");
-      if (f.marker_set_markers.push_back(p)) {
+      if (detail::keep(c, f.marker_set_markers, p, f.truncated)) {
         ++set.marker_count;
-      } else {
-        f.truncated = true;
       }
     }
-    if (c.ok() && !f.marker_sets.push_back(set)) {
-      f.truncated = true;
-    }
+    detail::keep(c, f.marker_sets, set, f.truncated);
   }
   close_section(c, v, s, "marker_sets.bytes");
 }
@@ -158,9 +148,7 @@ void read_legacy_markers(Cursor& c, const Version& v, FrameOfData& f) {
   f.legacy_markers_total = s.count;
   for (std::uint32_t i = 0; i < s.count && c.ok(); ++i) {
     const Vec3 p = c.vec3("legacy_marker");
-    if (c.ok() && !f.legacy_markers.push_back(p)) {
-      f.truncated = true;
-    }
+    detail::keep(c, f.legacy_markers, p, f.truncated);
   }
   close_section(c, v, s, "legacy_markers.bytes");
 }
@@ -174,9 +162,7 @@ void read_skeletons(Cursor& c, const Version& v, FrameOfData& f) {
     const std::uint32_t bones = c.count("skeleton.bone_count", rigid_body_min_bytes(v));
     skeleton.first_bone = static_cast<std::uint32_t>(f.skeleton_bones.size());
     skeleton.bone_count = read_rigid_bodies(c, v, bones, f.skeleton_bones, f);
-    if (c.ok() && !f.skeletons.push_back(skeleton)) {
-      f.truncated = true;
-    }
+    detail::keep(c, f.skeletons, skeleton, f.truncated);
   }
   close_section(c, v, s, "skeletons.bytes");
 }
@@ -200,17 +186,11 @@ void read_assets(Cursor& c, const Version& v, FrameOfData& f) {
       marker.size_m = c.f32("asset_marker.size");
       marker.params = c.i16("asset_marker.params");
       marker.residual_m = c.f32("asset_marker.residual");
-      if (c.ok()) {
-        if (f.asset_markers.push_back(marker)) {
-          ++asset.marker_count;
-        } else {
-          f.truncated = true;
-        }
+      if (detail::keep(c, f.asset_markers, marker, f.truncated)) {
+        ++asset.marker_count;
       }
     }
-    if (c.ok() && !f.assets.push_back(asset)) {
-      f.truncated = true;
-    }
+    detail::keep(c, f.assets, asset, f.truncated);
   }
   close_section(c, v, s, "assets.bytes");
 }
@@ -230,9 +210,7 @@ void read_labeled_markers(Cursor& c, const Version& v, FrameOfData& f) {
     if (v.at_least(3, 0)) {
       marker.residual_m = c.f32("labeled_marker.residual");
     }
-    if (c.ok() && !f.labeled_markers.push_back(marker)) {
-      f.truncated = true;
-    }
+    detail::keep(c, f.labeled_markers, marker, f.truncated);
   }
   close_section(c, v, s, "labeled_markers.bytes");
 }
@@ -253,23 +231,15 @@ void read_analog(Cursor& c, const Version& v, const char* count_field, const cha
       channel.first_sample = static_cast<std::uint32_t>(f.analog_samples.size());
       for (std::uint32_t k = 0; k < samples && c.ok(); ++k) {
         const float value = c.f32("analog.sample");
-        if (f.analog_samples.push_back(value)) {
+        if (detail::keep(c, f.analog_samples, value, f.truncated)) {
           ++channel.sample_count;
-        } else {
-          f.truncated = true;
         }
       }
-      if (c.ok()) {
-        if (f.analog_channels.push_back(channel)) {
-          ++device.channel_count;
-        } else {
-          f.truncated = true;
-        }
+      if (detail::keep(c, f.analog_channels, channel, f.truncated)) {
+        ++device.channel_count;
       }
     }
-    if (c.ok() && !out.push_back(device)) {
-      f.truncated = true;
-    }
+    detail::keep(c, out, device, f.truncated);
   }
   close_section(c, v, s, bytes_field);
 }

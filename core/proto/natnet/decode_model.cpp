@@ -34,12 +34,8 @@ void read_name_list(Cursor& c, std::uint32_t n, const char* field, ModelDefiniti
   stored = 0;
   for (std::uint32_t i = 0; i < n && c.ok(); ++i) {
     const std::string_view name = c.cstr(field);
-    if (c.ok()) {
-      if (m.names.push_back(name)) {
-        ++stored;
-      } else {
-        m.truncated = true;
-      }
+    if (detail::keep(c, m.names, name, m.truncated)) {
+      ++stored;
     }
   }
 }
@@ -67,12 +63,8 @@ void read_rigid_body_description(Cursor& c, const Version& v, RigidBodyDescripti
   std::uint32_t stored = 0;
   for (std::uint32_t i = 0; i < n && c.ok(); ++i) {
     const Vec3 p = c.vec3("rigid_body_description.marker_position");
-    if (c.ok()) {
-      if (m.rigid_body_markers.push_back(RigidBodyDescriptionMarker{p, 0, {}})) {
-        ++stored;
-      } else {
-        m.truncated = true;
-      }
+    if (detail::keep(c, m.rigid_body_markers, RigidBodyDescriptionMarker{p, 0, {}}, m.truncated)) {
+      ++stored;
     }
   }
   body.marker_count = stored;
@@ -100,12 +92,8 @@ std::uint32_t read_rigid_body_descriptions(Cursor& c, const Version& v, std::uin
   for (std::uint32_t i = 0; i < n && c.ok(); ++i) {
     RigidBodyDescription body;
     read_rigid_body_description(c, v, body, m);
-    if (c.ok()) {
-      if (out.push_back(body)) {
-        ++stored;
-      } else {
-        m.truncated = true;
-      }
+    if (detail::keep(c, out, body, m.truncated)) {
+      ++stored;
     }
   }
   return stored;
@@ -114,10 +102,7 @@ std::uint32_t read_rigid_body_descriptions(Cursor& c, const Version& v, std::uin
 template <class T>
 void store(Cursor& c, BoundedVec<T>& list, const T& item, DescriptionType type,
            ModelDefinitions& m) {
-  if (!c.ok()) {
-    return;
-  }
-  if (!list.push_back(item) ||
+  if (detail::keep(c, list, item, m.truncated) &&
       !m.order.push_back(DescriptionRef{type, static_cast<std::uint32_t>(list.size() - 1)})) {
     m.truncated = true;
   }
@@ -199,12 +184,8 @@ void read_asset(Cursor& c, const Version& v, ModelDefinitions& m) {
     marker.position_m = c.vec3("asset_description.marker_position");
     marker.size_m = c.f32("asset_description.marker_size");
     marker.params = c.i16("asset_description.marker_params");
-    if (c.ok()) {
-      if (m.asset_markers.push_back(marker)) {
-        ++asset.marker_count;
-      } else {
-        m.truncated = true;
-      }
+    if (detail::keep(c, m.asset_markers, marker, m.truncated)) {
+      ++asset.marker_count;
     }
   }
   store(c, m.assets, asset, DescriptionType::kAsset, m);
