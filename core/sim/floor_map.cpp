@@ -289,9 +289,11 @@ void FloorMap::move_to_huge_pages() {
   // tracker's passes over its own buffers: with 4 KiB pages most of its time went to TLB
   // misses. One 2 MiB-aligned block, advised for transparent huge pages before it is touched.
   constexpr std::size_t kHuge = std::size_t{2} << 20;
+  // Each level starts on a cache line.
+  const auto padded_bytes = [](const cv::Mat& level) { return (level.total() + 63) / 64 * 64; };
   std::size_t bytes = 0;
   for (const cv::Mat& level : levels_) {
-    bytes += (level.total() + 63) / 64 * 64;
+    bytes += padded_bytes(level);
   }
   bytes = (bytes + kHuge - 1) / kHuge * kHuge;
   void* block = std::aligned_alloc(kHuge, bytes);
@@ -305,7 +307,7 @@ void FloorMap::move_to_huge_pages() {
     cv::Mat moved(level.rows, level.cols, CV_8UC1, at);
     level.copyTo(moved);
     level = moved;
-    at += (level.total() + 63) / 64 * 64;
+    at += padded_bytes(level);
   }
 #endif
 }

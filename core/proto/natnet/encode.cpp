@@ -379,6 +379,13 @@ void write_description(Writer& w, const Version& v, const DescriptionRef& ref,
   }
 }
 
+// A message whose payload is one NUL-terminated string.
+Expected<void> encode_text(Datagram& out, MessageId id, std::string_view text) {
+  Writer w(out, id);
+  w.cstr(text);
+  return w.finish();
+}
+
 }  // namespace
 
 Expected<void> encode_connect(Datagram& out, const ConnectRequest& request, MessageId id) {
@@ -412,9 +419,7 @@ Expected<void> encode_server_info(Datagram& out, const ServerInfo& info) {
 }
 
 Expected<void> encode_request(Datagram& out, std::string_view command) {
-  Writer w(out, MessageId::kRequest);
-  w.cstr(command);
-  return w.finish();
+  return encode_text(out, MessageId::kRequest, command);
 }
 
 Expected<void> encode_response_value(Datagram& out, std::uint32_t value_bits) {
@@ -424,15 +429,11 @@ Expected<void> encode_response_value(Datagram& out, std::uint32_t value_bits) {
 }
 
 Expected<void> encode_response_text(Datagram& out, std::string_view text) {
-  Writer w(out, MessageId::kResponse);
-  w.cstr(text);
-  return w.finish();
+  return encode_text(out, MessageId::kResponse, text);
 }
 
 Expected<void> encode_message_string(Datagram& out, std::string_view text) {
-  Writer w(out, MessageId::kMessageString);
-  w.cstr(text);
-  return w.finish();
+  return encode_text(out, MessageId::kMessageString, text);
 }
 
 Expected<void> encode_echo_request(Datagram& out, std::uint64_t client_stamp) {
