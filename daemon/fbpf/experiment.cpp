@@ -4,8 +4,10 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <fstream>
 #include <memory>
+#include <mutex>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -201,13 +203,26 @@ Expected<ExperimentResult> run_experiment(
   const int total = static_cast<int>(out.trials.size());
   const int threads = std::clamp(options.threads, 1, 16);
   out.threads = threads;
+  // Workers take trials longest first, so that the last one to finish is short and the other
+  // workers idle little at the end: straight flights (the direct line) are the shortest, so
+  // they go last. Each trial is independent of the order (its own seed and state).
+  std::vector<int> order(static_cast<std::size_t>(total));
+  for (int i = 0; i < total; ++i) {
+    order[static_cast<std::size_t>(i)] = i;
+  }
+  std::stable_partition(order.begin(), order.end(), [&](int i) {
+    return out.trials[static_cast<std::size_t>(i)].mode != "straight";
+  });
   std::atomic<int> next{0};
-  std::atomic<int> done{0};
+  int done = 0;  // guarded by done_mutex
+  std::mutex done_mutex;
+  std::condition_variable done_changed;
   std::vector<std::string> errors(out.trials.size());
   const auto start = std::chrono::steady_clock::now();
   auto worker = [&] {
-    for (int i = next.fetch_add(1, std::memory_order_relaxed); i < total;
-         i = next.fetch_add(1, std::memory_order_relaxed)) {
+    for (int k = next.fetch_add(1, std::memory_order_relaxed); k < total;
+         k = next.fetch_add(1, std::memory_order_relaxed)) {
+      const int i = order[static_cast<std::size_t>(k)];
       TrialRecord& r = out.trials[static_cast<std::size_t>(i)];
       const std::size_t mode_index = static_cast<std::size_t>(i / options.trials);
       auto result = core::sim::run_trial(setups[mode_index], r.input, {.now_ns = &thread_cpu_ns});
@@ -216,19 +231,29 @@ Expected<ExperimentResult> run_experiment(
       } else {
         errors[static_cast<std::size_t>(i)] = result.error().message;
       }
-      // Release: the trial's result is complete before the main thread counts it.
-      done.fetch_add(1, std::memory_order_release);
+      {
+        const std::lock_guard lock(done_mutex);
+        ++done;
+      }
+      done_changed.notify_one();
     }
   };
   std::vector<std::thread> pool;
   for (int t = 0; t < threads; ++t) {
     pool.emplace_back(worker);
   }
-  for (int d = 0; d < total;) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    d = done.load(std::memory_order_acquire);
-    if (progress) {
-      progress(d, total);
+  {
+    // Progress at most every 200 ms, and at once when the last trial ends.
+    std::unique_lock lock(done_mutex);
+    for (int shown = -1; shown < total;) {
+      done_changed.wait_for(lock, std::chrono::milliseconds(200), [&] { return done == total; });
+      const int d = done;
+      if (progress && d != shown) {
+        lock.unlock();
+        progress(d, total);
+        lock.lock();
+      }
+      shown = d;
     }
   }
   for (std::thread& t : pool) {
