@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <numbers>
 
 #include <opencv2/imgproc.hpp>
@@ -223,20 +224,17 @@ Expected<CameraRenderer> CameraRenderer::create(const CameraIntrinsics& intrinsi
   return CameraRenderer(intrinsics, photometric, noise_seed);
 }
 
-CameraRenderer::CameraRenderer(const CameraIntrinsics& intrinsics,
-                               const PhotometricOptions& photometric, std::uint64_t noise_seed)
-    : intrinsics_(intrinsics),
-      photometric_(photometric),
-      use_avx2_(cpu_has_avx2()),
-      rng_(noise_seed) {
+CameraRenderer::Geometry CameraRenderer::build_geometry(const CameraIntrinsics& intrinsics,
+                                                        const PhotometricOptions& photometric) {
+  Geometry geo;
   const int w = intrinsics.width_px;
   const int h = intrinsics.height_px;
   const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
-  ray_x_.resize(n);
-  ray_y_.resize(n);
-  valid_.resize(n);
-  footprint_log16_.resize(n);
-  vignette_q8_.resize(n);
+  geo.ray_x.resize(n);
+  geo.ray_y.resize(n);
+  geo.valid.resize(n);
+  geo.footprint_log16.resize(n);
+  geo.vignette_q8.resize(n);
   const double corner2 = std::pow(std::max(intrinsics.cx, w - 1 - intrinsics.cx), 2) +
                          std::pow(std::max(intrinsics.cy, h - 1 - intrinsics.cy), 2);
   // Every pixel's ray, and the footprint from its right and lower neighbours' rays: rays are
@@ -262,9 +260,9 @@ CameraRenderer::CameraRenderer(const CameraIntrinsics& intrinsics,
       const GridRay& g = row[static_cast<std::size_t>(c)];
       const Eigen::Vector2d& ray = g.ray;
       const bool ok = g.ok;
-      valid_[i] = ok ? 1 : 0;
-      ray_x_[i] = ok ? static_cast<float>(ray.x()) : 0.0F;
-      ray_y_[i] = ok ? static_cast<float>(ray.y()) : 0.0F;
+      geo.valid[i] = ok ? 1 : 0;
+      geo.ray_x[i] = ok ? static_cast<float>(ray.x()) : 0.0F;
+      geo.ray_y[i] = ok ? static_cast<float>(ray.y()) : 0.0F;
       // At unit height, level, the ray meets the floor at its normalized coordinates: the
       // footprint is the distance to the neighbours' floor points.
       const GridRay& right = row[static_cast<std::size_t>(c) + 1];
@@ -273,16 +271,56 @@ CameraRenderer::CameraRenderer(const CameraIntrinsics& intrinsics,
       if (ok && right.ok && down.ok) {
         footprint = std::max((right.ray - ray).norm(), (down.ray - ray).norm());
       }
-      footprint_log16_[i] = static_cast<std::int16_t>(
+      geo.footprint_log16[i] = static_cast<std::int16_t>(
           std::clamp(std::lround(16.0 * std::log2(footprint)), -32000L, 32000L));
       const double rho2 =
           (std::pow(c - intrinsics.cx, 2) + std::pow(r - intrinsics.cy, 2)) / corner2;
       const double fall_off = 1.0 - photometric.vignetting * rho2;
-      vignette_q8_[i] =
+      geo.vignette_q8[i] =
           static_cast<std::uint16_t>(std::lround(256.0 * photometric.gain * fall_off));
     }
     std::swap(row, below);
   }
+  return geo;
+}
+
+std::shared_ptr<const CameraRenderer::Geometry> CameraRenderer::shared_geometry(
+    const CameraIntrinsics& intrinsics, const PhotometricOptions& photometric) {
+  // Solving every pixel's ray is most of a renderer's set-up (tens of ms); an experiment builds
+  // a renderer per trial for one camera. Entries live while a renderer holds them.
+  struct Entry {
+    CameraIntrinsics intrinsics;
+    double gain;
+    double vignetting;
+    std::weak_ptr<const Geometry> geometry;
+  };
+  static std::mutex mutex;
+  static std::vector<Entry> cache;
+  const std::lock_guard lock(mutex);
+  std::erase_if(cache, [](const Entry& e) { return e.geometry.expired(); });
+  for (const Entry& e : cache) {
+    const CameraIntrinsics& k = e.intrinsics;
+    if (k.model == intrinsics.model && k.width_px == intrinsics.width_px &&
+        k.height_px == intrinsics.height_px && k.fx == intrinsics.fx && k.fy == intrinsics.fy &&
+        k.cx == intrinsics.cx && k.cy == intrinsics.cy && k.distortion == intrinsics.distortion &&
+        e.gain == photometric.gain && e.vignetting == photometric.vignetting) {
+      if (auto g = e.geometry.lock()) {
+        return g;
+      }
+    }
+  }
+  auto g = std::make_shared<const Geometry>(build_geometry(intrinsics, photometric));
+  cache.push_back({intrinsics, photometric.gain, photometric.vignetting, g});
+  return g;
+}
+
+CameraRenderer::CameraRenderer(const CameraIntrinsics& intrinsics,
+                               const PhotometricOptions& photometric, std::uint64_t noise_seed)
+    : intrinsics_(intrinsics),
+      photometric_(photometric),
+      use_avx2_(cpu_has_avx2()),
+      geometry_(shared_geometry(intrinsics, photometric)),
+      rng_(noise_seed) {
   noise_plus_.create(1, static_cast<int>(kNoiseTableSize), CV_8UC1);
   noise_minus_.create(1, static_cast<int>(kNoiseTableSize), CV_8UC1);
   std::normal_distribution<double> normal(0.0, photometric.noise_sigma);
@@ -342,11 +380,12 @@ void CameraRenderer::render_rows(const FloorMap& floor, const CameraPose& pose, 
   const int w = intrinsics_.width_px;
   // The exact mapping at span nodes, linear in between: the mapping is smooth, and over
   // kSpanPx pixels the error stays below 0.05 camera pixels even at the fisheye's edge.
+  const Geometry& geo = *geometry_;
   const auto map_pixel = [&](std::size_t i, float& x, float& y) {
-    const float a = ray_x_[i];
-    const float b = ray_y_[i];
+    const float a = geo.ray_x[i];
+    const float b = geo.ray_y[i];
     const float hw = hm[6] * a + hm[7] * b + hm[8];
-    if (!(hw > 0.0F) || valid_[i] == 0) {
+    if (!(hw > 0.0F) || geo.valid[i] == 0) {
       return false;
     }
     const float inv = 1.0F / hw;
@@ -357,8 +396,8 @@ void CameraRenderer::render_rows(const FloorMap& floor, const CameraPose& pose, 
   for (int r = first_row; r < intrinsics_.height_px; r += row_step) {
     std::uint8_t* dst = out.ptr<std::uint8_t>(r);
     const std::size_t row0 = static_cast<std::size_t>(r) * static_cast<std::size_t>(w);
-    const std::int16_t* lg = footprint_log16_.data() + row0;
-    const std::uint16_t* vig = vignette_q8_.data() + row0;
+    const std::int16_t* lg = geo.footprint_log16.data() + row0;
+    const std::uint16_t* vig = geo.vignette_q8.data() + row0;
     float x1 = 0.0F;
     float y1 = 0.0F;
     bool in1 = map_pixel(row0, x1, y1);

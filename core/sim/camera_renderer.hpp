@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -94,16 +95,26 @@ class CameraRenderer {
   void render_rows(const FloorMap& floor, const CameraPose& pose, int first_row, int row_step,
                    cv::Mat& out) const;
 
+  // What the calibration and the exposure fix for every pixel: the same for every renderer of
+  // one camera, so built once per process and shared (read-only) by the trials' renderers.
+  struct Geometry {
+    std::vector<float> ray_x;  // undistorted normalized coordinates per pixel, row-major
+    std::vector<float> ray_y;
+    std::vector<std::uint8_t> valid;
+    // 16·log2 of the pixel's floor footprint (the larger axis) at unit height, level camera:
+    // the pyramid level is this plus 16·log2(height / resolution), over 16.
+    std::vector<std::int16_t> footprint_log16;
+    std::vector<std::uint16_t> vignette_q8;  // gain × fall-off, fixed point ×256
+  };
+  static std::shared_ptr<const Geometry> shared_geometry(const CameraIntrinsics& intrinsics,
+                                                         const PhotometricOptions& photometric);
+  static Geometry build_geometry(const CameraIntrinsics& intrinsics,
+                                 const PhotometricOptions& photometric);
+
   CameraIntrinsics intrinsics_;
   PhotometricOptions photometric_;
   bool use_avx2_ = false;  // the sampling loop's AVX2 version (same integers), where the CPU has it
-  std::vector<float> ray_x_;  // undistorted normalized coordinates per pixel, row-major
-  std::vector<float> ray_y_;
-  std::vector<std::uint8_t> valid_;
-  // 16·log2 of the pixel's floor footprint (the larger axis) at unit height, level camera:
-  // the pyramid level is this plus 16·log2(height / resolution), over 16.
-  std::vector<std::int16_t> footprint_log16_;
-  std::vector<std::uint16_t> vignette_q8_;  // gain × fall-off, fixed point ×256
+  std::shared_ptr<const Geometry> geometry_;
   // A long table of noise samples, split into its positive and negative parts so that adding
   // it is two saturating 8-bit operations (exact: one part is 0 at every sample).
   cv::Mat noise_plus_;

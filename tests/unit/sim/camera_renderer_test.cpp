@@ -153,6 +153,37 @@ TEST(CameraRenderer, InterlacedOddRowsComeFromTheSecondPose) {
   EXPECT_LT(image.at<std::uint8_t>(241, 360), 100);
 }
 
+// Renderers of one calibration share its per-pixel tables; other lenses or exposures must not
+// be served from them.
+TEST(CameraRenderer, SharedTablesFollowLensAndExposure) {
+  const Arena arena = testing::marker_arena({{2.0, 1.5}, {2.3, 1.2}}, 0.05);
+  auto floor = FloorMap::build(arena, {.margin_m = 0.6});
+  ASSERT_TRUE(floor);
+  const CameraPose pose = camera_pose({2.1, 1.4, 0.45}, Mat3::Identity(), downward_mounting());
+  const auto render = [&](const CameraIntrinsics& k, double vignetting, double gain) {
+    auto renderer =
+        CameraRenderer::create(k, {.noise_sigma = 0.0, .gain = gain, .vignetting = vignetting}, 1);
+    cv::Mat image;
+    renderer->render(*floor, pose, pose, image);
+    return image;
+  };
+  const auto differ = [](const cv::Mat& a, const cv::Mat& b) {
+    return cv::norm(a, b, cv::NORM_INF);
+  };
+  CameraIntrinsics other_lens = testing::shipped_fisheye();
+  other_lens.fx *= 1.1;
+  auto held = CameraRenderer::create(testing::shipped_fisheye(), {.noise_sigma = 0.0}, 1);
+  ASSERT_TRUE(held);  // keeps the shipped lens's tables alive while the others are made
+  const cv::Mat base = render(testing::shipped_fisheye(), 0.25, 1.0);
+  EXPECT_EQ(differ(base, render(testing::shipped_fisheye(), 0.25, 1.0)), 0.0);
+  EXPECT_GT(differ(base, render(other_lens, 0.25, 1.0)), 100.0);
+  EXPECT_GT(differ(base, render(testing::shipped_fisheye(), 0.0, 1.0)), 5.0);
+  EXPECT_GT(differ(base, render(testing::shipped_fisheye(), 0.25, 0.8)), 5.0);
+  cv::Mat again;
+  held->render(*floor, pose, pose, again);
+  EXPECT_EQ(differ(base, again), 0.0);
+}
+
 TEST(CameraRenderer, RejectsBadOptions) {
   EXPECT_FALSE(CameraRenderer::create(testing::shipped_fisheye(), {.noise_sigma = -1.0}, 1));
   EXPECT_FALSE(CameraRenderer::create(testing::shipped_fisheye(), {.vignetting = 1.0}, 1));
