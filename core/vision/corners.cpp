@@ -170,18 +170,34 @@ void CornerDetector::collect_candidates(float threshold) {
     const float* up = strength_.ptr<float>(y - 1);
     const float* row = strength_.ptr<float>(y);
     const float* dn = strength_.ptr<float>(y + 1);
-    for (int x0 = b; x0 < size_.width - b; x0 += 4) {
-      if (x0 + 4 <= size_.width - b && !cv::v_check_any(cv::v_load(row + x0) > thr)) continue;
-      for (int x = x0; x < std::min(x0 + 4, size_.width - b); ++x) {
-        const float v = row[x];
-        if (!(v > threshold)) continue;
-        if (v < row[x - 1] || v < row[x + 1] || v < up[x - 1] || v < up[x] || v < up[x + 1] ||
-            v < dn[x - 1] || v < dn[x] || v < dn[x + 1]) {
-          continue;
-        }
+    int x0 = b;
+    // Four pixels at a time: a local maximum is at least each of its 8 neighbours (the scalar
+    // tail below says the same one pixel at a time).
+    for (; x0 + 4 <= size_.width - b; x0 += 4) {
+      const cv::v_float32x4 v = cv::v_load(row + x0);
+      const cv::v_float32x4 above = v > thr;
+      if (!cv::v_check_any(above)) continue;
+      const cv::v_float32x4 side = cv::v_max(cv::v_load(row + x0 - 1), cv::v_load(row + x0 + 1));
+      const cv::v_float32x4 top = cv::v_max(cv::v_max(cv::v_load(up + x0 - 1), cv::v_load(up + x0)),
+                                            cv::v_load(up + x0 + 1));
+      const cv::v_float32x4 bottom = cv::v_max(
+          cv::v_max(cv::v_load(dn + x0 - 1), cv::v_load(dn + x0)), cv::v_load(dn + x0 + 1));
+      const cv::v_float32x4 peak = above & (v >= cv::v_max(side, cv::v_max(top, bottom)));
+      for (int mask = cv::v_signmask(peak); mask != 0; mask &= mask - 1) {
+        const int x = x0 + __builtin_ctz(static_cast<unsigned>(mask));
         if (candidates_.size() == capacity) return;
-        candidates_.push_back({v, static_cast<float>(x), static_cast<float>(y)});
+        candidates_.push_back({row[x], static_cast<float>(x), static_cast<float>(y)});
       }
+    }
+    for (int x = x0; x < size_.width - b; ++x) {
+      const float v = row[x];
+      if (!(v > threshold)) continue;
+      if (v < row[x - 1] || v < row[x + 1] || v < up[x - 1] || v < up[x] || v < up[x + 1] ||
+          v < dn[x - 1] || v < dn[x] || v < dn[x + 1]) {
+        continue;
+      }
+      if (candidates_.size() == capacity) return;
+      candidates_.push_back({v, static_cast<float>(x), static_cast<float>(y)});
     }
   }
 }
