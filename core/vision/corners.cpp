@@ -5,6 +5,14 @@
 
 #include <opencv2/core/hal/intrin.hpp>
 
+// The strength map has an AVX2 version, chosen at run time (the build targets plain x86-64).
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define FBPF_CORNERS_AVX2 1
+#include <immintrin.h>
+#else
+#define FBPF_CORNERS_AVX2 0
+#endif
+
 namespace fbpf::core::vision {
 
 namespace {
@@ -22,6 +30,145 @@ bool stronger(const Corner& a, const Corner& b) {
   if (a.y_px != b.y_px) return a.y_px > b.y_px;
   return a.x_px > b.x_px;
 }
+
+#if FBPF_CORNERS_AVX2
+#define FBPF_AVX2_INLINE __attribute__((target("avx2"), always_inline)) inline
+
+FBPF_AVX2_INLINE __m256i load16(const std::uint8_t* p) {
+  return _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+}
+
+FBPF_AVX2_INLINE __m128i load8(const std::uint8_t* p) {
+  return _mm_cvtepu8_epi16(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p)));
+}
+
+// a·b of 16 int16 lanes as 16 int32 in order: the 64-bit quarters are reordered first, since
+// the unpacks work within 128-bit halves.
+FBPF_AVX2_INLINE void store_products16(__m256i a, __m256i b, std::int32_t* out) {
+  const __m256i ap = _mm256_permute4x64_epi64(a, 0xD8);
+  const __m256i bp = _mm256_permute4x64_epi64(b, 0xD8);
+  const __m256i lo = _mm256_mullo_epi16(ap, bp);
+  const __m256i hi = _mm256_mulhi_epi16(ap, bp);
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(out), _mm256_unpacklo_epi16(lo, hi));
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + 8), _mm256_unpackhi_epi16(lo, hi));
+}
+
+FBPF_AVX2_INLINE void store_products8(__m128i a, __m128i b, std::int32_t* out) {
+  const __m128i lo = _mm_mullo_epi16(a, b);
+  const __m128i hi = _mm_mulhi_epi16(a, b);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(out), _mm_unpacklo_epi16(lo, hi));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 4), _mm_unpackhi_epi16(lo, hi));
+}
+
+FBPF_AVX2_INLINE __m256i at8(const std::int32_t* p) {
+  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+}
+
+FBPF_AVX2_INLINE __m128i at4(const std::int32_t* p) {
+  return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+}
+
+FBPF_AVX2_INLINE __m256 box8(const std::int32_t* p) {
+  return _mm256_cvtepi32_ps(_mm256_add_epi32(_mm256_add_epi32(at8(p), at8(p + 1)), at8(p + 2)));
+}
+
+FBPF_AVX2_INLINE __m128 box4(const std::int32_t* p) {
+  return _mm_cvtepi32_ps(_mm_add_epi32(_mm_add_epi32(at4(p), at4(p + 1)), at4(p + 2)));
+}
+
+// compute_strength() with 256-bit vectors: the same integers and, lane by lane, the same float
+// operations in the same order (no FMA), so the same map bit for bit. Returns the largest
+// strength inside the border (at least 0).
+__attribute__((target("avx2"))) float strength_avx2(const std::uint8_t* image, std::ptrdiff_t step,
+                                                    int w, int h, int pw, int b, std::int32_t* ring,
+                                                    std::int32_t* vsum, float* out0,
+                                                    std::ptrdiff_t out_step) {
+  const std::size_t plane = static_cast<std::size_t>(pw);
+  const float scale_sq = kSobelScale * kSobelScale;
+  __m256 best8 = _mm256_setzero_ps();
+  float best = 0.0f;
+  for (int r = -1; r <= h; ++r) {
+    std::int32_t* slot = ring + static_cast<std::size_t>((r + 3) % 3) * 3 * plane;
+    const std::uint8_t* m = image + r * step;
+    const std::uint8_t* u = m - step;
+    const std::uint8_t* d = m + step;
+    int i = 0;
+    for (; i + 16 <= pw; i += 16) {
+      const int x = i - 1;
+      const __m256i ul = load16(u + x - 1), uc = load16(u + x), ur = load16(u + x + 1);
+      const __m256i ml = load16(m + x - 1), mr = load16(m + x + 1);
+      const __m256i dl = load16(d + x - 1), dc = load16(d + x), dr = load16(d + x + 1);
+      const __m256i gx =
+          _mm256_sub_epi16(_mm256_add_epi16(_mm256_add_epi16(ur, _mm256_add_epi16(mr, mr)), dr),
+                           _mm256_add_epi16(_mm256_add_epi16(ul, _mm256_add_epi16(ml, ml)), dl));
+      const __m256i gy =
+          _mm256_sub_epi16(_mm256_add_epi16(_mm256_add_epi16(dl, _mm256_add_epi16(dc, dc)), dr),
+                           _mm256_add_epi16(_mm256_add_epi16(ul, _mm256_add_epi16(uc, uc)), ur));
+      store_products16(gx, gx, slot + i);
+      store_products16(gx, gy, slot + plane + static_cast<std::size_t>(i));
+      store_products16(gy, gy, slot + 2 * plane + static_cast<std::size_t>(i));
+    }
+    for (; i < pw; i += 8) {
+      const int x = i - 1;
+      const __m128i ul = load8(u + x - 1), uc = load8(u + x), ur = load8(u + x + 1);
+      const __m128i ml = load8(m + x - 1), mr = load8(m + x + 1);
+      const __m128i dl = load8(d + x - 1), dc = load8(d + x), dr = load8(d + x + 1);
+      const __m128i gx = _mm_sub_epi16(_mm_add_epi16(_mm_add_epi16(ur, _mm_add_epi16(mr, mr)), dr),
+                                       _mm_add_epi16(_mm_add_epi16(ul, _mm_add_epi16(ml, ml)), dl));
+      const __m128i gy = _mm_sub_epi16(_mm_add_epi16(_mm_add_epi16(dl, _mm_add_epi16(dc, dc)), dr),
+                                       _mm_add_epi16(_mm_add_epi16(ul, _mm_add_epi16(uc, uc)), ur));
+      store_products8(gx, gx, slot + i);
+      store_products8(gx, gy, slot + plane + static_cast<std::size_t>(i));
+      store_products8(gy, gy, slot + 2 * plane + static_cast<std::size_t>(i));
+    }
+    if (r < 1) continue;
+    const int y = r - 1;
+    const std::int32_t* s0 = ring + static_cast<std::size_t>((r + 1) % 3) * 3 * plane;
+    const std::int32_t* s1 = ring + static_cast<std::size_t>((r + 2) % 3) * 3 * plane;
+    for (std::size_t k = 0; k < 3 * plane; k += 8) {
+      _mm256_storeu_si256(
+          reinterpret_cast<__m256i*>(vsum + k),
+          _mm256_add_epi32(_mm256_add_epi32(at8(s0 + k), at8(s1 + k)), at8(slot + k)));
+    }
+    const std::int32_t* vxx = vsum;
+    const std::int32_t* vxy = vsum + plane;
+    const std::int32_t* vyy = vsum + 2 * plane;
+    float* out = out0 + y * out_step;
+    int x = 0;
+    for (; x + 8 <= w; x += 8) {
+      const __m256 a = _mm256_mul_ps(box8(vxx + x), _mm256_set1_ps(0.5f));
+      const __m256 c = _mm256_mul_ps(box8(vyy + x), _mm256_set1_ps(0.5f));
+      const __m256 bxy = box8(vxy + x);
+      const __m256 ac = _mm256_sub_ps(a, c);
+      const __m256 e = _mm256_sub_ps(
+          _mm256_add_ps(a, c),
+          _mm256_sqrt_ps(_mm256_add_ps(_mm256_mul_ps(ac, ac), _mm256_mul_ps(bxy, bxy))));
+      _mm256_storeu_ps(out + x, _mm256_mul_ps(e, _mm256_set1_ps(scale_sq)));
+    }
+    for (; x < w; x += 4) {
+      const __m128 a = _mm_mul_ps(box4(vxx + x), _mm_set1_ps(0.5f));
+      const __m128 c = _mm_mul_ps(box4(vyy + x), _mm_set1_ps(0.5f));
+      const __m128 bxy = box4(vxy + x);
+      const __m128 ac = _mm_sub_ps(a, c);
+      const __m128 e = _mm_sub_ps(
+          _mm_add_ps(a, c), _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(ac, ac), _mm_mul_ps(bxy, bxy))));
+      _mm_storeu_ps(out + x, _mm_mul_ps(e, _mm_set1_ps(scale_sq)));
+    }
+    if (y >= b && y < h - b) {
+      int k = b;
+      for (; k + 8 <= w - b; k += 8)
+        best8 = _mm256_max_ps(best8, _mm256_loadu_ps(out + k));
+      for (; k < w - b; ++k)
+        best = std::max(best, out[k]);
+    }
+  }
+  alignas(32) float lanes[8];
+  _mm256_store_ps(lanes, best8);
+  for (const float v : lanes)
+    best = std::max(best, v);
+  return best;
+}
+#endif
 
 }  // namespace
 
@@ -73,6 +220,9 @@ void CornerDetector::allocate(cv::Size size, const CornerParams& params, int max
                               int max_corners) {
   params_ = params;
   size_ = size;
+#if FBPF_CORNERS_AVX2
+  use_avx2_ = __builtin_cpu_supports("avx2") != 0;
+#endif
   // Vector loops run over whole groups of 8 columns: rows are padded.
   padded_width_ = (size.width + 8 + 7) / 8 * 8;
   strength_storage_.create(size.height, padded_width_, CV_32FC1);
@@ -94,6 +244,15 @@ void CornerDetector::compute_strength(const cv::Mat& image) {
   const int pw = padded_width_;  // columns -1 .. w (+ padding), index i = x + 1
   const std::ptrdiff_t step = static_cast<std::ptrdiff_t>(image.step[0]);
   const int b = params_.border_px;
+#if FBPF_CORNERS_AVX2
+  if (use_avx2_) {
+    max_strength_ =
+        strength_avx2(image.ptr<std::uint8_t>(0), step, w, h, pw, b, ring_.data(), vsum_.data(),
+                      strength_storage_.ptr<float>(0),
+                      static_cast<std::ptrdiff_t>(strength_storage_.step[0] / sizeof(float)));
+    return;
+  }
+#endif
   const cv::v_float32x4 half = cv::v_setall_f32(0.5f);
   const cv::v_float32x4 scale_sq = cv::v_setall_f32(kSobelScale * kSobelScale);
   cv::v_float32x4 best = cv::v_setzero_f32();

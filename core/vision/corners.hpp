@@ -43,6 +43,10 @@ class CornerDetector {
   [[nodiscard]] const cv::Mat& strength() const { return strength_; }
   // The largest strength inside the detection border, from the last compute_strength().
   [[nodiscard]] float max_strength() const { return max_strength_; }
+  // Whether compute_strength() runs its AVX2 version (where the CPU has AVX2; the same map bit
+  // for bit); tests and benchmarks turn it off to compare.
+  [[nodiscard]] bool uses_avx2() const { return use_avx2_; }
+  void disable_avx2() { use_avx2_ = false; }
 
   // Appends up to `max_new` corners, strongest first, to `out` (which must have room) and
   // returns how many. None lies within min_distance of `blocked` or of another.
@@ -80,6 +84,7 @@ class CornerDetector {
   std::vector<std::uint8_t> cell_blocked_;
   SpatialGrid grid_;
   float max_strength_ = 0.0f;
+  bool use_avx2_ = false;  // compute_strength()'s AVX2 version (the same map), where the CPU has it
 };
 
 }  // namespace fbpf::core::vision

@@ -107,6 +107,33 @@ TEST(Tracker, CornerStrengthIsOpenCvsMinEigenvalue) {
   EXPECT_LT(worst, 1e-3);
 }
 
+// The AVX2 strength map is the portable one bit for bit, at widths that are and are not whole
+// vectors.
+TEST(Tracker, CornerStrengthSameWithAndWithoutAvx2) {
+  for (const cv::Size size :
+       {cv::Size(720, 480), cv::Size(103, 37), cv::Size(72, 20), cv::Size(61, 16)}) {
+    SCOPED_TRACE(testing::Message() << size);
+    cv::Mat image(size, CV_8UC1);
+    cv::RNG rng(7);
+    rng.fill(image, cv::RNG::UNIFORM, 0, 256);
+    cv::GaussianBlur(image, image, cv::Size(3, 3), 0.8);
+    ImagePyramid pyramid;
+    pyramid.allocate(size, 0, 38);
+    pyramid.build(image);
+    CornerDetector fast;
+    fast.allocate(size, {}, 0, 100);
+    if (!fast.uses_avx2()) GTEST_SKIP() << "this CPU has no AVX2";
+    CornerDetector portable;
+    portable.allocate(size, {}, 0, 100);
+    portable.disable_avx2();
+    fast.compute_strength(pyramid.level(0));
+    portable.compute_strength(pyramid.level(0));
+    EXPECT_EQ(cv::norm(fast.strength(), portable.strength(), cv::NORM_INF), 0.0);
+    EXPECT_EQ(fast.max_strength(), portable.max_strength());
+    EXPECT_GT(fast.max_strength(), 0.0f);
+  }
+}
+
 // Real LK tracks from the tracker on a rendered floor, with 20 % of them displaced 2-20 px.
 struct Pairs {
   std::vector<cv::Point2f> p0, p1;
