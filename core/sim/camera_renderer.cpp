@@ -22,6 +22,7 @@ namespace {
 
 constexpr std::size_t kNoiseTableSize = std::size_t{1} << 21;
 constexpr int kSpanPx = 8;
+constexpr int kMaxImageSide = 4096;
 // Rays this close to 90° from the optical axis are treated as not invertible.
 constexpr double kMaxRayAngleRad = std::numbers::pi / 2.0 - 1e-3;
 
@@ -75,14 +76,24 @@ void sample_span(const std::uint8_t* data, std::ptrdiff_t stride, std::int32_t f
   }
 }
 
+// One span of kSpanPx pixels of a row for the vector loop: the level's texels, the 16.16 start
+// and step, and the span's first pixel.
+struct Span8 {
+  const std::uint8_t* data;
+  std::ptrdiff_t stride;
+  std::int32_t fx;
+  std::int32_t fy;
+  std::int32_t dfx;
+  std::int32_t dfy;
+  int first_px;
+};
+
 #if FBPF_RENDER_AVX2
 // sample_span() for kSpanPx = 8 pixels at once, the same integers lane by lane: the texel pairs
 // come from two 32-bit gathers (each reads 2 bytes beyond the pair: the caller leaves room).
-__attribute__((target("avx2"))) void sample_span8_avx2(const std::uint8_t* data,
-                                                       std::ptrdiff_t stride, std::int32_t fx,
-                                                       std::int32_t fy, std::int32_t dfx,
-                                                       std::int32_t dfy, const std::uint16_t* vig,
-                                                       std::uint8_t* dst) {
+__attribute__((target("avx2"), always_inline)) inline void sample_span8_avx2(
+    const std::uint8_t* data, std::ptrdiff_t stride, std::int32_t fx, std::int32_t fy,
+    std::int32_t dfx, std::int32_t dfy, const std::uint16_t* vig, std::uint8_t* dst) {
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   const __m256i x =
       _mm256_add_epi32(_mm256_set1_epi32(fx), _mm256_mullo_epi32(lane, _mm256_set1_epi32(dfx)));
@@ -121,14 +132,28 @@ __attribute__((target("avx2"))) void sample_span8_avx2(const std::uint8_t* data,
   _mm_storel_epi64(reinterpret_cast<__m128i*>(dst), _mm_packus_epi16(words, words));
 }
 
+// A row's spans in one call: the sampler inlined, its constants hoisted.
+__attribute__((target("avx2"))) void sample_spans8_avx2(const Span8* spans, int count,
+                                                        const std::uint16_t* vig,
+                                                        std::uint8_t* dst) {
+  for (int k = 0; k < count; ++k) {
+    const Span8& s = spans[k];
+    sample_span8_avx2(s.data, s.stride, s.fx, s.fy, s.dfx, s.dfy, vig + s.first_px,
+                      dst + s.first_px);
+  }
+}
+
 bool cpu_has_avx2() {
   return __builtin_cpu_supports("avx2") != 0;
 }
 #else
-void sample_span8_avx2(const std::uint8_t* data, std::ptrdiff_t stride, std::int32_t fx,
-                       std::int32_t fy, std::int32_t dfx, std::int32_t dfy,
-                       const std::uint16_t* vig, std::uint8_t* dst) {
-  sample_span(data, stride, fx, fy, dfx, dfy, vig, dst, kSpanPx);
+void sample_spans8_avx2(const Span8* spans, int count, const std::uint16_t* vig,
+                        std::uint8_t* dst) {
+  for (int k = 0; k < count; ++k) {
+    const Span8& s = spans[k];
+    sample_span(s.data, s.stride, s.fx, s.fy, s.dfx, s.dfy, vig + s.first_px, dst + s.first_px,
+                kSpanPx);
+  }
 }
 
 bool cpu_has_avx2() {
@@ -202,8 +227,8 @@ CameraPose camera_pose(const Eigen::Vector3d& position_m, const Mat3& R_world_bo
 Expected<CameraRenderer> CameraRenderer::create(const CameraIntrinsics& intrinsics,
                                                 const PhotometricOptions& photometric,
                                                 std::uint64_t noise_seed) {
-  if (intrinsics.width_px <= 0 || intrinsics.height_px <= 0 || intrinsics.width_px > 4096 ||
-      intrinsics.height_px > 4096) {
+  if (intrinsics.width_px <= 0 || intrinsics.height_px <= 0 ||
+      intrinsics.width_px > kMaxImageSide || intrinsics.height_px > kMaxImageSide) {
     return make_error("camera image size must be in 1..4096 pixels");
   }
   if (!(intrinsics.fx > 0.0 && intrinsics.fy > 0.0)) {
@@ -393,6 +418,7 @@ void CameraRenderer::render_rows(const FloorMap& floor, const CameraPose& pose, 
     y = (hm[3] * a + hm[4] * b + hm[5]) * inv;
     return x >= 0.0F && x < l0.max_x && y >= 0.0F && y < l0.max_y;
   };
+  std::array<Span8, kMaxImageSide / kSpanPx + 1> spans;
   for (int r = first_row; r < intrinsics_.height_px; r += row_step) {
     std::uint8_t* dst = out.ptr<std::uint8_t>(r);
     const std::size_t row0 = static_cast<std::size_t>(r) * static_cast<std::size_t>(w);
@@ -401,6 +427,7 @@ void CameraRenderer::render_rows(const FloorMap& floor, const CameraPose& pose, 
     float x1 = 0.0F;
     float y1 = 0.0F;
     bool in1 = map_pixel(row0, x1, y1);
+    int vector_spans = 0;  // spans[0, vector_spans) are left to the vector loop
     for (int i0 = 0; i0 < w - 1; i0 += kSpanPx) {
       const int i1 = std::min(i0 + kSpanPx, w - 1);
       const float x0 = x1;
@@ -443,11 +470,12 @@ void CameraRenderer::render_rows(const FloorMap& floor, const CameraPose& pose, 
       // The vector path reads 4 bytes from each texel pair: it needs 2 texels of room on the
       // right (convexity again: both ends inside keep the span inside).
       if (use_avx2_ && n == kSpanPx && sx0 < hi_x - 2.0F && sx1 < hi_x - 2.0F) {
-        sample_span8_avx2(lv.data, stride, fx, fy, dfx, dfy, vig + i0, dst + i0);
+        spans[static_cast<std::size_t>(vector_spans++)] = {lv.data, stride, fx, fy, dfx, dfy, i0};
       } else {
         sample_span(lv.data, stride, fx, fy, dfx, dfy, vig + i0, dst + i0, n);
       }
     }
+    sample_spans8_avx2(spans.data(), vector_spans, vig, dst);
   }
 }
 
