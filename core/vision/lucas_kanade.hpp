@@ -26,6 +26,10 @@ struct LkParams {
 class LucasKanade {
  public:
   void allocate(const LkParams& params);
+  // Whether the window loops run their AVX2 version (where the CPU has AVX2; the same results
+  // bit for bit); tests and benchmarks turn it off to compare.
+  [[nodiscard]] bool uses_avx2() const { return use_avx2_; }
+  void disable_avx2() { use_avx2_ = false; }
   // The border an ImagePyramid needs for this window.
   [[nodiscard]] static int border_px(const LkParams& params);
 
@@ -49,6 +53,8 @@ class LucasKanade {
   std::vector<std::int16_t> tx_;     // template x gradients (Scharr units: 32 × DN/px)
   std::vector<std::int16_t> ty_;
   std::vector<std::int16_t> row_;  // one sampled row of the moving window
+  bool use_avx2_ =
+      false;  // the window loops' AVX2 version (the same results), where the CPU has it
 };
 
 }  // namespace fbpf::core::vision

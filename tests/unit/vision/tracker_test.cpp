@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/vision/corners.hpp"
+#include "core/vision/lucas_kanade.hpp"
 #include "core/vision/pyramid.hpp"
 #include "core/vision/two_view.hpp"
 #include "tests/unit/vision/render.hpp"
@@ -131,6 +132,51 @@ TEST(Tracker, CornerStrengthSameWithAndWithoutAvx2) {
     EXPECT_EQ(cv::norm(fast.strength(), portable.strength(), cv::NORM_INF), 0.0);
     EXPECT_EQ(fast.max_strength(), portable.max_strength());
     EXPECT_GT(fast.max_strength(), 0.0f);
+  }
+}
+
+// The AVX2 window loops track every point to the same float as the portable ones, on both the
+// full window and a field's half-height one.
+TEST(Tracker, LucasKanadeSameWithAndWithoutAvx2) {
+  const cv::Mat a =
+      test::render(texture(), test::frame_homography(0, {}, kImage, kTexturePx), kImage, 2.0, 5);
+  const cv::Mat b =
+      test::render(texture(), test::frame_homography(1, {}, kImage, kTexturePx), kImage, 2.0, 6);
+  for (const int window_height : {21, 11}) {
+    const LkParams params{.window_width_px = 21, .window_height_px = window_height};
+    ImagePyramid pa;
+    ImagePyramid pb;
+    pa.allocate(kImage, 3, LucasKanade::border_px(params));
+    pb.allocate(kImage, 3, LucasKanade::border_px(params));
+    pa.build(a);
+    pb.build(b);
+    LucasKanade fast;
+    fast.allocate(params);
+    if (!fast.uses_avx2()) GTEST_SKIP() << "this CPU has no AVX2";
+    LucasKanade portable;
+    portable.allocate(params);
+    portable.disable_avx2();
+    std::vector<cv::Point2f> from;
+    cv::RNG rng(11);
+    for (int i = 0; i < 300; ++i) {
+      from.emplace_back(rng.uniform(-5.0f, static_cast<float>(kImage.width) + 5.0f),
+                        rng.uniform(-5.0f, static_cast<float>(kImage.height) + 5.0f));
+    }
+    std::vector<cv::Point2f> to_fast = from;
+    std::vector<cv::Point2f> to_portable = from;
+    std::vector<std::uint8_t> ok_fast(from.size());
+    std::vector<std::uint8_t> ok_portable(from.size());
+    fast.track(pa, pb, from, to_fast, ok_fast);
+    portable.track(pa, pb, from, to_portable, ok_portable);
+    int tracked = 0;
+    for (std::size_t i = 0; i < from.size(); ++i) {
+      ASSERT_EQ(ok_fast[i], ok_portable[i]) << i;
+      if (!ok_fast[i]) continue;
+      ++tracked;
+      ASSERT_EQ(to_fast[i].x, to_portable[i].x) << i;
+      ASSERT_EQ(to_fast[i].y, to_portable[i].y) << i;
+    }
+    EXPECT_GT(tracked, 200);
   }
 }
 
