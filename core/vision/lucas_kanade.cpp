@@ -1,5 +1,6 @@
 #include "core/vision/lucas_kanade.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -41,18 +42,11 @@ Weights weights_at(float ox, float oy) {
   const float fy = std::floor(oy);
   w.x = static_cast<int>(fx);
   w.y = static_cast<int>(fy);
-  const float a = ox - fx;
-  const float b = oy - fy;
-  const int i01 = static_cast<int>(std::lround(a * (1.0f - b) * kWeightOne));
-  const int i10 = static_cast<int>(std::lround((1.0f - a) * b * kWeightOne));
-  const int i11 = static_cast<int>(std::lround(a * b * kWeightOne));
-  const int i00 = kWeightOne - i01 - i10 - i11;
-  w.w00 = cv::v_setall_u16(static_cast<std::uint16_t>(i00));
-  w.w01 = cv::v_setall_u16(static_cast<std::uint16_t>(i01));
-  w.w10 = cv::v_setall_u16(static_cast<std::uint16_t>(i10));
-  w.w11 = cv::v_setall_u16(static_cast<std::uint16_t>(i11));
-  w.k = {static_cast<std::uint16_t>(i00), static_cast<std::uint16_t>(i01),
-         static_cast<std::uint16_t>(i10), static_cast<std::uint16_t>(i11)};
+  w.k = bilinear_weights_q8(ox - fx, oy - fy);
+  w.w00 = cv::v_setall_u16(w.k[0]);
+  w.w01 = cv::v_setall_u16(w.k[1]);
+  w.w10 = cv::v_setall_u16(w.k[2]);
+  w.w11 = cv::v_setall_u16(w.k[3]);
   return w;
 }
 
@@ -321,6 +315,19 @@ void mismatch(const std::uint8_t* src, std::ptrdiff_t step, int h, int padded, c
 }
 
 }  // namespace
+
+std::array<std::uint16_t, 4> bilinear_weights_q8(float a, float b) {
+  // From the rounded offsets A = 256a and B = 256b: w11 = AB/256 rounded, the others by
+  // difference. Then w01 = A − w11 ≥ 0 (AB/256 ≤ A), w10 ≥ 0 likewise, and w00 = 256 − A − B + w11
+  // ≥ 0 because AB/256 ≥ A + B − 256, an integer, which rounding cannot go below. Rounding the
+  // four products separately instead can make them sum to 257, and w00 = −1 then wraps.
+  const int wa = static_cast<int>(std::lround(std::clamp(a, 0.0f, 1.0f) * kWeightOne));
+  const int wb = static_cast<int>(std::lround(std::clamp(b, 0.0f, 1.0f) * kWeightOne));
+  const int w11 = (wa * wb + kWeightOne / 2) >> kWeightBits;
+  return {static_cast<std::uint16_t>(kWeightOne - wa - wb + w11),
+          static_cast<std::uint16_t>(wa - w11), static_cast<std::uint16_t>(wb - w11),
+          static_cast<std::uint16_t>(w11)};
+}
 
 int LucasKanade::border_px(const LkParams& params) {
   // Reads reach half a window plus the 8-lane padding and the bilinear neighbour beyond a point

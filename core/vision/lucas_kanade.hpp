@@ -4,6 +4,7 @@
 // with SIMD (OpenCV's universal intrinsics). Thread context: thread-bound.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -22,6 +23,10 @@ struct LkParams {
   double epsilon_px = 0.01;
   double min_eigen = 1e-4;  // cv::calcOpticalFlowPyrLK's minEigThreshold
 };
+
+// The 8-bit bilinear weights (w00, w01, w10, w11) of the texel offsets a (x) and b (y) in
+// [0, 1]: each ≥ 0 and their sum exactly 256, so that a weighted sum of 8-bit texels fits 16 bits.
+[[nodiscard]] std::array<std::uint16_t, 4> bilinear_weights_q8(float a, float b);
 
 class LucasKanade {
  public:

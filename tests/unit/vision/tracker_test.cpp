@@ -135,6 +135,27 @@ TEST(Tracker, CornerStrengthSameWithAndWithoutAvx2) {
   }
 }
 
+// Every pair of texel offsets gets four non-negative weights summing to 256 that interpolate:
+// w01 + w11 = 256a and w10 + w11 = 256b rounded, w11 ≈ 256ab (from the rounded offsets).
+TEST(LucasKanade, BilinearWeightsNeverWrap) {
+  constexpr int kSteps = 2048;
+  for (int i = 0; i <= kSteps; ++i) {
+    for (int j = 0; j <= kSteps; ++j) {
+      const double a = static_cast<double>(i) / kSteps;
+      const double b = static_cast<double>(j) / kSteps;
+      const std::array<std::uint16_t, 4> w =
+          bilinear_weights_q8(static_cast<float>(a), static_cast<float>(b));
+      ASSERT_EQ(w[0] + w[1] + w[2] + w[3], 256) << a << ' ' << b;
+      for (const std::uint16_t k : w) {
+        ASSERT_LE(k, 256) << a << ' ' << b;  // a wrapped −1 reads 65535
+      }
+      ASSERT_NEAR(w[1] + w[3], 256.0 * a, 0.5 + 1e-9);
+      ASSERT_NEAR(w[2] + w[3], 256.0 * b, 0.5 + 1e-9);
+      ASSERT_NEAR(w[3], 256.0 * a * b, 1.5);
+    }
+  }
+}
+
 // The AVX2 window loops track every point to the same float as the portable ones, on both the
 // full window and a field's half-height one.
 TEST(Tracker, LucasKanadeSameWithAndWithoutAvx2) {
