@@ -76,17 +76,89 @@ void sample_span(const std::uint8_t* data, std::ptrdiff_t stride, std::int32_t f
   }
 }
 
-// One span of kSpanPx pixels of a row for the vector loop: the level's texels, the 16.16 start
-// and step, and the span's first pixel.
-struct Span8 {
-  const std::uint8_t* data;
-  std::ptrdiff_t stride;
-  std::int32_t fx;
-  std::int32_t fy;
-  std::int32_t dfx;
-  std::int32_t dfy;
-  int first_px;
+// What a frame's rows share: the homography from undistorted normalized coordinates to raster
+// coordinates, and the floor pyramid's levels.
+struct RowSetup {
+  static constexpr int kLevels = 16;
+  std::array<float, 9> hm{};
+  float max_x = 0.0F;  // level 0's last texel
+  float max_y = 0.0F;
+  int width = 0;
+  int level_offset16 = 0;  // 16·log2(height / resolution)
+  int max_level = 0;
+  std::array<const std::uint8_t*, kLevels> data{};
+  std::array<std::ptrdiff_t, kLevels> step{};
+  alignas(32) std::array<float, kLevels> scale{};
+  alignas(32) std::array<float, kLevels> offset{};
+  alignas(32) std::array<float, kLevels> hi_x{};  // inside the level: x < hi_x
+  alignas(32) std::array<float, kLevels> hi_y{};
 };
+
+// One image row's slices of the renderer's per-pixel tables.
+struct RowTables {
+  const float* ray_x;
+  const float* ray_y;
+  const std::uint8_t* valid;
+  const std::int16_t* footprint_log16;
+  const std::uint16_t* vignette_q8;
+};
+
+constexpr float kFixedOne = 65536.0F;  // 16.16 fixed point
+
+// One row: the exact mapping at span nodes (every kSpanPx pixels and the row's last), linear in
+// between: the mapping is smooth, and over kSpanPx pixels the error stays below 0.05 camera
+// pixels even at the fisheye's edge.
+void render_row(const RowSetup& s, const RowTables& t, std::uint8_t* dst) {
+  const std::array<float, 9>& hm = s.hm;
+  const auto map_pixel = [&](int i, float& x, float& y) {
+    const float a = t.ray_x[i];
+    const float b = t.ray_y[i];
+    const float hw = hm[6] * a + hm[7] * b + hm[8];
+    if (!(hw > 0.0F) || t.valid[i] == 0) {
+      return false;
+    }
+    const float inv = 1.0F / hw;
+    x = (hm[0] * a + hm[1] * b + hm[2]) * inv;
+    y = (hm[3] * a + hm[4] * b + hm[5]) * inv;
+    return x >= 0.0F && x < s.max_x && y >= 0.0F && y < s.max_y;
+  };
+  const int w = s.width;
+  float x1 = 0.0F;
+  float y1 = 0.0F;
+  bool in1 = map_pixel(0, x1, y1);
+  for (int i0 = 0; i0 < w - 1; i0 += kSpanPx) {
+    const int i1 = std::min(i0 + kSpanPx, w - 1);
+    const float x0 = x1;
+    const float y0 = y1;
+    const bool in0 = in1;
+    in1 = map_pixel(i1, x1, y1);
+    const int end = i1 == w - 1 ? w : i1;  // the last span includes its end node
+    if (!in0 || !in1) {
+      std::fill(dst + i0, dst + end, 0);  // a span touching the horizon or the raster's edge
+      continue;
+    }
+    // The footprint changes slowly: one pyramid level per span, from its first pixel.
+    const auto li = static_cast<std::size_t>(
+        std::clamp((t.footprint_log16[i0] + s.level_offset16) >> 4, 0, s.max_level));
+    // 16.16 fixed point along the span; both ends inside the level keep every pixel between
+    // inside, the level's rectangle being convex.
+    const float sx0 = x0 * s.scale[li] + s.offset[li];
+    const float sy0 = y0 * s.scale[li] + s.offset[li];
+    const float sx1 = x1 * s.scale[li] + s.offset[li];
+    const float sy1 = y1 * s.scale[li] + s.offset[li];
+    if (!(sx0 >= 0.0F && sx0 < s.hi_x[li] && sy0 >= 0.0F && sy0 < s.hi_y[li] && sx1 >= 0.0F &&
+          sx1 < s.hi_x[li] && sy1 >= 0.0F && sy1 < s.hi_y[li])) {
+      std::fill(dst + i0, dst + end, 0);  // the raster's edge: beyond the margin
+      continue;
+    }
+    const float inv_span = 1.0F / static_cast<float>(i1 - i0);
+    sample_span(s.data[li], s.step[li], static_cast<std::int32_t>(sx0 * kFixedOne),
+                static_cast<std::int32_t>(sy0 * kFixedOne),
+                static_cast<std::int32_t>((sx1 - sx0) * inv_span * kFixedOne),
+                static_cast<std::int32_t>((sy1 - sy0) * inv_span * kFixedOne), t.vignette_q8 + i0,
+                dst + i0, end - i0);
+  }
+}
 
 #if FBPF_RENDER_AVX2
 // sample_span() for kSpanPx = 8 pixels at once, the same integers lane by lane: the texel pairs
@@ -132,14 +204,149 @@ __attribute__((target("avx2"), always_inline)) inline void sample_span8_avx2(
   _mm_storel_epi64(reinterpret_cast<__m128i*>(dst), _mm_packus_epi16(words, words));
 }
 
-// A row's spans in one call: the sampler inlined, its constants hoisted.
-__attribute__((target("avx2"))) void sample_spans8_avx2(const Span8* spans, int count,
-                                                        const std::uint16_t* vig,
-                                                        std::uint8_t* dst) {
-  for (int k = 0; k < count; ++k) {
-    const Span8& s = spans[k];
-    sample_span8_avx2(s.data, s.stride, s.fx, s.fy, s.dfx, s.dfy, vig + s.first_px,
-                      dst + s.first_px);
+__attribute__((target("avx2"), always_inline)) inline __m256i load8i(const std::int32_t* p) {
+  return _mm256_load_si256(reinterpret_cast<const __m256i*>(p));
+}
+
+__attribute__((target("avx2"), always_inline)) inline void store8i(std::int32_t* p, __m256i v) {
+  _mm256_store_si256(reinterpret_cast<__m256i*>(p), v);
+}
+
+// render_row() with 8 nodes and then 8 spans at a time: the same float operations in the same
+// order lane by lane (no FMA), so the same spans and pixels bit for bit.
+__attribute__((target("avx2"))) void render_row_avx2(const RowSetup& s, const RowTables& t,
+                                                     std::uint8_t* dst) {
+  constexpr std::size_t kSlots = kMaxImageSide / kSpanPx + 16;
+  const int w = s.width;
+  const int spans = (w - 1 + kSpanPx - 1) / kSpanPx;  // span k covers [8k, min(8k + 8, w − 1))
+  // The nodes: span k runs from node k to node k + 1, node k at pixel min(8k, w − 1).
+  alignas(32) std::array<float, kSlots> node_a{};
+  alignas(32) std::array<float, kSlots> node_b{};
+  alignas(32) std::array<std::int32_t, kSlots> node_ok{};
+  alignas(32) std::array<std::int32_t, kSlots> span_log16{};
+  for (int k = 0; k <= spans; ++k) {
+    const int i = std::min(k * kSpanPx, w - 1);
+    const auto j = static_cast<std::size_t>(k);
+    node_a[j] = t.ray_x[i];
+    node_b[j] = t.ray_y[i];
+    node_ok[j] = t.valid[i] != 0 ? -1 : 0;
+    span_log16[j] = t.footprint_log16[i];
+  }
+  alignas(32) std::array<float, kSlots> node_x;
+  alignas(32) std::array<float, kSlots> node_y;
+  alignas(32) std::array<std::int32_t, kSlots> node_in;
+  const __m256 zero = _mm256_setzero_ps();
+  const __m256 h0 = _mm256_set1_ps(s.hm[0]), h1 = _mm256_set1_ps(s.hm[1]);
+  const __m256 h2 = _mm256_set1_ps(s.hm[2]), h3 = _mm256_set1_ps(s.hm[3]);
+  const __m256 h4 = _mm256_set1_ps(s.hm[4]), h5 = _mm256_set1_ps(s.hm[5]);
+  const __m256 h6 = _mm256_set1_ps(s.hm[6]), h7 = _mm256_set1_ps(s.hm[7]);
+  const __m256 h8 = _mm256_set1_ps(s.hm[8]);
+  for (int k = 0; k <= spans; k += 8) {
+    const auto j = static_cast<std::size_t>(k);
+    const __m256 a = _mm256_load_ps(node_a.data() + j);
+    const __m256 b = _mm256_load_ps(node_b.data() + j);
+    const __m256 hw = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(h6, a), _mm256_mul_ps(h7, b)), h8);
+    const __m256 inv = _mm256_div_ps(_mm256_set1_ps(1.0F), hw);
+    const __m256 x = _mm256_mul_ps(
+        _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(h0, a), _mm256_mul_ps(h1, b)), h2), inv);
+    const __m256 y = _mm256_mul_ps(
+        _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(h3, a), _mm256_mul_ps(h4, b)), h5), inv);
+    const __m256 ok = _mm256_castsi256_ps(
+        _mm256_load_si256(reinterpret_cast<const __m256i*>(node_ok.data() + j)));
+    __m256 in = _mm256_and_ps(_mm256_cmp_ps(hw, zero, _CMP_GT_OQ), ok);
+    in = _mm256_and_ps(in, _mm256_cmp_ps(x, zero, _CMP_GE_OQ));
+    in = _mm256_and_ps(in, _mm256_cmp_ps(x, _mm256_set1_ps(s.max_x), _CMP_LT_OQ));
+    in = _mm256_and_ps(in, _mm256_cmp_ps(y, zero, _CMP_GE_OQ));
+    in = _mm256_and_ps(in, _mm256_cmp_ps(y, _mm256_set1_ps(s.max_y), _CMP_LT_OQ));
+    _mm256_store_ps(node_x.data() + j, x);
+    _mm256_store_ps(node_y.data() + j, y);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(node_in.data() + j), _mm256_castps_si256(in));
+  }
+  // The spans: level, fixed-point start and step, and what to do (0 black, 1 vector, 2 scalar).
+  alignas(32) std::array<std::int32_t, kSlots> span_level;
+  alignas(32) std::array<std::int32_t, kSlots> span_fx;
+  alignas(32) std::array<std::int32_t, kSlots> span_fy;
+  alignas(32) std::array<std::int32_t, kSlots> span_dfx;
+  alignas(32) std::array<std::int32_t, kSlots> span_dfy;
+  alignas(32) std::array<std::int32_t, kSlots> span_kind;
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256 one = _mm256_set1_ps(kFixedOne);
+  for (int k = 0; k < spans; k += 8) {
+    const auto j = static_cast<std::size_t>(k);
+
+    const __m256i i0 =
+        _mm256_slli_epi32(_mm256_add_epi32(_mm256_set1_epi32(k), lane), 3);  // × kSpanPx
+    const __m256i i1 = _mm256_min_epi32(_mm256_add_epi32(i0, _mm256_set1_epi32(kSpanPx)),
+                                        _mm256_set1_epi32(w - 1));
+    const __m256i li = _mm256_min_epi32(
+        _mm256_max_epi32(_mm256_srai_epi32(_mm256_add_epi32(load8i(span_log16.data() + j),
+                                                            _mm256_set1_epi32(s.level_offset16)),
+                                           4),
+                         _mm256_setzero_si256()),
+        _mm256_set1_epi32(s.max_level));
+    const __m256 scale = _mm256_i32gather_ps(s.scale.data(), li, 4);
+    const __m256 offset = _mm256_i32gather_ps(s.offset.data(), li, 4);
+    const __m256 hi_x = _mm256_i32gather_ps(s.hi_x.data(), li, 4);
+    const __m256 hi_y = _mm256_i32gather_ps(s.hi_y.data(), li, 4);
+    const __m256 sx0 =
+        _mm256_add_ps(_mm256_mul_ps(_mm256_load_ps(node_x.data() + j), scale), offset);
+    const __m256 sy0 =
+        _mm256_add_ps(_mm256_mul_ps(_mm256_load_ps(node_y.data() + j), scale), offset);
+    const __m256 sx1 =
+        _mm256_add_ps(_mm256_mul_ps(_mm256_loadu_ps(node_x.data() + j + 1), scale), offset);
+    const __m256 sy1 =
+        _mm256_add_ps(_mm256_mul_ps(_mm256_loadu_ps(node_y.data() + j + 1), scale), offset);
+    __m256 inside = _mm256_and_ps(_mm256_castsi256_ps(load8i(node_in.data() + j)),
+                                  _mm256_castsi256_ps(_mm256_loadu_si256(
+                                      reinterpret_cast<const __m256i*>(node_in.data() + j + 1))));
+    inside = _mm256_and_ps(inside, _mm256_cmp_ps(sx0, zero, _CMP_GE_OQ));
+    inside = _mm256_and_ps(inside, _mm256_cmp_ps(sx0, hi_x, _CMP_LT_OQ));
+    inside = _mm256_and_ps(inside, _mm256_cmp_ps(sy0, zero, _CMP_GE_OQ));
+    inside = _mm256_and_ps(inside, _mm256_cmp_ps(sy0, hi_y, _CMP_LT_OQ));
+    inside = _mm256_and_ps(inside, _mm256_cmp_ps(sx1, zero, _CMP_GE_OQ));
+    inside = _mm256_and_ps(inside, _mm256_cmp_ps(sx1, hi_x, _CMP_LT_OQ));
+    inside = _mm256_and_ps(inside, _mm256_cmp_ps(sy1, zero, _CMP_GE_OQ));
+    inside = _mm256_and_ps(inside, _mm256_cmp_ps(sy1, hi_y, _CMP_LT_OQ));
+    // The vector sampler reads 4 bytes per texel pair: 2 texels of room on the right.
+    const __m256 room = _mm256_sub_ps(hi_x, _mm256_set1_ps(2.0F));
+    const __m256i full = _mm256_cmpeq_epi32(_mm256_sub_epi32(i1, i0), _mm256_set1_epi32(kSpanPx));
+    const __m256 vector = _mm256_and_ps(
+        _mm256_and_ps(inside, _mm256_castsi256_ps(full)),
+        _mm256_and_ps(_mm256_cmp_ps(sx0, room, _CMP_LT_OQ), _mm256_cmp_ps(sx1, room, _CMP_LT_OQ)));
+    // inside → 2, then vector → 1 (2 − 1).
+    const __m256i kind =
+        _mm256_add_epi32(_mm256_and_si256(_mm256_castps_si256(inside), _mm256_set1_epi32(2)),
+                         _mm256_castps_si256(vector));
+    const __m256 inv_span =
+        _mm256_div_ps(_mm256_set1_ps(1.0F), _mm256_cvtepi32_ps(_mm256_sub_epi32(i1, i0)));
+
+    store8i(span_level.data() + j, li);
+    store8i(span_kind.data() + j, kind);
+    store8i(span_fx.data() + j, _mm256_cvttps_epi32(_mm256_mul_ps(sx0, one)));
+    store8i(span_fy.data() + j, _mm256_cvttps_epi32(_mm256_mul_ps(sy0, one)));
+    store8i(span_dfx.data() + j, _mm256_cvttps_epi32(_mm256_mul_ps(
+                                     _mm256_mul_ps(_mm256_sub_ps(sx1, sx0), inv_span), one)));
+    store8i(span_dfy.data() + j, _mm256_cvttps_epi32(_mm256_mul_ps(
+                                     _mm256_mul_ps(_mm256_sub_ps(sy1, sy0), inv_span), one)));
+  }
+  for (int k = 0; k < spans; ++k) {
+    const auto j = static_cast<std::size_t>(k);
+    const int i0 = k * kSpanPx;
+    const int end = k + 1 == spans ? w : i0 + kSpanPx;  // the last span includes its end node
+    const auto li = static_cast<std::size_t>(span_level[j]);
+    switch (span_kind[j]) {
+      case 1:
+        sample_span8_avx2(s.data[li], s.step[li], span_fx[j], span_fy[j], span_dfx[j], span_dfy[j],
+                          t.vignette_q8 + i0, dst + i0);
+        break;
+      case 2:
+        sample_span(s.data[li], s.step[li], span_fx[j], span_fy[j], span_dfx[j], span_dfy[j],
+                    t.vignette_q8 + i0, dst + i0, end - i0);
+        break;
+      default:
+        std::fill(dst + i0, dst + end, 0);
+        break;
+    }
   }
 }
 
@@ -147,15 +354,6 @@ bool cpu_has_avx2() {
   return __builtin_cpu_supports("avx2") != 0;
 }
 #else
-void sample_spans8_avx2(const Span8* spans, int count, const std::uint16_t* vig,
-                        std::uint8_t* dst) {
-  for (int k = 0; k < count; ++k) {
-    const Span8& s = spans[k];
-    sample_span(s.data, s.stride, s.fx, s.fy, s.dfx, s.dfy, vig + s.first_px, dst + s.first_px,
-                kSpanPx);
-  }
-}
-
 bool cpu_has_avx2() {
   return false;
 }
@@ -372,110 +570,43 @@ void CameraRenderer::render_rows(const FloorMap& floor, const CameraPose& pose, 
       0.0, -1.0 / res, (floor.size_m().y() + m) / res - 0.5,  //
       0.0, 0.0, 1.0;
   const Mat3 hd = to_raster * to_world_homogeneous * pose.R_world_camera;
-  std::array<float, 9> hm{};
+  RowSetup setup;
   for (int i = 0; i < 9; ++i) {
-    hm[static_cast<std::size_t>(i)] = static_cast<float>(hd(i / 3, i % 3));
+    setup.hm[static_cast<std::size_t>(i)] = static_cast<float>(hd(i / 3, i % 3));
   }
   const std::vector<cv::Mat>& levels = floor.levels();
-  const int level_count = static_cast<int>(levels.size());
-  struct Level {
-    const std::uint8_t* data;
-    std::ptrdiff_t step;
-    float max_x;
-    float max_y;
-    float scale;
-    float offset;
-  };
-  std::array<Level, 16> level{};
-  for (int l = 0; l < level_count && l < 16; ++l) {
-    const cv::Mat& lm = levels[static_cast<std::size_t>(l)];
+  const int level_count = std::min(static_cast<int>(levels.size()), RowSetup::kLevels);
+  for (int l = 0; l < level_count; ++l) {
+    const auto i = static_cast<std::size_t>(l);
+    const cv::Mat& lm = levels[i];
     const auto s = static_cast<float>(1.0 / static_cast<double>(1 << l));
+    setup.data[i] = lm.data;
+    setup.step[i] = static_cast<std::ptrdiff_t>(lm.step[0]);
     // Level l pixel j covers level-0 pixels [2^l·j, 2^l·(j+1)): x_l = (x + 0.5)/2^l − 0.5.
-    level[static_cast<std::size_t>(l)] = {lm.data,
-                                          static_cast<std::ptrdiff_t>(lm.step[0]),
-                                          static_cast<float>(lm.cols - 1),
-                                          static_cast<float>(lm.rows - 1),
-                                          s,
-                                          0.5F * s - 0.5F};
+    setup.scale[i] = s;
+    setup.offset[i] = 0.5F * s - 0.5F;
+    // Inside a level: less its last texel, and a margin against rounding.
+    setup.hi_x[i] = static_cast<float>(lm.cols - 1) - 1e-2F;
+    setup.hi_y[i] = static_cast<float>(lm.rows - 1) - 1e-2F;
   }
-  const int max_level = std::min(level_count, 16) - 1;
+  setup.max_level = level_count - 1;
+  setup.max_x = static_cast<float>(levels.front().cols - 1);
+  setup.max_y = static_cast<float>(levels.front().rows - 1);
   const double height_px = std::max(c.z(), 1e-6) / res;
-  const auto level_offset16 = static_cast<int>(std::lround(16.0 * std::log2(height_px)));
-  const Level& l0 = level[0];
-  const int w = intrinsics_.width_px;
-  // The exact mapping at span nodes, linear in between: the mapping is smooth, and over
-  // kSpanPx pixels the error stays below 0.05 camera pixels even at the fisheye's edge.
+  setup.level_offset16 = static_cast<int>(std::lround(16.0 * std::log2(height_px)));
+  setup.width = intrinsics_.width_px;
   const Geometry& geo = *geometry_;
-  const auto map_pixel = [&](std::size_t i, float& x, float& y) {
-    const float a = geo.ray_x[i];
-    const float b = geo.ray_y[i];
-    const float hw = hm[6] * a + hm[7] * b + hm[8];
-    if (!(hw > 0.0F) || geo.valid[i] == 0) {
-      return false;
-    }
-    const float inv = 1.0F / hw;
-    x = (hm[0] * a + hm[1] * b + hm[2]) * inv;
-    y = (hm[3] * a + hm[4] * b + hm[5]) * inv;
-    return x >= 0.0F && x < l0.max_x && y >= 0.0F && y < l0.max_y;
-  };
-  std::array<Span8, kMaxImageSide / kSpanPx + 1> spans;
   for (int r = first_row; r < intrinsics_.height_px; r += row_step) {
-    std::uint8_t* dst = out.ptr<std::uint8_t>(r);
-    const std::size_t row0 = static_cast<std::size_t>(r) * static_cast<std::size_t>(w);
-    const std::int16_t* lg = geo.footprint_log16.data() + row0;
-    const std::uint16_t* vig = geo.vignette_q8.data() + row0;
-    float x1 = 0.0F;
-    float y1 = 0.0F;
-    bool in1 = map_pixel(row0, x1, y1);
-    int vector_spans = 0;  // spans[0, vector_spans) are left to the vector loop
-    for (int i0 = 0; i0 < w - 1; i0 += kSpanPx) {
-      const int i1 = std::min(i0 + kSpanPx, w - 1);
-      const float x0 = x1;
-      const float y0 = y1;
-      const bool in0 = in1;
-      in1 = map_pixel(row0 + static_cast<std::size_t>(i1), x1, y1);
-      const int end = i1 == w - 1 ? w : i1;  // the last span includes its end node
-      if (!in0 || !in1) {
-        for (int i = i0; i < end; ++i) {
-          dst[i] = 0;  // a span touching the horizon or the raster's edge stays black
-        }
-        continue;
-      }
-      // The footprint changes slowly: one pyramid level per span, from its first pixel.
-      const int li = std::clamp((lg[i0] + level_offset16) >> 4, 0, max_level);
-      const Level& lv = level[static_cast<std::size_t>(li)];
-      // 16.16 fixed point along the span; both ends inside the level (less its last texel) keep
-      // every pixel between inside, the level's rectangle being convex.
-      const float sx0 = x0 * lv.scale + lv.offset;
-      const float sy0 = y0 * lv.scale + lv.offset;
-      const float sx1 = x1 * lv.scale + lv.offset;
-      const float sy1 = y1 * lv.scale + lv.offset;
-      const float hi_x = lv.max_x - 1e-2F;
-      const float hi_y = lv.max_y - 1e-2F;
-      if (!(sx0 >= 0.0F && sx0 < hi_x && sy0 >= 0.0F && sy0 < hi_y && sx1 >= 0.0F && sx1 < hi_x &&
-            sy1 >= 0.0F && sy1 < hi_y)) {
-        for (int i = i0; i < end; ++i) {
-          dst[i] = 0;  // the raster's edge: beyond the margin
-        }
-        continue;
-      }
-      constexpr float kOne = 65536.0F;
-      const float inv_span = 1.0F / static_cast<float>(i1 - i0);
-      auto fx = static_cast<std::int32_t>(sx0 * kOne);
-      auto fy = static_cast<std::int32_t>(sy0 * kOne);
-      const auto dfx = static_cast<std::int32_t>((sx1 - sx0) * inv_span * kOne);
-      const auto dfy = static_cast<std::int32_t>((sy1 - sy0) * inv_span * kOne);
-      const std::ptrdiff_t stride = lv.step;
-      const int n = end - i0;
-      // The vector path reads 4 bytes from each texel pair: it needs 2 texels of room on the
-      // right (convexity again: both ends inside keep the span inside).
-      if (use_avx2_ && n == kSpanPx && sx0 < hi_x - 2.0F && sx1 < hi_x - 2.0F) {
-        spans[static_cast<std::size_t>(vector_spans++)] = {lv.data, stride, fx, fy, dfx, dfy, i0};
-      } else {
-        sample_span(lv.data, stride, fx, fy, dfx, dfy, vig + i0, dst + i0, n);
-      }
+    const std::size_t row0 = static_cast<std::size_t>(r) * static_cast<std::size_t>(setup.width);
+    const RowTables row{geo.ray_x.data() + row0, geo.ray_y.data() + row0, geo.valid.data() + row0,
+                        geo.footprint_log16.data() + row0, geo.vignette_q8.data() + row0};
+#if FBPF_RENDER_AVX2
+    if (use_avx2_) {
+      render_row_avx2(setup, row, out.ptr<std::uint8_t>(r));
+      continue;
     }
-    sample_spans8_avx2(spans.data(), vector_spans, vig, dst);
+#endif
+    render_row(setup, row, out.ptr<std::uint8_t>(r));
   }
 }
 

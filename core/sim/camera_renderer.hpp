@@ -86,6 +86,11 @@ class CameraRenderer {
   void render(const FloorMap& floor, const CameraPose& pose, const CameraPose& odd_field,
               cv::Mat& out);
 
+  // Whether rendering runs its AVX2 version (where the CPU has AVX2; the same pixels bit for
+  // bit); tests and benchmarks turn it off to compare.
+  [[nodiscard]] bool uses_avx2() const { return use_avx2_; }
+  void disable_avx2() { use_avx2_ = false; }
+
   [[nodiscard]] const CameraIntrinsics& intrinsics() const { return intrinsics_; }
   [[nodiscard]] const PhotometricOptions& photometric() const { return photometric_; }
 

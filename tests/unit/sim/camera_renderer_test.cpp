@@ -184,6 +184,40 @@ TEST(CameraRenderer, SharedTablesFollowLensAndExposure) {
   EXPECT_EQ(differ(base, again), 0.0);
 }
 
+// The AVX2 rows are the portable rows bit for bit: over texture, the horizon (a tilted camera)
+// and the raster's edge, progressive and interlaced, at a width that is no whole number of spans.
+TEST(CameraRenderer, SamePixelsWithAndWithoutAvx2) {
+  Arena arena;
+  arena.size_m = {2.0, 1.5};
+  arena.floor = {.kind = TextureKind::kGravel, .mean = 120.0, .contrast = 30.0, .scale_m = 0.01};
+  auto floor = FloorMap::build(arena, {.margin_m = 0.3});
+  ASSERT_TRUE(floor);
+  CameraIntrinsics odd_width = testing::shipped_fisheye();
+  odd_width.width_px = 701;
+  odd_width.cx = 350.0;
+  for (const CameraIntrinsics& k : {testing::shipped_fisheye(), odd_width}) {
+    for (const bool interlaced : {false, true}) {
+      const PhotometricOptions photometric{.noise_sigma = 0.0, .interlaced = interlaced};
+      auto fast = CameraRenderer::create(k, photometric, 1);
+      auto portable = CameraRenderer::create(k, photometric, 1);
+      ASSERT_TRUE(fast && portable);
+      if (!fast->uses_avx2()) GTEST_SKIP() << "this CPU has no AVX2";
+      portable->disable_avx2();
+      for (const double tilt_deg : {0.0, 25.0, 70.0}) {
+        const Mat3 attitude = rotation_from_euler(tilt_deg * kDeg, 0.3 * tilt_deg * kDeg, 0.4);
+        const CameraPose pose = camera_pose({1.7, 1.1, 0.5}, attitude, downward_mounting());
+        const CameraPose odd = camera_pose({1.72, 1.1, 0.5}, attitude, downward_mounting());
+        cv::Mat a;
+        cv::Mat b;
+        fast->render(*floor, pose, odd, a);
+        portable->render(*floor, pose, odd, b);
+        EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << k.width_px << ' ' << tilt_deg;
+        EXPECT_GT(cv::countNonZero(a), a.total() / 4);
+      }
+    }
+  }
+}
+
 TEST(CameraRenderer, RejectsBadOptions) {
   EXPECT_FALSE(CameraRenderer::create(testing::shipped_fisheye(), {.noise_sigma = -1.0}, 1));
   EXPECT_FALSE(CameraRenderer::create(testing::shipped_fisheye(), {.vignetting = 1.0}, 1));
