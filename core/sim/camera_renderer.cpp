@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <numbers>
 
@@ -23,6 +24,12 @@ namespace {
 constexpr std::size_t kNoiseTableSize = std::size_t{1} << 21;
 constexpr int kSpanPx = 8;
 constexpr int kMaxImageSide = 4096;
+
+// Spans of a row `w` pixels wide: span k covers pixels [8k, min(8k + 8, w − 1)), the last one
+// its end node too.
+constexpr int span_count(int w) {
+  return (w - 1 + kSpanPx - 1) / kSpanPx;
+}
 // Rays this close to 90° from the optical axis are treated as not invertible.
 constexpr double kMaxRayAngleRad = std::numbers::pi / 2.0 - 1e-3;
 
@@ -96,10 +103,9 @@ struct RowSetup {
 
 // One image row's slices of the renderer's per-pixel tables.
 struct RowTables {
-  const float* ray_x;
-  const float* ray_y;
-  const std::uint8_t* valid;
-  const std::int16_t* footprint_log16;
+  const float* node_ray_x;  // NaN where there is no ray
+  const float* node_ray_y;
+  const std::int16_t* span_log16;
   const std::uint16_t* vignette_q8;
 };
 
@@ -110,12 +116,12 @@ constexpr float kFixedOne = 65536.0F;  // 16.16 fixed point
 // pixels even at the fisheye's edge.
 void render_row(const RowSetup& s, const RowTables& t, std::uint8_t* dst) {
   const std::array<float, 9>& hm = s.hm;
-  const auto map_pixel = [&](int i, float& x, float& y) {
-    const float a = t.ray_x[i];
-    const float b = t.ray_y[i];
+  const auto map_node = [&](int k, float& x, float& y) {
+    const float a = t.node_ray_x[k];
+    const float b = t.node_ray_y[k];
     const float hw = hm[6] * a + hm[7] * b + hm[8];
-    if (!(hw > 0.0F) || t.valid[i] == 0) {
-      return false;
+    if (!(hw > 0.0F)) {
+      return false;  // above the horizon, or no ray (NaN)
     }
     const float inv = 1.0F / hw;
     x = (hm[0] * a + hm[1] * b + hm[2]) * inv;
@@ -125,13 +131,14 @@ void render_row(const RowSetup& s, const RowTables& t, std::uint8_t* dst) {
   const int w = s.width;
   float x1 = 0.0F;
   float y1 = 0.0F;
-  bool in1 = map_pixel(0, x1, y1);
-  for (int i0 = 0; i0 < w - 1; i0 += kSpanPx) {
+  bool in1 = map_node(0, x1, y1);
+  for (int k = 0; k < span_count(w); ++k) {
+    const int i0 = k * kSpanPx;
     const int i1 = std::min(i0 + kSpanPx, w - 1);
     const float x0 = x1;
     const float y0 = y1;
     const bool in0 = in1;
-    in1 = map_pixel(i1, x1, y1);
+    in1 = map_node(k + 1, x1, y1);
     const int end = i1 == w - 1 ? w : i1;  // the last span includes its end node
     if (!in0 || !in1) {
       std::fill(dst + i0, dst + end, 0);  // a span touching the horizon or the raster's edge
@@ -139,7 +146,7 @@ void render_row(const RowSetup& s, const RowTables& t, std::uint8_t* dst) {
     }
     // The footprint changes slowly: one pyramid level per span, from its first pixel.
     const auto li = static_cast<std::size_t>(
-        std::clamp((t.footprint_log16[i0] + s.level_offset16) >> 4, 0, s.max_level));
+        std::clamp((t.span_log16[k] + s.level_offset16) >> 4, 0, s.max_level));
     // 16.16 fixed point along the span; both ends inside the level keep every pixel between
     // inside, the level's rectangle being convex.
     const float sx0 = x0 * s.scale[li] + s.offset[li];
@@ -218,20 +225,7 @@ __attribute__((target("avx2"))) void render_row_avx2(const RowSetup& s, const Ro
                                                      std::uint8_t* dst) {
   constexpr std::size_t kSlots = kMaxImageSide / kSpanPx + 16;
   const int w = s.width;
-  const int spans = (w - 1 + kSpanPx - 1) / kSpanPx;  // span k covers [8k, min(8k + 8, w − 1))
-  // The nodes: span k runs from node k to node k + 1, node k at pixel min(8k, w − 1).
-  alignas(32) std::array<float, kSlots> node_a{};
-  alignas(32) std::array<float, kSlots> node_b{};
-  alignas(32) std::array<std::int32_t, kSlots> node_ok{};
-  alignas(32) std::array<std::int32_t, kSlots> span_log16{};
-  for (int k = 0; k <= spans; ++k) {
-    const int i = std::min(k * kSpanPx, w - 1);
-    const auto j = static_cast<std::size_t>(k);
-    node_a[j] = t.ray_x[i];
-    node_b[j] = t.ray_y[i];
-    node_ok[j] = t.valid[i] != 0 ? -1 : 0;
-    span_log16[j] = t.footprint_log16[i];
-  }
+  const int spans = span_count(w);
   alignas(32) std::array<float, kSlots> node_x;
   alignas(32) std::array<float, kSlots> node_y;
   alignas(32) std::array<std::int32_t, kSlots> node_in;
@@ -243,17 +237,15 @@ __attribute__((target("avx2"))) void render_row_avx2(const RowSetup& s, const Ro
   const __m256 h8 = _mm256_set1_ps(s.hm[8]);
   for (int k = 0; k <= spans; k += 8) {
     const auto j = static_cast<std::size_t>(k);
-    const __m256 a = _mm256_load_ps(node_a.data() + j);
-    const __m256 b = _mm256_load_ps(node_b.data() + j);
+    const __m256 a = _mm256_loadu_ps(t.node_ray_x + j);
+    const __m256 b = _mm256_loadu_ps(t.node_ray_y + j);
     const __m256 hw = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(h6, a), _mm256_mul_ps(h7, b)), h8);
     const __m256 inv = _mm256_div_ps(_mm256_set1_ps(1.0F), hw);
     const __m256 x = _mm256_mul_ps(
         _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(h0, a), _mm256_mul_ps(h1, b)), h2), inv);
     const __m256 y = _mm256_mul_ps(
         _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(h3, a), _mm256_mul_ps(h4, b)), h5), inv);
-    const __m256 ok = _mm256_castsi256_ps(
-        _mm256_load_si256(reinterpret_cast<const __m256i*>(node_ok.data() + j)));
-    __m256 in = _mm256_and_ps(_mm256_cmp_ps(hw, zero, _CMP_GT_OQ), ok);
+    __m256 in = _mm256_cmp_ps(hw, zero, _CMP_GT_OQ);  // false for NaN: no ray
     in = _mm256_and_ps(in, _mm256_cmp_ps(x, zero, _CMP_GE_OQ));
     in = _mm256_and_ps(in, _mm256_cmp_ps(x, _mm256_set1_ps(s.max_x), _CMP_LT_OQ));
     in = _mm256_and_ps(in, _mm256_cmp_ps(y, zero, _CMP_GE_OQ));
@@ -279,10 +271,13 @@ __attribute__((target("avx2"))) void render_row_avx2(const RowSetup& s, const Ro
     const __m256i i1 = _mm256_min_epi32(_mm256_add_epi32(i0, _mm256_set1_epi32(kSpanPx)),
                                         _mm256_set1_epi32(w - 1));
     const __m256i li = _mm256_min_epi32(
-        _mm256_max_epi32(_mm256_srai_epi32(_mm256_add_epi32(load8i(span_log16.data() + j),
-                                                            _mm256_set1_epi32(s.level_offset16)),
-                                           4),
-                         _mm256_setzero_si256()),
+        _mm256_max_epi32(
+            _mm256_srai_epi32(
+                _mm256_add_epi32(_mm256_cvtepi16_epi32(_mm_loadu_si128(
+                                     reinterpret_cast<const __m128i*>(t.span_log16 + j))),
+                                 _mm256_set1_epi32(s.level_offset16)),
+                4),
+            _mm256_setzero_si256()),
         _mm256_set1_epi32(s.max_level));
     const __m256 scale = _mm256_i32gather_ps(s.scale.data(), li, 4);
     const __m256 offset = _mm256_i32gather_ps(s.offset.data(), li, 4);
@@ -453,10 +448,12 @@ CameraRenderer::Geometry CameraRenderer::build_geometry(const CameraIntrinsics& 
   const int w = intrinsics.width_px;
   const int h = intrinsics.height_px;
   const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
-  geo.ray_x.resize(n);
-  geo.ray_y.resize(n);
-  geo.valid.resize(n);
-  geo.footprint_log16.resize(n);
+  geo.nodes_per_row = (span_count(w) + 1 + 7) / 8 * 8;
+  const std::size_t nodes =
+      static_cast<std::size_t>(geo.nodes_per_row) * static_cast<std::size_t>(h);
+  geo.node_ray_x.assign(nodes, std::numeric_limits<float>::quiet_NaN());
+  geo.node_ray_y.assign(nodes, std::numeric_limits<float>::quiet_NaN());
+  geo.span_log16.assign(nodes, 0);
   geo.vignette_q8.resize(n);
   const double corner2 = std::pow(std::max(intrinsics.cx, w - 1 - intrinsics.cx), 2) +
                          std::pow(std::max(intrinsics.cy, h - 1 - intrinsics.cy), 2);
@@ -483,19 +480,26 @@ CameraRenderer::Geometry CameraRenderer::build_geometry(const CameraIntrinsics& 
       const GridRay& g = row[static_cast<std::size_t>(c)];
       const Eigen::Vector2d& ray = g.ray;
       const bool ok = g.ok;
-      geo.valid[i] = ok ? 1 : 0;
-      geo.ray_x[i] = ok ? static_cast<float>(ray.x()) : 0.0F;
-      geo.ray_y[i] = ok ? static_cast<float>(ray.y()) : 0.0F;
-      // At unit height, level, the ray meets the floor at its normalized coordinates: the
-      // footprint is the distance to the neighbours' floor points.
-      const GridRay& right = row[static_cast<std::size_t>(c) + 1];
-      const GridRay& down = below[static_cast<std::size_t>(c)];
-      double footprint = 1e3;
-      if (ok && right.ok && down.ok) {
-        footprint = std::max((right.ray - ray).norm(), (down.ray - ray).norm());
+      // Node k sits at pixel min(8k, w − 1).
+      if (c % kSpanPx == 0 || c == w - 1) {
+        const std::size_t k =
+            static_cast<std::size_t>(r) * static_cast<std::size_t>(geo.nodes_per_row) +
+            static_cast<std::size_t>(c % kSpanPx == 0 ? c / kSpanPx : span_count(w));
+        if (ok) {
+          geo.node_ray_x[k] = static_cast<float>(ray.x());
+          geo.node_ray_y[k] = static_cast<float>(ray.y());
+        }
+        // At unit height, level, the ray meets the floor at its normalized coordinates: the
+        // footprint is the distance to the neighbours' floor points.
+        const GridRay& right = row[static_cast<std::size_t>(c) + 1];
+        const GridRay& down = below[static_cast<std::size_t>(c)];
+        double footprint = 1e3;
+        if (ok && right.ok && down.ok) {
+          footprint = std::max((right.ray - ray).norm(), (down.ray - ray).norm());
+        }
+        geo.span_log16[k] = static_cast<std::int16_t>(
+            std::clamp(std::lround(16.0 * std::log2(footprint)), -32000L, 32000L));
       }
-      geo.footprint_log16[i] = static_cast<std::int16_t>(
-          std::clamp(std::lround(16.0 * std::log2(footprint)), -32000L, 32000L));
       const double rho2 =
           (std::pow(c - intrinsics.cx, 2) + std::pow(r - intrinsics.cy, 2)) / corner2;
       const double fall_off = 1.0 - photometric.vignetting * rho2;
@@ -598,8 +602,10 @@ void CameraRenderer::render_rows(const FloorMap& floor, const CameraPose& pose, 
   const Geometry& geo = *geometry_;
   for (int r = first_row; r < intrinsics_.height_px; r += row_step) {
     const std::size_t row0 = static_cast<std::size_t>(r) * static_cast<std::size_t>(setup.width);
-    const RowTables row{geo.ray_x.data() + row0, geo.ray_y.data() + row0, geo.valid.data() + row0,
-                        geo.footprint_log16.data() + row0, geo.vignette_q8.data() + row0};
+    const std::size_t node0 =
+        static_cast<std::size_t>(r) * static_cast<std::size_t>(geo.nodes_per_row);
+    const RowTables row{geo.node_ray_x.data() + node0, geo.node_ray_y.data() + node0,
+                        geo.span_log16.data() + node0, geo.vignette_q8.data() + row0};
 #if FBPF_RENDER_AVX2
     if (use_avx2_) {
       render_row_avx2(setup, row, out.ptr<std::uint8_t>(r));

@@ -103,13 +103,16 @@ class CameraRenderer {
   // What the calibration and the exposure fix for every pixel: the same for every renderer of
   // one camera, so built once per process and shared (read-only) by the trials' renderers.
   struct Geometry {
-    std::vector<float> ray_x;  // undistorted normalized coordinates per pixel, row-major
-    std::vector<float> ray_y;
-    std::vector<std::uint8_t> valid;
-    // 16·log2 of the pixel's floor footprint (the larger axis) at unit height, level camera:
-    // the pyramid level is this plus 16·log2(height / resolution), over 16.
-    std::vector<std::int16_t> footprint_log16;
-    std::vector<std::uint16_t> vignette_q8;  // gain × fall-off, fixed point ×256
+    // The rays are needed only where the mapping is exact: at span nodes (every 8th pixel of a
+    // row and its last). Per row `nodes_per_row` entries (padded to whole vectors), undistorted
+    // normalized coordinates, NaN where the lens model has no ray (no comparison passes NaN).
+    int nodes_per_row = 0;
+    std::vector<float> node_ray_x;
+    std::vector<float> node_ray_y;
+    // 16·log2 of a span's floor footprint (at its first pixel, the larger axis) at unit height,
+    // level camera: the pyramid level is this plus 16·log2(height / resolution), over 16.
+    std::vector<std::int16_t> span_log16;
+    std::vector<std::uint16_t> vignette_q8;  // per pixel: gain × fall-off, fixed point ×256
   };
   static std::shared_ptr<const Geometry> shared_geometry(const CameraIntrinsics& intrinsics,
                                                          const PhotometricOptions& photometric);
