@@ -61,7 +61,7 @@ test: setup
 # The paper's experiment on the default arena, every mode (fbpf experiment; see README).
 demo: release
 	@$(FBPF) field --synthetic --goal-deg 35 --lambda 0.1 --theta-cs-deg 10 -o out/demo/fig3.png
-	@$(FBPF) experiment --arena config/arenas/paper.toml --trials 4 --out out/demo
+	@$(FBPF) experiment --arena config/arenas/paper.toml --trials 10 --out out/demo
 	@echo "demo: figures in out/demo/ (top_view.png, inliers.png, top_<mode>.png), table in out/demo/summary.md"
 
 bench: release
