@@ -548,14 +548,18 @@ CameraRenderer::CameraRenderer(const CameraIntrinsics& intrinsics,
       use_avx2_(cpu_has_avx2()),
       geometry_(shared_geometry(intrinsics, photometric)),
       rng_(noise_seed) {
-  noise_plus_.create(1, static_cast<int>(kNoiseTableSize), CV_8UC1);
-  noise_minus_.create(1, static_cast<int>(kNoiseTableSize), CV_8UC1);
-  std::normal_distribution<double> normal(0.0, photometric.noise_sigma);
-  for (std::size_t i = 0; i < kNoiseTableSize; ++i) {
-    const long v = std::clamp(std::lround(normal(rng_)), -255L, 255L);
-    noise_plus_.data[i] = static_cast<std::uint8_t>(std::max(v, 0L));
-    noise_minus_.data[i] = static_cast<std::uint8_t>(std::max(-v, 0L));
-  }
+  // The table's draws from OpenCV's Gaussian generator (Ziggurat, a few ns a sample: the
+  // standard library's took a tenth of a trial), seeded from the noise seed; rounded to whole
+  // grey levels; the parts saturate at 255.
+  cv::RNG gaussian(rng_());
+  cv::Mat draws(1, static_cast<int>(kNoiseTableSize), CV_32FC1);
+  gaussian.fill(draws, cv::RNG::NORMAL, 0.0, photometric.noise_sigma);
+  cv::Mat levels;
+  draws.convertTo(levels, CV_16SC1);  // rounded to nearest
+  const cv::Mat positive = cv::max(levels, 0);
+  const cv::Mat negative = cv::max(-levels, 0);
+  positive.convertTo(noise_plus_, CV_8UC1);
+  negative.convertTo(noise_minus_, CV_8UC1);
 }
 
 void CameraRenderer::render_rows(const FloorMap& floor, const CameraPose& pose, int first_row,
