@@ -396,17 +396,5 @@ std::string summarize(const fbpf::bench::Figures& f) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Interleave the repetitions unless told otherwise: a shared machine's load then falls on
-  // every contender alike.
-  std::vector<char*> args(argv, argv + argc);
-  std::string interleave = "--benchmark_enable_random_interleaving=true";
-  bool given = false;
-  for (int i = 1; i < argc; ++i) {
-    given |= std::string(argv[i]).rfind("--benchmark_enable_random_interleaving", 0) == 0;
-  }
-  if (!given) {
-    args.insert(args.begin() + 1, interleave.data());
-  }
-  int count = static_cast<int>(args.size());
-  return fbpf::bench::run_with_summary(count, args.data(), summarize);
+  return fbpf::bench::run_interleaved_with_summary(argc, argv, summarize);
 }

@@ -1,7 +1,9 @@
 // Cost of the simulated world: one camera frame rendered (fisheye 720x480, the floor pyramid,
-// noise; progressive and interlaced) over a textured arena, and one simulated second of the
-// quadrotor's dynamics at 1 kHz. Ends with `summary: render_ms=... ...`.
+// noise; progressive and interlaced; the AVX2 rows and the portable ones side by side, their
+// repetitions interleaved) over a textured arena, a renderer's set-up, and one simulated second
+// of the quadrotor's dynamics. Ends with `summary: render_ms=... ...`.
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include <benchmark/benchmark.h>
@@ -49,9 +51,16 @@ Mat3 downward() {
   return r;
 }
 
+// Args: interlaced (0/1), AVX2 (1, where the CPU has it) or the portable rows (0).
 void BM_render(benchmark::State& state) {
   const bool interlaced = state.range(0) != 0;
   auto renderer = CameraRenderer::create(fisheye(), {.interlaced = interlaced}, 1);
+  if (state.range(1) == 0) {
+    renderer->disable_avx2();
+  } else if (!renderer->uses_avx2()) {
+    state.SkipWithError("this CPU has no AVX2");
+    return;
+  }
   const FloorMap& floor = textured_floor();
   cv::Mat image;
   double x = 1.5;
@@ -64,20 +73,29 @@ void BM_render(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_render)
-    ->Arg(0)
-    ->Arg(1)
+    ->Args({0, 1})
+    ->Args({1, 1})
+    ->Args({0, 0})
     ->Unit(benchmark::kMillisecond)
-    ->Repetitions(3)
+    ->Repetitions(5)
     ->ReportAggregatesOnly(true);
 
-// A trial's set-up of its renderer: every pixel's ray, footprint and vignetting, the noise table.
+// A renderer's set-up. Arg 0: the first of its camera (solving every pixel's ray, footprints,
+// vignetting, then the noise table); 1: while another renderer of that camera lives, as an
+// experiment's trials are (the tables shared: the noise table alone).
 void BM_renderer_create(benchmark::State& state) {
+  std::optional<CameraRenderer> holder;
+  if (state.range(0) != 0) {
+    holder.emplace(*CameraRenderer::create(fisheye(), {}, 2));
+  }
   for (auto _ : state) {
     auto renderer = CameraRenderer::create(fisheye(), {}, 1);
     benchmark::DoNotOptimize(renderer->intrinsics().width_px);
   }
 }
 BENCHMARK(BM_renderer_create)
+    ->Arg(0)
+    ->Arg(1)
     ->Unit(benchmark::kMillisecond)
     ->Repetitions(3)
     ->ReportAggregatesOnly(true);
@@ -103,14 +121,17 @@ BENCHMARK(BM_dynamics_second)
 
 int main(int argc, char** argv) {
   textured_floor();  // built before timing
-  return fbpf::bench::run_with_summary(argc, argv, [](const fbpf::bench::Figures& f) {
-    char line[200];
+  return fbpf::bench::run_interleaved_with_summary(argc, argv, [](const fbpf::bench::Figures& f) {
+    const double render = fbpf::bench::real_ns(f, "BM_render/0/1");
+    const double portable = fbpf::bench::real_ns(f, "BM_render/0/0");
+    char line[320];
     std::snprintf(line, sizeof line,
-                  "render_ms=%.3f render_interlaced_ms=%.3f renderer_create_ms=%.1f "
-                  "dynamics_us_per_sim_s=%.1f",
-                  fbpf::bench::real_ns(f, "BM_render/0") / 1e6,
-                  fbpf::bench::real_ns(f, "BM_render/1") / 1e6,
-                  fbpf::bench::real_ns(f, "BM_renderer_create") / 1e6,
+                  "render_ms=%.3f render_interlaced_ms=%.3f render_portable_ms=%.3f "
+                  "render_avx2_speedup=%.2f renderer_create_ms=%.1f "
+                  "renderer_create_shared_ms=%.1f dynamics_us_per_sim_s=%.1f",
+                  render / 1e6, fbpf::bench::real_ns(f, "BM_render/1/1") / 1e6, portable / 1e6,
+                  portable / render, fbpf::bench::real_ns(f, "BM_renderer_create/0") / 1e6,
+                  fbpf::bench::real_ns(f, "BM_renderer_create/1") / 1e6,
                   fbpf::bench::real_ns(f, "BM_dynamics_second") / 1e3);
     return std::string(line);
   });

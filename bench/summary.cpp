@@ -3,6 +3,8 @@
 #include <cmath>
 #include <iostream>
 #include <limits>
+#include <string>
+#include <vector>
 
 #include <unistd.h>
 
@@ -88,6 +90,20 @@ int run_with_summary(int argc, char** argv,
   benchmark::Shutdown();
   std::cout << "summary: " << summarize(figures) << std::endl;
   return 0;
+}
+
+int run_interleaved_with_summary(int argc, char** argv,
+                                 const std::function<std::string(const Figures&)>& summarize) {
+  std::vector<char*> args(argv, argv + argc);
+  std::string interleave = "--benchmark_enable_random_interleaving=true";
+  bool given = false;
+  for (int i = 1; i < argc; ++i) {
+    given |= std::string(argv[i]).rfind("--benchmark_enable_random_interleaving", 0) == 0;
+  }
+  if (!given) {
+    args.insert(args.begin() + 1, interleave.data());
+  }
+  return run_with_summary(static_cast<int>(args.size()), args.data(), summarize);
 }
 
 }  // namespace fbpf::bench

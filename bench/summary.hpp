@@ -26,6 +26,11 @@ using Figures = std::map<std::string, Figure>;
 int run_with_summary(int argc, char** argv,
                      const std::function<std::string(const Figures&)>& summarize);
 
+// run_with_summary() with the repetitions interleaved at random unless the command line says
+// otherwise: a shared machine's load then falls on every contender alike.
+int run_interleaved_with_summary(int argc, char** argv,
+                                 const std::function<std::string(const Figures&)>& summarize);
+
 // A figure by name, or NaN when that benchmark did not run (filtered out).
 double real_ns(const Figures& figures, const std::string& name);
 double counter(const Figures& figures, const std::string& name, const std::string& counter);
