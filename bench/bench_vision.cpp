@@ -6,7 +6,8 @@
 // Reports p50/p99 per frame, allocations per frame (a counting malloc wraps glibc's; fbpf does
 // not tune the allocator, so both run in this process with glibc's defaults), and inlier
 // quality against the exact ground truth: inliers per frame, median error of inliers, and the
-// share of inliers more than 1 px off.
+// share of inliers more than 1 px off. Then the corner strength map and Lucas-Kanade with their
+// AVX2 and portable versions side by side (repetitions interleaved).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -18,6 +19,9 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "bench/summary.hpp"
+#include "core/vision/corners.hpp"
+#include "core/vision/lucas_kanade.hpp"
+#include "core/vision/pyramid.hpp"
 #include "core/vision/tracker.hpp"
 #include "tests/unit/vision/counting_malloc.hpp"
 #include "tests/unit/vision/render.hpp"
@@ -212,21 +216,97 @@ BENCHMARK(BM_baseline_opencv)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond);
 
+// The two hottest kernels of the tracker with their AVX2 version (arg 1, where the CPU has it)
+// and the portable one (arg 0), side by side: the corner strength map of one frame, and
+// Lucas-Kanade of 100 corners over the pyramid with the tracker's window.
+struct KernelInput {
+  fbpf::core::vision::ImagePyramid a;
+  fbpf::core::vision::ImagePyramid b;
+  std::vector<cv::Point2f> corners;
+  fbpf::core::vision::LkParams lk{.window_width_px = 21, .window_height_px = 21};
+};
+
+const KernelInput& kernel_input() {
+  static const KernelInput k = [] {
+    KernelInput in;
+    const int border = fbpf::core::vision::LucasKanade::border_px(in.lk);
+    in.a.allocate(kImage, in.lk.max_level, border);
+    in.b.allocate(kImage, in.lk.max_level, border);
+    in.a.build(sequence().frames[0]);
+    in.b.build(sequence().frames[1]);
+    cv::goodFeaturesToTrack(sequence().frames[0], in.corners, 100, 0.01, 10.0);
+    return in;
+  }();
+  return k;
+}
+
+bool use_avx2_or_skip(benchmark::State& state, bool available, const auto& disable) {
+  if (state.range(0) == 0) {
+    disable();
+    return true;
+  }
+  if (!available) state.SkipWithError("this CPU has no AVX2");
+  return available;
+}
+
+void BM_corner_strength(benchmark::State& state) {
+  const KernelInput& in = kernel_input();
+  fbpf::core::vision::CornerDetector detector;
+  detector.allocate(kImage, {}, 0, 100);
+  if (!use_avx2_or_skip(state, detector.uses_avx2(), [&] { detector.disable_avx2(); })) return;
+  for (auto _ : state) {
+    detector.compute_strength(in.a.level(0));
+    benchmark::DoNotOptimize(detector.max_strength());
+  }
+}
+BENCHMARK(BM_corner_strength)
+    ->Arg(1)
+    ->Arg(0)
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+
+void BM_lucas_kanade(benchmark::State& state) {
+  const KernelInput& in = kernel_input();
+  fbpf::core::vision::LucasKanade lk;
+  lk.allocate(in.lk);
+  if (!use_avx2_or_skip(state, lk.uses_avx2(), [&] { lk.disable_avx2(); })) return;
+  std::vector<cv::Point2f> to(in.corners.size());
+  std::vector<std::uint8_t> ok(in.corners.size());
+  for (auto _ : state) {
+    std::copy(in.corners.begin(), in.corners.end(), to.begin());
+    lk.track(in.a, in.b, in.corners, to, ok);
+    benchmark::DoNotOptimize(to.data());
+  }
+}
+BENCHMARK(BM_lucas_kanade)
+    ->Arg(1)
+    ->Arg(0)
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  return fbpf::bench::run_with_summary(argc, argv, [](const fbpf::bench::Figures& f) {
+  return fbpf::bench::run_interleaved_with_summary(argc, argv, [](const fbpf::bench::Figures& f) {
     using fbpf::bench::counter;
     const double fbpf_p50 = counter(f, "BM_fbpf_tracker/iterations:300/manual_time", "p50_ms");
     const double fbpf_p99 = counter(f, "BM_fbpf_tracker/iterations:300/manual_time", "p99_ms");
     const double fbpf_allocs =
         counter(f, "BM_fbpf_tracker/iterations:300/manual_time", "allocs_per_frame");
     const double base_p50 = counter(f, "BM_baseline_opencv/iterations:300/manual_time", "p50_ms");
-    char line[256];
+    using fbpf::bench::real_ns;
+    const double strength = real_ns(f, "BM_corner_strength/1");
+    const double lk = real_ns(f, "BM_lucas_kanade/1");
+    char line[400];
     std::snprintf(line, sizeof line,
                   "fbpf_p50_ms=%.3f fbpf_p99_ms=%.3f baseline_p50_ms=%.3f speedup_p50=%.2f "
-                  "fbpf_allocs_per_frame=%.2f",
-                  fbpf_p50, fbpf_p99, base_p50, base_p50 / fbpf_p50, fbpf_allocs);
+                  "fbpf_allocs_per_frame=%.2f strength_us=%.1f strength_avx2_speedup=%.2f "
+                  "lk_100_us=%.1f lk_avx2_speedup=%.2f",
+                  fbpf_p50, fbpf_p99, base_p50, base_p50 / fbpf_p50, fbpf_allocs, strength / 1e3,
+                  real_ns(f, "BM_corner_strength/0") / strength, lk / 1e3,
+                  real_ns(f, "BM_lucas_kanade/0") / lk);
     return std::string(line);
   });
 }
