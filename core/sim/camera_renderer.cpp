@@ -101,7 +101,7 @@ struct RowSetup {
   alignas(32) std::array<float, kLevels> hi_y{};
 };
 
-// One image row's slices of the renderer's per-pixel tables.
+// One image row's slices of the renderer's tables (nodes, spans, pixels).
 struct RowTables {
   const float* node_ray_x;  // NaN where there is no ray
   const float* node_ray_y;
@@ -457,18 +457,22 @@ CameraRenderer::Geometry CameraRenderer::build_geometry(const CameraIntrinsics& 
   geo.vignette_q8.resize(n);
   const double corner2 = std::pow(std::max(intrinsics.cx, w - 1 - intrinsics.cx), 2) +
                          std::pow(std::max(intrinsics.cy, h - 1 - intrinsics.cy), 2);
-  // Every pixel's ray, and the footprint from its right and lower neighbours' rays: rays are
-  // solved once per point of a (w + 1) × (h + 1) grid, two grid rows at a time.
+  // Each node's ray, and its footprint from its right and lower neighbours' rays: rays are
+  // solved at those points of the (w + 1) × (h + 1) grid of pixel positions, two rows at a time.
   struct GridRay {
     Eigen::Vector2d ray = Eigen::Vector2d::Zero();
     bool ok = false;
   };
   std::vector<GridRay> row(static_cast<std::size_t>(w) + 1);
   std::vector<GridRay> below(row.size());
+  // Only the nodes and their right neighbours are solved: nothing else reads a ray.
+  const auto is_node = [w](int c) { return c % kSpanPx == 0 || c == w - 1; };
   const auto solve_row = [&](int r, std::vector<GridRay>& out) {
     for (int c = 0; c <= w; ++c) {
-      GridRay& g = out[static_cast<std::size_t>(c)];
-      g.ok = unproject(intrinsics, {c, r}, g.ray);
+      if (is_node(c) || (c > 0 && is_node(c - 1))) {
+        GridRay& g = out[static_cast<std::size_t>(c)];
+        g.ok = unproject(intrinsics, {c, r}, g.ray);
+      }
     }
   };
   solve_row(0, row);
@@ -481,7 +485,7 @@ CameraRenderer::Geometry CameraRenderer::build_geometry(const CameraIntrinsics& 
       const Eigen::Vector2d& ray = g.ray;
       const bool ok = g.ok;
       // Node k sits at pixel min(8k, w − 1).
-      if (c % kSpanPx == 0 || c == w - 1) {
+      if (is_node(c)) {
         const std::size_t k =
             static_cast<std::size_t>(r) * static_cast<std::size_t>(geo.nodes_per_row) +
             static_cast<std::size_t>(c % kSpanPx == 0 ? c / kSpanPx : span_count(w));
@@ -513,7 +517,7 @@ CameraRenderer::Geometry CameraRenderer::build_geometry(const CameraIntrinsics& 
 
 std::shared_ptr<const CameraRenderer::Geometry> CameraRenderer::shared_geometry(
     const CameraIntrinsics& intrinsics, const PhotometricOptions& photometric) {
-  // Solving every pixel's ray is most of a renderer's set-up (tens of ms); an experiment builds
+  // Solving the rays is most of a renderer's set-up (about 100 ms); an experiment builds
   // a renderer per trial for one camera. Entries live while a renderer holds them.
   struct Entry {
     CameraIntrinsics intrinsics;

@@ -3,8 +3,9 @@
 // pinhole), then the photometric effects of an analog camera: vignetting, sensor noise, optional
 // defocus blur and interlacing (the odd field exposed half a frame later than the even one).
 // The floor is a plane, so undistorted image coordinates map to floor coordinates by one
-// homography per pose: rendering precomputes every pixel's undistorted ray once and per frame
-// applies the homography and samples the floor bilinearly.
+// homography per pose: rendering precomputes the undistorted ray of every 8th pixel of a row
+// (the span nodes) once, and per frame maps the nodes exactly by the homography, interpolates
+// linearly between them, and samples the floor bilinearly.
 // Thread context: a CameraRenderer is thread-bound (it owns its scratch and noise state); build
 // one per trial thread. It only reads the FloorMap.
 #pragma once
@@ -100,7 +101,7 @@ class CameraRenderer {
   void render_rows(const FloorMap& floor, const CameraPose& pose, int first_row, int row_step,
                    cv::Mat& out) const;
 
-  // What the calibration and the exposure fix for every pixel: the same for every renderer of
+  // What the calibration and the exposure fix for the image: the same for every renderer of
   // one camera, so built once per process and shared (read-only) by the trials' renderers.
   struct Geometry {
     // The rays are needed only where the mapping is exact: at span nodes (every 8th pixel of a
