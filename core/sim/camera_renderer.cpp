@@ -8,14 +8,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-// The renderer's inner loop has an AVX2 version, chosen at run time (the build targets plain
-// x86-64); elsewhere the portable loop alone.
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#define FBPF_RENDER_AVX2 1
-#include <immintrin.h>
-#else
-#define FBPF_RENDER_AVX2 0
-#endif
+#include "core/common/avx2.hpp"
 
 namespace fbpf::core::sim {
 
@@ -167,12 +160,13 @@ void render_row(const RowSetup& s, const RowTables& t, std::uint8_t* dst) {
   }
 }
 
-#if FBPF_RENDER_AVX2
+#if FBPF_HAVE_AVX2
 // sample_span() for kSpanPx = 8 pixels at once, the same integers lane by lane: the texel pairs
 // come from two 32-bit gathers (each reads 2 bytes beyond the pair: the caller leaves room).
-__attribute__((target("avx2"), always_inline)) inline void sample_span8_avx2(
-    const std::uint8_t* data, std::ptrdiff_t stride, std::int32_t fx, std::int32_t fy,
-    std::int32_t dfx, std::int32_t dfy, const std::uint16_t* vig, std::uint8_t* dst) {
+FBPF_AVX2_INLINE void sample_span8_avx2(const std::uint8_t* data, std::ptrdiff_t stride,
+                                        std::int32_t fx, std::int32_t fy, std::int32_t dfx,
+                                        std::int32_t dfy, const std::uint16_t* vig,
+                                        std::uint8_t* dst) {
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   const __m256i x =
       _mm256_add_epi32(_mm256_set1_epi32(fx), _mm256_mullo_epi32(lane, _mm256_set1_epi32(dfx)));
@@ -211,18 +205,17 @@ __attribute__((target("avx2"), always_inline)) inline void sample_span8_avx2(
   _mm_storel_epi64(reinterpret_cast<__m128i*>(dst), _mm_packus_epi16(words, words));
 }
 
-__attribute__((target("avx2"), always_inline)) inline __m256i load8i(const std::int32_t* p) {
+FBPF_AVX2_INLINE __m256i load8i(const std::int32_t* p) {
   return _mm256_load_si256(reinterpret_cast<const __m256i*>(p));
 }
 
-__attribute__((target("avx2"), always_inline)) inline void store8i(std::int32_t* p, __m256i v) {
+FBPF_AVX2_INLINE void store8i(std::int32_t* p, __m256i v) {
   _mm256_store_si256(reinterpret_cast<__m256i*>(p), v);
 }
 
 // render_row() with 8 nodes and then 8 spans at a time: the same float operations in the same
 // order lane by lane (no FMA), so the same spans and pixels bit for bit.
-__attribute__((target("avx2"))) void render_row_avx2(const RowSetup& s, const RowTables& t,
-                                                     std::uint8_t* dst) {
+FBPF_AVX2 void render_row_avx2(const RowSetup& s, const RowTables& t, std::uint8_t* dst) {
   constexpr std::size_t kSlots = kMaxImageSide / kSpanPx + 16;
   const int w = s.width;
   const int spans = span_count(w);
@@ -265,7 +258,6 @@ __attribute__((target("avx2"))) void render_row_avx2(const RowSetup& s, const Ro
   const __m256 one = _mm256_set1_ps(kFixedOne);
   for (int k = 0; k < spans; k += 8) {
     const auto j = static_cast<std::size_t>(k);
-
     const __m256i i0 =
         _mm256_slli_epi32(_mm256_add_epi32(_mm256_set1_epi32(k), lane), 3);  // × kSpanPx
     const __m256i i1 = _mm256_min_epi32(_mm256_add_epi32(i0, _mm256_set1_epi32(kSpanPx)),
@@ -314,7 +306,6 @@ __attribute__((target("avx2"))) void render_row_avx2(const RowSetup& s, const Ro
                          _mm256_castps_si256(vector));
     const __m256 inv_span =
         _mm256_div_ps(_mm256_set1_ps(1.0F), _mm256_cvtepi32_ps(_mm256_sub_epi32(i1, i0)));
-
     store8i(span_level.data() + j, li);
     store8i(span_kind.data() + j, kind);
     store8i(span_fx.data() + j, _mm256_cvttps_epi32(_mm256_mul_ps(sx0, one)));
@@ -343,14 +334,6 @@ __attribute__((target("avx2"))) void render_row_avx2(const RowSetup& s, const Ro
         break;
     }
   }
-}
-
-bool cpu_has_avx2() {
-  return __builtin_cpu_supports("avx2") != 0;
-}
-#else
-bool cpu_has_avx2() {
-  return false;
 }
 #endif
 
@@ -481,11 +464,11 @@ CameraRenderer::Geometry CameraRenderer::build_geometry(const CameraIntrinsics& 
     for (int c = 0; c < w; ++c) {
       const std::size_t i =
           static_cast<std::size_t>(r) * static_cast<std::size_t>(w) + static_cast<std::size_t>(c);
-      const GridRay& g = row[static_cast<std::size_t>(c)];
-      const Eigen::Vector2d& ray = g.ray;
-      const bool ok = g.ok;
       // Node k sits at pixel min(8k, w − 1).
       if (is_node(c)) {
+        const GridRay& g = row[static_cast<std::size_t>(c)];
+        const Eigen::Vector2d& ray = g.ray;
+        const bool ok = g.ok;
         const std::size_t k =
             static_cast<std::size_t>(r) * static_cast<std::size_t>(geo.nodes_per_row) +
             static_cast<std::size_t>(c % kSpanPx == 0 ? c / kSpanPx : span_count(w));
@@ -549,7 +532,7 @@ CameraRenderer::CameraRenderer(const CameraIntrinsics& intrinsics,
                                const PhotometricOptions& photometric, std::uint64_t noise_seed)
     : intrinsics_(intrinsics),
       photometric_(photometric),
-      use_avx2_(cpu_has_avx2()),
+      use_avx2_(simd::cpu_has_avx2()),
       geometry_(shared_geometry(intrinsics, photometric)),
       rng_(noise_seed) {
   // The table's draws from OpenCV's Gaussian generator (Ziggurat, a few ns a sample: the
@@ -614,7 +597,7 @@ void CameraRenderer::render_rows(const FloorMap& floor, const CameraPose& pose, 
         static_cast<std::size_t>(r) * static_cast<std::size_t>(geo.nodes_per_row);
     const RowTables row{geo.node_ray_x.data() + node0, geo.node_ray_y.data() + node0,
                         geo.span_log16.data() + node0, geo.vignette_q8.data() + row0};
-#if FBPF_RENDER_AVX2
+#if FBPF_HAVE_AVX2
     if (use_avx2_) {
       render_row_avx2(setup, row, out.ptr<std::uint8_t>(r));
       continue;

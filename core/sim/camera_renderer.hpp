@@ -122,7 +122,7 @@ class CameraRenderer {
 
   CameraIntrinsics intrinsics_;
   PhotometricOptions photometric_;
-  bool use_avx2_ = false;  // the sampling loop's AVX2 version (same integers), where the CPU has it
+  bool use_avx2_ = false;  // the rows' AVX2 version (the same pixels), where the CPU has it
   std::shared_ptr<const Geometry> geometry_;
   // A long table of noise samples, split into its positive and negative parts so that adding
   // it is two saturating 8-bit operations (exact: one part is 0 at every sample).

@@ -5,13 +5,7 @@
 
 #include <opencv2/core/hal/intrin.hpp>
 
-// The strength map has an AVX2 version, chosen at run time (the build targets plain x86-64).
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#define FBPF_CORNERS_AVX2 1
-#include <immintrin.h>
-#else
-#define FBPF_CORNERS_AVX2 0
-#endif
+#include "core/common/avx2.hpp"
 
 namespace fbpf::core::vision {
 
@@ -31,16 +25,9 @@ bool stronger(const Corner& a, const Corner& b) {
   return a.x_px > b.x_px;
 }
 
-#if FBPF_CORNERS_AVX2
-#define FBPF_AVX2_INLINE __attribute__((target("avx2"), always_inline)) inline
-
-FBPF_AVX2_INLINE __m256i load16(const std::uint8_t* p) {
-  return _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
-}
-
-FBPF_AVX2_INLINE __m128i load8(const std::uint8_t* p) {
-  return _mm_cvtepu8_epi16(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p)));
-}
+#if FBPF_HAVE_AVX2
+using simd::widen16;
+using simd::widen8;
 
 // a·b of 16 int16 lanes as 16 int32 in order: the 64-bit quarters are reordered first, since
 // the unpacks work within 128-bit halves.
@@ -79,10 +66,9 @@ FBPF_AVX2_INLINE __m128 box4(const std::int32_t* p) {
 // compute_strength() with 256-bit vectors: the same integers and, lane by lane, the same float
 // operations in the same order (no FMA), so the same map bit for bit. Returns the largest
 // strength inside the border (at least 0).
-__attribute__((target("avx2"))) float strength_avx2(const std::uint8_t* image, std::ptrdiff_t step,
-                                                    int w, int h, int pw, int b, std::int32_t* ring,
-                                                    std::int32_t* vsum, float* out0,
-                                                    std::ptrdiff_t out_step) {
+FBPF_AVX2 float strength_avx2(const std::uint8_t* image, std::ptrdiff_t step, int w, int h, int pw,
+                              int b, std::int32_t* ring, std::int32_t* vsum, float* out0,
+                              std::ptrdiff_t out_step) {
   const std::size_t plane = static_cast<std::size_t>(pw);
   const float scale_sq = kSobelScale * kSobelScale;
   __m256 best8 = _mm256_setzero_ps();
@@ -95,9 +81,9 @@ __attribute__((target("avx2"))) float strength_avx2(const std::uint8_t* image, s
     int i = 0;
     for (; i + 16 <= pw; i += 16) {
       const int x = i - 1;
-      const __m256i ul = load16(u + x - 1), uc = load16(u + x), ur = load16(u + x + 1);
-      const __m256i ml = load16(m + x - 1), mr = load16(m + x + 1);
-      const __m256i dl = load16(d + x - 1), dc = load16(d + x), dr = load16(d + x + 1);
+      const __m256i ul = widen16(u + x - 1), uc = widen16(u + x), ur = widen16(u + x + 1);
+      const __m256i ml = widen16(m + x - 1), mr = widen16(m + x + 1);
+      const __m256i dl = widen16(d + x - 1), dc = widen16(d + x), dr = widen16(d + x + 1);
       const __m256i gx =
           _mm256_sub_epi16(_mm256_add_epi16(_mm256_add_epi16(ur, _mm256_add_epi16(mr, mr)), dr),
                            _mm256_add_epi16(_mm256_add_epi16(ul, _mm256_add_epi16(ml, ml)), dl));
@@ -110,9 +96,9 @@ __attribute__((target("avx2"))) float strength_avx2(const std::uint8_t* image, s
     }
     for (; i < pw; i += 8) {
       const int x = i - 1;
-      const __m128i ul = load8(u + x - 1), uc = load8(u + x), ur = load8(u + x + 1);
-      const __m128i ml = load8(m + x - 1), mr = load8(m + x + 1);
-      const __m128i dl = load8(d + x - 1), dc = load8(d + x), dr = load8(d + x + 1);
+      const __m128i ul = widen8(u + x - 1), uc = widen8(u + x), ur = widen8(u + x + 1);
+      const __m128i ml = widen8(m + x - 1), mr = widen8(m + x + 1);
+      const __m128i dl = widen8(d + x - 1), dc = widen8(d + x), dr = widen8(d + x + 1);
       const __m128i gx = _mm_sub_epi16(_mm_add_epi16(_mm_add_epi16(ur, _mm_add_epi16(mr, mr)), dr),
                                        _mm_add_epi16(_mm_add_epi16(ul, _mm_add_epi16(ml, ml)), dl));
       const __m128i gy = _mm_sub_epi16(_mm_add_epi16(_mm_add_epi16(dl, _mm_add_epi16(dc, dc)), dr),
@@ -220,8 +206,8 @@ void CornerDetector::allocate(cv::Size size, const CornerParams& params, int max
                               int max_corners) {
   params_ = params;
   size_ = size;
-#if FBPF_CORNERS_AVX2
-  use_avx2_ = __builtin_cpu_supports("avx2") != 0;
+#if FBPF_HAVE_AVX2
+  use_avx2_ = simd::cpu_has_avx2();
 #endif
   // Vector loops run over whole groups of 8 columns: rows are padded.
   padded_width_ = (size.width + 8 + 7) / 8 * 8;
@@ -244,7 +230,7 @@ void CornerDetector::compute_strength(const cv::Mat& image) {
   const int pw = padded_width_;  // columns -1 .. w (+ padding), index i = x + 1
   const std::ptrdiff_t step = static_cast<std::ptrdiff_t>(image.step[0]);
   const int b = params_.border_px;
-#if FBPF_CORNERS_AVX2
+#if FBPF_HAVE_AVX2
   if (use_avx2_) {
     max_strength_ =
         strength_avx2(image.ptr<std::uint8_t>(0), step, w, h, pw, b, ring_.data(), vsum_.data(),

@@ -6,13 +6,7 @@
 
 #include <opencv2/core/hal/intrin.hpp>
 
-// The window loops have an AVX2 version, chosen at run time (the build targets plain x86-64).
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#define FBPF_LK_AVX2 1
-#include <immintrin.h>
-#else
-#define FBPF_LK_AVX2 0
-#endif
+#include "core/common/avx2.hpp"
 
 namespace fbpf::core::vision {
 
@@ -74,12 +68,10 @@ inline cv::v_int16x8 scharr(const cv::v_int16x8& a, const cv::v_int16x8& b) {
   return cv::v_pack(cv::v_dotprod(lo, k) >> 5, cv::v_dotprod(hi, k) >> 5);
 }
 
-#if FBPF_LK_AVX2
+#if FBPF_HAVE_AVX2
 // The same loops with 16 lanes where the SSE ones have 8, lane for lane the same integers; the
 // per-row integer sums are folded back to the SSE loops' 4 lanes before they meet floats, so
 // every float is added in the same order and the results are the same bit for bit.
-#define FBPF_AVX2_INLINE __attribute__((target("avx2"), always_inline)) inline
-
 struct Weights16 {
   __m256i w00, w01, w10, w11;
 };
@@ -89,23 +81,18 @@ FBPF_AVX2_INLINE Weights16 weights16(const std::array<std::uint16_t, 4>& k) {
           _mm256_set1_epi16(static_cast<short>(k[2])), _mm256_set1_epi16(static_cast<short>(k[3]))};
 }
 
-FBPF_AVX2_INLINE __m256i expand16(const std::uint8_t* p) {
-  return _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
-}
-
-FBPF_AVX2_INLINE __m128i expand8(const std::uint8_t* p) {
-  return _mm_cvtepu8_epi16(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p)));
-}
+using simd::widen16;
+using simd::widen8;
 
 // sample_row()'s 16 samples at s0 + c.
 // Saturating sums, as cv::v_uint16x8's operator+ (with weights summing to 256 they never
 // saturate).
 FBPF_AVX2_INLINE __m256i sample16(const std::uint8_t* s0, const std::uint8_t* s1, int c,
                                   const Weights16& w) {
-  __m256i v = _mm256_mullo_epi16(expand16(s0 + c), w.w00);
-  v = _mm256_adds_epu16(v, _mm256_mullo_epi16(expand16(s0 + c + 1), w.w01));
-  v = _mm256_adds_epu16(v, _mm256_mullo_epi16(expand16(s1 + c), w.w10));
-  v = _mm256_adds_epu16(v, _mm256_mullo_epi16(expand16(s1 + c + 1), w.w11));
+  __m256i v = _mm256_mullo_epi16(widen16(s0 + c), w.w00);
+  v = _mm256_adds_epu16(v, _mm256_mullo_epi16(widen16(s0 + c + 1), w.w01));
+  v = _mm256_adds_epu16(v, _mm256_mullo_epi16(widen16(s1 + c), w.w10));
+  v = _mm256_adds_epu16(v, _mm256_mullo_epi16(widen16(s1 + c + 1), w.w11));
   return _mm256_srli_epi16(_mm256_adds_epu16(v, _mm256_set1_epi16(1 << (kIntensityShift - 1))),
                            kIntensityShift);
 }
@@ -113,10 +100,10 @@ FBPF_AVX2_INLINE __m256i sample16(const std::uint8_t* s0, const std::uint8_t* s1
 // The same for 8 samples (the tail of a window 8 wider than a multiple of 16).
 FBPF_AVX2_INLINE __m128i sample8(const std::uint8_t* s0, const std::uint8_t* s1, int c,
                                  const Weights16& w) {
-  __m128i v = _mm_mullo_epi16(expand8(s0 + c), _mm256_castsi256_si128(w.w00));
-  v = _mm_adds_epu16(v, _mm_mullo_epi16(expand8(s0 + c + 1), _mm256_castsi256_si128(w.w01)));
-  v = _mm_adds_epu16(v, _mm_mullo_epi16(expand8(s1 + c), _mm256_castsi256_si128(w.w10)));
-  v = _mm_adds_epu16(v, _mm_mullo_epi16(expand8(s1 + c + 1), _mm256_castsi256_si128(w.w11)));
+  __m128i v = _mm_mullo_epi16(widen8(s0 + c), _mm256_castsi256_si128(w.w00));
+  v = _mm_adds_epu16(v, _mm_mullo_epi16(widen8(s0 + c + 1), _mm256_castsi256_si128(w.w01)));
+  v = _mm_adds_epu16(v, _mm_mullo_epi16(widen8(s1 + c), _mm256_castsi256_si128(w.w10)));
+  v = _mm_adds_epu16(v, _mm_mullo_epi16(widen8(s1 + c + 1), _mm256_castsi256_si128(w.w11)));
   return _mm_srli_epi16(_mm_adds_epu16(v, _mm_set1_epi16(1 << (kIntensityShift - 1))),
                         kIntensityShift);
 }
@@ -156,10 +143,10 @@ FBPF_AVX2_INLINE float reduce_sum(__m128 v) {
 
 // make_template() from its bounds check on: the patch sampled, the template's intensities and
 // gradients, and the gradient matrix g = (Σgx², Σgx·gy, Σgy²).
-__attribute__((target("avx2"))) void make_template_avx2(
-    const std::uint8_t* src, std::ptrdiff_t step, int h, int pw, int padded, int ww,
-    const std::array<std::uint16_t, 4>& k, std::int16_t* patch, std::int16_t* ti, std::int16_t* tx,
-    std::int16_t* ty, float g[3]) {
+FBPF_AVX2 void make_template_avx2(const std::uint8_t* src, std::ptrdiff_t step, int h, int pw,
+                                  int padded, int ww, const std::array<std::uint16_t, 4>& k,
+                                  std::int16_t* patch, std::int16_t* ti, std::int16_t* tx,
+                                  std::int16_t* ty, float g[3]) {
   const Weights16 w = weights16(k);
   for (int r = 0; r < h + 2; ++r) {
     const std::uint8_t* s0 = src + r * step;
@@ -242,12 +229,10 @@ __attribute__((target("avx2"))) void make_template_avx2(
 }
 
 // One iteration's mismatch vector b = (Σ(I − T)·gx, Σ(I − T)·gy) over the moving window.
-__attribute__((target("avx2"))) void mismatch_avx2(const std::uint8_t* src, std::ptrdiff_t step,
-                                                   int h, int padded,
-                                                   const std::array<std::uint16_t, 4>& k,
-                                                   const std::int16_t* ti, const std::int16_t* tx,
-                                                   const std::int16_t* ty, float& b1_out,
-                                                   float& b2_out) {
+FBPF_AVX2 void mismatch_avx2(const std::uint8_t* src, std::ptrdiff_t step, int h, int padded,
+                             const std::array<std::uint16_t, 4>& k, const std::int16_t* ti,
+                             const std::int16_t* tx, const std::int16_t* ty, float& b1_out,
+                             float& b2_out) {
   const Weights16 w = weights16(k);
   __m128 b1 = _mm_setzero_ps();
   __m128 b2 = _mm_setzero_ps();
@@ -285,7 +270,7 @@ __attribute__((target("avx2"))) void mismatch_avx2(const std::uint8_t* src, std:
 void mismatch(const std::uint8_t* src, std::ptrdiff_t step, int h, int padded, const Weights& w,
               const std::int16_t* ti, const std::int16_t* tx, const std::int16_t* ty,
               std::int16_t* row, bool use_avx2, float& sb1, float& sb2) {
-#if FBPF_LK_AVX2
+#if FBPF_HAVE_AVX2
   if (use_avx2) {
     mismatch_avx2(src, step, h, padded, w.k, ti, tx, ty, sb1, sb2);
     return;
@@ -338,8 +323,8 @@ int LucasKanade::border_px(const LkParams& params) {
 
 void LucasKanade::allocate(const LkParams& params) {
   params_ = params;
-#if FBPF_LK_AVX2
-  use_avx2_ = __builtin_cpu_supports("avx2") != 0;
+#if FBPF_HAVE_AVX2
+  use_avx2_ = simd::cpu_has_avx2();
 #endif
   padded_width_ = round_up(params.window_width_px, kLanes);
   patch_width_ = padded_width_ + kLanes;
@@ -364,7 +349,7 @@ bool LucasKanade::make_template(const cv::Mat& image, cv::Point2f p, float g[3])
   }
   const std::ptrdiff_t step = static_cast<std::ptrdiff_t>(image.step[0]);
   const std::uint8_t* src = image.ptr<std::uint8_t>(0) + w.y * step + w.x;
-#if FBPF_LK_AVX2
+#if FBPF_HAVE_AVX2
   if (use_avx2_) {
     make_template_avx2(src, step, h, patch_width_, padded_width_, params_.window_width_px, w.k,
                        patch_.data(), ti_.data(), tx_.data(), ty_.data(), g);
