@@ -8,6 +8,7 @@
 #include <fstream>
 #include <memory>
 #include <mutex>
+#include <numeric>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -207,9 +208,7 @@ Expected<ExperimentResult> run_experiment(
   // workers idle little at the end: straight flights (the direct line) are the shortest, so
   // they go last. Each trial is independent of the order (its own seed and state).
   std::vector<int> order(static_cast<std::size_t>(total));
-  for (int i = 0; i < total; ++i) {
-    order[static_cast<std::size_t>(i)] = i;
-  }
+  std::iota(order.begin(), order.end(), 0);
   std::stable_partition(order.begin(), order.end(), [&](int i) {
     return out.trials[static_cast<std::size_t>(i)].mode != "straight";
   });

@@ -134,19 +134,13 @@ int run(const ExperimentCli& cli) {
     std::cerr << "fbpf experiment: " << figures.error().message << '\n';
     return 1;
   }
-  double sim_s = 0.0;
-  double trial_s = 0.0;  // the trials' thread time
-  for (const TrialRecord& r : result->trials) {
-    sim_s += r.result.timing.sim_s;
-    trial_s += static_cast<double>(r.result.timing.total_ns) / 1e9;
-  }
+  const ExperimentCost cost = experiment_cost(*result);
   std::cout << "arena " << result->arena->arena.name << " (" << options.arena.string() << ")\n\n"
             << mode_table(summarize(*result)) << '\n'
-            << result->trials.size() << " trials, " << std::fixed << std::setprecision(1) << sim_s
-            << " s simulated in " << result->wall_s << " s on " << result->threads << " threads ("
-            << (result->wall_s > 0 ? sim_s / result->wall_s : 0.0)
-            << "x real time; one trial on one thread: " << (trial_s > 0 ? sim_s / trial_s : 0.0)
-            << "x)\n"
+            << result->trials.size() << " trials, " << std::fixed << std::setprecision(1)
+            << cost.sim_s << " s simulated in " << result->wall_s << " s on " << result->threads
+            << " threads (" << cost.real_time_factor(result->wall_s)
+            << "x real time; one trial on one thread: " << cost.trial_real_time_factor() << "x)\n"
             << "results: " << (std::filesystem::path(cli.out) / "trials.csv").string() << ", "
             << (std::filesystem::path(cli.out) / "summary.md").string() << '\n'
             << "figures:";

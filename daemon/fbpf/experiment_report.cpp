@@ -256,6 +256,18 @@ double surface_corner_strength(const core::sim::Texture& texture, double resolut
   return strengths[static_cast<std::size_t>(selected / 2)];
 }
 
+ExperimentCost experiment_cost(const ExperimentResult& result) {
+  ExperimentCost cost;
+  for (const TrialRecord& r : result.trials) {
+    cost.frames += r.result.timing.frames;
+    cost.render_ns += static_cast<double>(r.result.timing.render_ns);
+    cost.track_ns += static_cast<double>(r.result.timing.track_ns);
+    cost.trial_s += static_cast<double>(r.result.timing.total_ns) / 1e9;
+    cost.sim_s += r.result.timing.sim_s;
+  }
+  return cost;
+}
+
 std::vector<ModeSummary> summarize(const ExperimentResult& result) {
   std::vector<ModeSummary> out;
   for (const std::string& mode : result.modes) {
@@ -391,27 +403,17 @@ std::string summary_markdown(const ExperimentResult& result, const FloorMap& flo
   for (const auto& region : arena.regions) {
     row(region.name, region.texture);
   }
-  double frames = 0;
-  double render_ns = 0;
-  double track_ns = 0;
-  double sim_s = 0;
-  double trial_ns = 0;
-  for (const TrialRecord& r : result.trials) {
-    frames += r.result.timing.frames;
-    render_ns += static_cast<double>(r.result.timing.render_ns);
-    track_ns += static_cast<double>(r.result.timing.track_ns);
-    trial_ns += static_cast<double>(r.result.timing.total_ns);
-    sim_s += r.result.timing.sim_s;
-  }
+  const ExperimentCost cost = experiment_cost(result);
+  const double frames = cost.frames;
   md << "\n## Cost\n\n"
-     << result.trials.size() << " trials, " << fixed(sim_s, 0) << " s simulated in "
+     << result.trials.size() << " trials, " << fixed(cost.sim_s, 0) << " s simulated in "
      << fixed(result.wall_s, 1) << " s wall on " << result.threads
-     << " worker threads: " << fixed(result.wall_s > 0 ? sim_s / result.wall_s : 0.0, 1)
+     << " worker threads: " << fixed(cost.real_time_factor(result.wall_s), 1)
      << "× real time (the whole experiment, all workers); one trial on one thread runs "
-     << fixed(trial_ns > 0 ? sim_s / (trial_ns / 1e9) : 0.0, 1)
+     << fixed(cost.trial_real_time_factor(), 1)
      << "× real time (its thread time). Per camera frame: rendering "
-     << fixed(frames > 0 ? render_ns / frames / 1e6 : 0.0, 2) << " ms, tracking "
-     << fixed(frames > 0 ? track_ns / frames / 1e6 : 0.0, 2) << " ms (thread time, "
+     << fixed(frames > 0 ? cost.render_ns / frames / 1e6 : 0.0, 2) << " ms, tracking "
+     << fixed(frames > 0 ? cost.track_ns / frames / 1e6 : 0.0, 2) << " ms (thread time, "
      << "shared 2-core machine).\n\n"
      << "Figures: `top_view.png` (every mode from above, trajectories coloured by inlier "
         "count), `top_<mode>.png`, `inliers.png` (inliers over time per mode).\n";

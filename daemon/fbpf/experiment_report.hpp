@@ -30,6 +30,25 @@ struct ModeSummary {
 
 [[nodiscard]] std::vector<ModeSummary> summarize(const ExperimentResult& result);
 
+// What the experiment cost, summed over its trials.
+struct ExperimentCost {
+  double sim_s = 0.0;    // simulated time
+  double trial_s = 0.0;  // the trials' thread time
+  double frames = 0.0;
+  double render_ns = 0.0;  // thread time
+  double track_ns = 0.0;
+  // Simulated seconds per wall second of the whole experiment (all workers), and per thread
+  // second of one trial on one thread.
+  [[nodiscard]] double real_time_factor(double wall_s) const {
+    return wall_s > 0.0 ? sim_s / wall_s : 0.0;
+  }
+  [[nodiscard]] double trial_real_time_factor() const {
+    return trial_s > 0.0 ? sim_s / trial_s : 0.0;
+  }
+};
+
+[[nodiscard]] ExperimentCost experiment_cost(const ExperimentResult& result);
+
 // The leading columns are fixed: mode,trial,seed,reached,localized,min_inliers,time_s,path_m.
 [[nodiscard]] std::string trials_csv(const ExperimentResult& result);
 // The per-mode table in Markdown.
