@@ -137,7 +137,7 @@ struct BoostQueue {
   bool pop(std::int64_t& v) { return q.pop(v); }
 };
 struct MoodycamelQueue {
-  // try_enqueue only: enqueue() would allocate a new block when full (research/rt.md §1).
+  // try_enqueue only: enqueue() would allocate a new block when full (docs/realtime.md §1).
   moodycamel::ReaderWriterQueue<std::int64_t> q{kQueueCapacity};
   bool push(std::int64_t v) { return q.try_enqueue(v); }
   bool pop(std::int64_t& v) { return q.try_dequeue(v); }

@@ -1,5 +1,5 @@
 // Our periodic loop against cyclictest (rt-tests), same run, same priority, same interval, same
-// CPU: the ratio of their p99 wake-up latencies at 100 Hz and 1 kHz (research/rt.md §3).
+// CPU: the ratio of their p99 wake-up latencies at 100 Hz and 1 kHz (docs/realtime.md §3).
 //
 // The two run at the same time, on the same CPU, at the same priority: on a shared VM the wake-up
 // latency is mostly the host's scheduling of the vCPU, which changes from second to second, and

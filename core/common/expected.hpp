@@ -1,4 +1,4 @@
-// fbpf::Expected — a value or an error, for results that can fail at the edge (DESIGN.md §5).
+// fbpf::Expected — a value or an error, for results that can fail at the edge (docs/design.md §5).
 // C++20 has no std::expected; this is the small subset fbpf uses. Thread context: any.
 #pragma once
 

@@ -20,7 +20,7 @@ constexpr std::int64_t kNsPerS = 1'000'000'000;
 constexpr double kThrustCommandFull = 65535.0;
 constexpr double kFirmwareThrustMax = 60000.0;
 constexpr double kFirmwareThrustDeadband = 1000.0;
-// The firmware levels out after 500 ms without a setpoint (research/crtp.md §3.6).
+// The firmware levels out after 500 ms without a setpoint (docs/crtp.md §3.6).
 constexpr std::int64_t kFirmwareWatchdogNs = 500 * kNsPerMs;
 
 // What step() streams to the Crazyflie.
@@ -118,7 +118,7 @@ struct GoalParams {
 };
 
 // The paper's future work: λ adapted while flying. With λ < 0.5 the vehicle stalls at a texture
-// edge when its features lie behind it (v̄ = (2λ−1)ĝ, research/experiment.md). Rule, per step
+// edge when its features lie behind it (v̄ = (2λ−1)ĝ, docs/experiment.md). Rule, per step
 // of dt seconds, λ starting at the [fbpf] λ₀:
 //   inliers < thin_inliers                          → λ −= lower_rate·dt   (stay on texture)
 //   else progress < stall_ratio · commanded speed   → λ += raise_rate·dt   (escape the stall)

@@ -6,7 +6,7 @@
 // are rotations about the body axes by the right-hand rule: roll > 0 lowers the right side,
 // pitch > 0 lowers the nose, yaw rate > 0 turns counter-clockwise seen from above.
 //
-// Legacy RPYT (port 3 ch 0, research/crtp.md §3.1), as sent on the wire:
+// Legacy RPYT (port 3 ch 0, docs/crtp.md §3.1), as sent on the wire:
 //   roll_deg      = +roll (right-hand)      > 0: right side down → accelerates towards −y body
 //   pitch_deg     = −pitch (right-hand)     > 0: nose UP → accelerates towards −x body; the
 //                   firmware's legacy CF2 body frame inverts pitch, cflib's send_setpoint packs

@@ -1,4 +1,4 @@
-// Parameters of the Feature Based Potential Field (DESIGN.md §4, the paper's eqs. 1-10).
+// Parameters of the Feature Based Potential Field (docs/design.md §4, the paper's eqs. 1-10).
 #pragma once
 
 #include <numbers>

@@ -54,7 +54,7 @@ Vec2 charge_force(const Vec2& p_hat_px, double q, double r_px, double s_px) {
   }
   // The paper writes u_i = (cos φ_i, sin φ_i) with φ_i = atan2(û_i, v̂_i), which swaps the axes
   // of p̂_i. Attraction means the unit vector towards the feature, u_i = p̂_i / d_i: that is
-  // what is used here (DESIGN.md §4 item 3).
+  // what is used here (docs/design.md §4 item 3).
   const Vec2 u = p_hat_px / d;
   const double ramp = d <= r_px + s_px ? (d - r_px) / s_px : 1.0;
   return ramp * q * u;

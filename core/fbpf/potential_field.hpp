@@ -1,5 +1,5 @@
 // The Feature Based Potential Field: charges, forces, total force and the blended command, the
-// paper's eqs. (1)-(10) as DESIGN.md §4 reads them. Pure: no I/O, no clock, no allocation.
+// paper's eqs. (1)-(10) as docs/design.md §4 reads them. Pure: no I/O, no clock, no allocation.
 // Thread context: a PotentialField is immutable after create(); evaluate() is reentrant.
 #pragma once
 

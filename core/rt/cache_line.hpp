@@ -2,7 +2,7 @@
 // line (false sharing). Thread context: any (constants only).
 //
 // Not std::hardware_destructive_interference_size: GCC 12 warns (-Winterference-size) in every
-// header that uses it and clang 14 with libstdc++ 12 does not define it (research/rt.md §1).
+// header that uses it and clang 14 with libstdc++ 12 does not define it (docs/realtime.md §1).
 #pragma once
 
 #include <cstddef>

@@ -1,5 +1,5 @@
 // The one clock of fbpf: CLOCK_MONOTONIC in int64 nanoseconds (`t_ns`), the clock V4L2 buffer
-// timestamps use too (research/rt.md §7). Thread context: any; no allocation, no lock; now_ns()
+// timestamps use too (docs/realtime.md §7). Thread context: any; no allocation, no lock; now_ns()
 // goes through the vDSO (tens of ns), sleep_until_ns() is the caller's own wait.
 #pragma once
 

@@ -1,7 +1,7 @@
 // RT event log: RT threads log by pushing fixed-size binary records (event id, timestamp, up to
 // four numbers) into their own SpscRing; a drain on a normal thread formats them into spdlog
-// with the event's format string from a catalogue registered at start-up (DESIGN.md §1,
-// research/rt.md §4: spdlog itself locks and formats on the caller's thread, so RT threads never
+// with the event's format string from a catalogue registered at start-up (docs/design.md §1,
+// docs/realtime.md §4: spdlog itself locks and formats on the caller's thread, so RT threads never
 // call it). When a ring is full the record is dropped and counted; the drain reports drops.
 //
 // Thread context: EventCatalog and EventDrain setup at start-up (they allocate and may fail);

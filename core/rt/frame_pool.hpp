@@ -1,7 +1,7 @@
 // FramePool: N frames of a configured size, allocated once, passed between one producer (the
 // capture thread) and one consumer (the vision thread) by handle, with the newest-frame policy:
 // a slow consumer always gets the latest frame and the older ones go back to the pool, counted as
-// dropped (DESIGN.md §1, research/rt.md §8 "low latency").
+// dropped (docs/design.md §1, docs/realtime.md §8 "low latency").
 //
 // How: the producer fills a frame it acquired and publishes it into a one-slot mailbox by atomic
 // exchange; if the mailbox still held an older frame the consumer never took, that frame comes

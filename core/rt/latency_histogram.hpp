@@ -1,5 +1,5 @@
 // LatencyHistogram: log-linear buckets of nanosecond durations (the HdrHistogram idea,
-// research/rt.md §7) in fixed memory, with O(1) lock-free recording, merging and percentiles.
+// docs/realtime.md §7) in fixed memory, with O(1) lock-free recording, merging and percentiles.
 //
 // Buckets: values below 2^kSubBucketBits (128 ns) are exact; above, every power of two is split
 // into 64 equal buckets, so a reported value is at most 1/64 (1.6 %) above the true one. Values

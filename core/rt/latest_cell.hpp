@@ -1,6 +1,6 @@
 // LatestCell<T>: the newest value of some state (pose, setpoint, vision result, link status),
 // one writer, any number of readers; a generation counter tells each reader whether the value
-// is new and how many it missed, as PX4's uORB does (research/rt.md §1, §2).
+// is new and how many it missed, as PX4's uORB does (docs/realtime.md §1, §2).
 //
 // Why a seqlock and not a triple buffer: a triple buffer serves exactly one reader, and the
 // pose cell has two (control and radio) and status cells have more; a seqlock serves any number,

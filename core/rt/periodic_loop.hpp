@@ -1,7 +1,7 @@
 // PeriodicLoop: runs a body on an absolute-time grid with clock_nanosleep(CLOCK_MONOTONIC,
 // TIMER_ABSTIME), so that sleep errors never accumulate, and measures itself as cyclictest does:
 // every cycle's wake-up latency (wake time - deadline) and the body's run time go into latency
-// histograms; overruns are counted (research/rt.md §3, §7).
+// histograms; overruns are counted (docs/realtime.md §3, §7).
 //
 // Overrun policy. An overrun is a cycle whose body finishes at or after the next deadline.
 //   kSkip (the default): the missed grid points are skipped, counted in `skipped_periods`, and

@@ -1,5 +1,5 @@
 // Starting RT threads and locking memory, with a clear fallback when the process lacks the
-// privileges (research/rt.md §3): developers and CI run unprivileged, so nothing here aborts;
+// privileges (docs/realtime.md §3): developers and CI run unprivileged, so nothing here aborts;
 // every outcome is reported, with the reason, for the log and the status command.
 //
 // - RtThread::start() creates a named thread with a fixed stack, and from inside it asks for

@@ -4,7 +4,7 @@
 // Thread context: store() from one writer thread at a time; try_load() from any thread.
 // Neither allocates nor locks; store() never waits, try_load() makes one attempt.
 //
-// Why it is written this way (research/rt.md §1): a plain memcpy that races with the writer is a
+// Why it is written this way (docs/realtime.md §1): a plain memcpy that races with the writer is a
 // data race in C++ even if the copy is discarded, so the payload is an array of
 // std::atomic<uint64_t> words, stored with release and loaded with acquire:
 //   writer: seq = s+1 (relaxed); word stores (release); seq = s+2 (release)

@@ -1,4 +1,4 @@
-// SpscRing<T>: a bounded single-producer single-consumer FIFO (research/rt.md §1).
+// SpscRing<T>: a bounded single-producer single-consumer FIFO (docs/realtime.md §1).
 //
 // Thread context: exactly one producer thread calls try_push / try_emplace, exactly one
 // consumer thread calls front / pop / try_pop; size / empty / capacity are callable from any

@@ -1,6 +1,6 @@
 // TraceBuffer: a per-thread, preallocated flight recorder of trace events (complete slices,
 // instants, and flows that follow one frame across threads), exported as Chrome trace-event JSON
-// that Perfetto's UI and chrome://tracing open (research/rt.md §7).
+// that Perfetto's UI and chrome://tracing open (docs/realtime.md §7).
 //
 // Recording: the owner thread writes fixed-size events into a ring that keeps the newest
 // `capacity` events, overwriting the oldest (counted). Each slot is a Seqlock, so another thread

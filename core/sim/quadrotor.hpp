@@ -5,7 +5,7 @@
 // Integrated with a fixed step (default 1 kHz, at least 500 Hz).
 //
 // The setpoint's fields and signs are the legacy RPYT wire fields as the firmware reads them
-// (research/crtp.md §3.1, core/control/setpoint.hpp): roll_deg > 0 puts the right side down
+// (docs/crtp.md §3.1, core/control/setpoint.hpp): roll_deg > 0 puts the right side down
 // (accelerates towards −y body); pitch_deg > 0 lifts the nose (the firmware's legacy frame
 // inverts pitch; accelerates towards −x body); yaw_rate_dps > 0 turns clockwise seen from above
 // (the firmware negates it). World frame: x, y on the floor, z up; body frame: x forward, y

@@ -30,7 +30,7 @@ namespace fbpf::core::vision {
 // Which features are tracked from one frame into the next.
 enum class FeaturePolicy : std::uint8_t {
   // The paper: a fresh set of the N strongest is detected on every frame and tracked into the
-  // next one, where the inlier test classifies it (research/experiment.md: long tracks feed the
+  // next one, where the inlier test classifies it (docs/experiment.md: long tracks feed the
   // field with features from where the vehicle came from).
   kPaper,
   // A fresh set every `refresh_every_frames`; in between surviving tracks continue and are

@@ -1,4 +1,4 @@
-// fbpf's configuration: one TOML file, one table per component (DESIGN.md §3), loaded into
+// fbpf's configuration: one TOML file, one table per component (docs/design.md §3), loaded into
 // typed structs. Unknown tables and keys, wrong types and out-of-range values are rejected
 // with the file, the line and the key. config/fbpf.toml documents every key.
 // Thread context: thread-bound (start-up and tools).

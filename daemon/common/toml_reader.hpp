@@ -1,4 +1,4 @@
-// Reads one TOML table into typed fields (STYLE.md §8: typed configuration, checked at load).
+// Reads one TOML table into typed fields (docs/style.md §8: typed configuration, checked at load).
 // Every error names the file, the line and the dotted key; unknown keys are errors.
 // Thread context: thread-bound (start-up only).
 #pragma once

@@ -1,4 +1,4 @@
-// `fbpf experiment`: the paper's experiment in the simulated world (DESIGN.md §4 item 7).
+// `fbpf experiment`: the paper's experiment in the simulated world (docs/design.md §4 item 7).
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>

@@ -382,7 +382,7 @@ std::string summary_markdown(const ExperimentResult& result, const FloorMap& flo
         "the tracker's absolute floor is "
      << base.tracker.min_eigen_floor
      << "): the paper takes the globally strongest corners of each frame, so surfaces in view "
-        "together compete by it (research/experiment.md, finding 4).\n\n"
+        "together compete by it (docs/experiment.md, finding 4).\n\n"
      << "| surface | kind | contrast (grey levels) | detail contrast | detail / noise | corner "
         "strength | corners selected |\n"
      << "|---|---|---|---|---|---|---|\n";

@@ -62,7 +62,7 @@ struct ExperimentCost {
 // footprint `pixel_m` with the camera noise; `selected` receives how many passed the thresholds.
 // The paper's selection takes the N globally strongest corners of the frame, so a route whose
 // corners are much weaker than a carpet's beside it (or a goal carpet weaker than the route
-// leading to it) never enters the feature set (research/experiment.md, finding 4).
+// leading to it) never enters the feature set (docs/experiment.md, finding 4).
 [[nodiscard]] double surface_corner_strength(const core::sim::Texture& texture, double resolution_m,
                                              double pixel_m, double noise_sigma,
                                              const core::vision::TrackerConfig& tracker,

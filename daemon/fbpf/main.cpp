@@ -1,4 +1,4 @@
-// fbpf — offline and bench-side tools (DESIGN.md §3).
+// fbpf — offline and bench-side tools (docs/design.md §3).
 #include <cstdlib>
 #include <exception>
 #include <iostream>

@@ -370,7 +370,7 @@ int run_setpoint(const SetpointOptions& o) {
     next_ns += period_ns;
     sleep_until(next_ns);
   }
-  // End with an explicit stop rather than going silent (research/crtp.md §3.6).
+  // End with an explicit stop rather than going silent (docs/crtp.md §3.6).
   worker.publish_setpoint(crtp::encode_stop_setpoint(), radio::monotonic_ns());
   (void)worker.enqueue(crtp::encode_notify_setpoints_stop());
   sleep_until(radio::monotonic_ns() + 20 * period_ns);

@@ -5,5 +5,5 @@ fbpf_library(NAME drivers_camera
           video_file_camera.cpp
   PUBLIC fbpf::core_common fbpf::core_rt
   PRIVATE fbpf::opencv)
-# The YUYV -> luma loop must be vectorised whatever the build type (research/rt.md §8).
+# The YUYV -> luma loop must be vectorised whatever the build type (docs/realtime.md §8).
 set_source_files_properties(luma_convert.cpp PROPERTIES COMPILE_OPTIONS "-O3")

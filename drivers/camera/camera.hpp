@@ -1,5 +1,5 @@
-// One interface for every frame source (DESIGN.md §1, §3): a V4L2 capture card, a video file, an
-// image sequence, the simulator's stream. The vision pipeline cannot tell them apart: each gives
+// One interface for every frame source (docs/design.md §1, §3): a V4L2 capture card, a video file,
+// an image sequence, the simulator's stream. The vision pipeline cannot tell them apart: each gives
 // the newest 8-bit luma frame with a CLOCK_MONOTONIC timestamp, a sequence number and its field.
 //
 // Life cycle: open_camera(uri) (drivers/camera/open_camera.hpp) -> start() -> next()/release()

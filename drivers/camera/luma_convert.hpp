@@ -1,5 +1,5 @@
 // Luma extraction from the layouts capture cards deliver. Pure functions over caller-owned
-// buffers: no allocation. Compiled with -O3 and SSE2 (research/rt.md §8: at -O2 GCC leaves the
+// buffers: no allocation. Compiled with -O3 and SSE2 (docs/realtime.md §8: at -O2 GCC leaves the
 // YUYV loop scalar, 10x slower).
 // Thread context: any (reentrant).
 #pragma once

@@ -1,4 +1,4 @@
-// The camera factory: any camera URI (DESIGN.md §3) to a Camera, not yet started.
+// The camera factory: any camera URI (docs/design.md §3) to a Camera, not yet started.
 //   v4l2:///dev/v4l/by-id/...   a V4L2 capture device (drivers/camera/v4l2_camera.hpp)
 //   file://clip.mp4             a video file, through OpenCV videoio
 //   images:///dir/*.png         an image sequence (a directory: its *.png)

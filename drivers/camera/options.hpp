@@ -1,4 +1,4 @@
-// How a camera is opened: the URI (DESIGN.md §3) and the [camera] configuration table
+// How a camera is opened: the URI (docs/design.md §3) and the [camera] configuration table
 // (config/fbpf.toml documents every key). Query parameters of the URI override the table, with
 // the same names: `v4l2:///dev/video0?field=top&buffers=6`, `images:///data/run1/*.png?rate=0`.
 // Thread context: thread-bound (start-up and tools).

@@ -1,5 +1,5 @@
 // The V4L2 backend (`v4l2:///dev/...`): mmap streaming from a capture card, with the sequence of
-// research/rt.md §8. QUERYCAP; input and TV standard on analog inputs; S_FMT with the driver's
+// docs/realtime.md §8. QUERYCAP; input and TV standard on analog inputs; S_FMT with the driver's
 // answer honoured (bytesperline, sizeimage, field); REQBUFS/QUERYBUF/mmap/QBUF/STREAMON; poll
 // with a timeout as the watchdog; DQBUF until EAGAIN keeping only the newest buffer and
 // re-queuing the rest at once; EINTR retried; error-flagged buffers skipped; the timestamp clock

@@ -1,4 +1,4 @@
-// The Crazyradio PA / 2.0 dongle through libusb (research/crtp.md §1): finding it by
+// The Crazyradio PA / 2.0 dongle through libusb (docs/crtp.md §1): finding it by
 // 1915:7777, telling PA from 2.0 and the firmware version by bcdDevice, the vendor setup
 // requests (cached: a request goes out only when its value changes) and one packet = bulk OUT
 // then bulk IN with the status byte. A Crazyradio 2.0 with firmware >= 5.1 runs in inline mode,

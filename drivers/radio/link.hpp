@@ -1,9 +1,9 @@
 // One link to one Crazyflie (real over a Crazyradio, or simulated over UDP). The interface the
-// radio thread drives; tools use it directly. DESIGN.md §2: one small interface per device kind,
-// the backend chosen by URI (open_link.hpp).
-// Thread context: thread-bound. After open, exchange()/receive() are RT-safe in steady state: no
-// allocation, no locks, bounded blocking (the link-cpp timeouts: 100 ms out, 10 ms in). Only a
-// reopen after a failure allocates (libusb enumeration).
+// radio thread drives; tools use it directly. docs/design.md §2: one small interface per device
+// kind, the backend chosen by URI (open_link.hpp). Thread context: thread-bound. After open,
+// exchange()/receive() are RT-safe in steady state: no allocation, no locks, bounded blocking (the
+// link-cpp timeouts: 100 ms out, 10 ms in). Only a reopen after a failure allocates (libusb
+// enumeration).
 #pragma once
 
 #include <cstdint>

@@ -1,6 +1,6 @@
 // A link to one Crazyflie through a Crazyradio: radio settings from the URI, the safelink
 // handshake and sequence bits, link statistics, and reopening the dongle after it was unplugged
-// (research/crtp.md §2 safelink, §4).
+// (docs/crtp.md §2 safelink, §4).
 // Thread context: thread-bound (the radio thread). exchange() is RT-safe while the dongle is
 // present; while it is absent it returns kDisconnected at once, and every reopen_period_ns it
 // tries to reopen (which enumerates USB and allocates).

@@ -1,4 +1,4 @@
-// The radio thread (DESIGN.md §1): owns a Link (and with it libusb) on its own thread. Callers
+// The radio thread (docs/design.md §1): owns a Link (and with it libusb) on its own thread. Callers
 // never touch the link: the control thread hands over the newest setpoint through a
 // latest-value cell and other packets (external poses, commands) through an SPSC ring, and
 // anyone reads the link status from another latest-value cell. Downlink packets come out of a

@@ -1,4 +1,4 @@
-// CRTP over UDP (research/crtp.md §5): one datagram = one CRTP packet (header + 0..30 bytes),
+// CRTP over UDP (docs/crtp.md §5): one datagram = one CRTP packet (header + 0..30 bytes),
 // no acks, no safelink, no polling, as cflib's current udp driver and CrazySim speak it.
 // Thread context: thread-bound. exchange() and receive() do not allocate; open() resolves the
 // host (allocates).

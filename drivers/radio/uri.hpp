@@ -1,4 +1,4 @@
-// Link URIs (DESIGN.md §3): `radio://N/CH/RATE/ADDR[?safelink=0|1]` as cflib writes them (N is
+// Link URIs (docs/design.md §3): `radio://N/CH/RATE/ADDR[?safelink=0|1]` as cflib writes them (N is
 // the dongle's index among the Crazyradios found, or its USB serial; RATE 250K, 1M or 2M; ADDR
 // 10 hex digits, optional), and `udp://HOST[:PORT]` (default port 19850, CrazySim and cflib).
 // Thread context: any (start-up and tools; allocates).

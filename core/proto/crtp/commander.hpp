@@ -1,4 +1,4 @@
-// Setpoints (research/crtp.md §3.1-3.3): the legacy roll/pitch/yaw-rate/thrust packet on port 3,
+// Setpoints (docs/crtp.md §3.1-3.3): the legacy roll/pitch/yaw-rate/thrust packet on port 3,
 // the generic setpoints on port 7 channel 0 and the notify-setpoints-stop meta command on port 7
 // channel 1. Every generic payload has the exact length its firmware decoder asserts: a wrong
 // length resets the Crazyflie in flight.

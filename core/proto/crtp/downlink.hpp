@@ -1,4 +1,4 @@
-// What comes back: the Crazyradio's ack transfers (research/crtp.md §1.3, §1.4) and the CRTP
+// What comes back: the Crazyradio's ack transfers (docs/crtp.md §1.3, §1.4) and the CRTP
 // replies fbpf reads from them (console text, version replies, arming replies, echoes).
 // Everything here reads untrusted bytes: any input gives a value or a DecodeError, never a crash.
 // Thread context: any; no allocation.

@@ -1,4 +1,4 @@
-// External position and pose for the Crazyflie's estimator (port 6, research/crtp.md §3.4), as
+// External position and pose for the Crazyflie's estimator (port 6, docs/crtp.md §3.4), as
 // a motion-capture system feeds it. Positions in metres in the Crazyflie's world frame.
 // Thread context: any; no allocation.
 #pragma once

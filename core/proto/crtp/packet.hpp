@@ -1,4 +1,4 @@
-// A CRTP packet: one header byte and at most 30 data bytes (research/crtp.md §2).
+// A CRTP packet: one header byte and at most 30 data bytes (docs/crtp.md §2).
 // Header = port (bits 7-4) | link bits (3-2) | channel (1-0). The link bits are 0b11 on every
 // packet this codec builds (as cflib, "legacy support of the bootloader"); a safelink link
 // rewrites them with its sequence bits just before sending.

@@ -1,4 +1,4 @@
-// The Crazyflie's compressed unit quaternion (firmware quatcompress.h; research/crtp.md §3.2),
+// The Crazyflie's compressed unit quaternion (firmware quatcompress.h; docs/crtp.md §3.2),
 // used by the full-state setpoint and the packed external pose. 32 bits: bits 31-30 hold the
 // index of the largest |component| in [x, y, z, w] order; the other three follow in index order,
 // 10 bits each (bits 29-20, 19-10, 9-0): a sign bit (relative to the largest, which is made

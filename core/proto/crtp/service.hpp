@@ -1,4 +1,4 @@
-// Arming, emergency stop, version queries and link services (research/crtp.md §2, §3.5).
+// Arming, emergency stop, version queries and link services (docs/crtp.md §2, §3.5).
 // The arming and emergency-stop encoders pick the port by protocol version: the supervisor port
 // (9:1) from protocol 12, before that the platform port (13:0) for arming and the deprecated
 // localization types (6:1 types 3/4) for emergency stop and its watchdog.

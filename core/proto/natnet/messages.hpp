@@ -2,7 +2,7 @@
 // they stay valid while that buffer does. Lists are BoundedVec with capacities fixed when the
 // struct is made (FrameCapacity, ModelCapacity), so decoding into a reused struct never
 // allocates; entries beyond a capacity are counted in `*_total` but not stored.
-// Layouts: ../shared/research/natnet.md §2-§5. Thread context: plain values.
+// Layouts: docs/natnet.md §2-§5. Thread context: plain values.
 #pragma once
 
 #include <cstddef>

@@ -1,6 +1,6 @@
 // NatNet basic types: the bitstream version and its gates, message ids, vectors, the bounded
 // list the decoders fill without allocating, and the decode error (a field name and an offset).
-// Byte layouts and sources: ../shared/research/natnet.md. Thread context: any (plain values).
+// Byte layouts and sources: docs/natnet.md. Thread context: any (plain values).
 #pragma once
 
 #include <cstddef>

@@ -1,5 +1,5 @@
 // The NatNet client: receives Motive's frames over multicast or unicast and publishes the
-// selected rigid body's pose into a latest-value cell (DESIGN.md §1, mocap thread).
+// selected rigid body's pose into a latest-value cell (docs/design.md §1, mocap thread).
 //
 // Start-up (connect(), blocking, allocates): sends NAT_CONNECT from a command socket bound to
 // the local interface and waits for the server info (version, data port, group, clock); a

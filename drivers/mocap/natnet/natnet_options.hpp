@@ -1,6 +1,6 @@
 // What the NatNet client needs to know: where Motive is, which interface and group to use,
 // which rigid body to follow, the axis convention, and the protocol timings. Filled from the
-// mocap URI (DESIGN.md §3) and the [mocap] configuration table (config/fbpf.toml).
+// mocap URI (docs/design.md §3) and the [mocap] configuration table (config/fbpf.toml).
 // Thread context: plain values.
 #pragma once
 

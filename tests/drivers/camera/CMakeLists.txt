@@ -25,7 +25,7 @@ fbpf_library(NAME camera_fake_v4l2
 # umockdev works by LD_PRELOAD, and ASan insists on coming first in the library list. Under
 # ASan the preload still goes first (umockdev-wrapper prepends it) and ASan's link-order check is
 # turned off: umockdev's open/ioctl wrappers resolve before ASan's interceptors and call on to them
-# through RTLD_NEXT, so both work (research/harness.md). The other ASan options are the preset's.
+# through RTLD_NEXT, so both work (docs/testing.md). The other ASan options are the preset's.
 set(camera_umockdev_env "")
 if(FBPF_SANITIZE MATCHES "address")
   list(APPEND camera_umockdev_env

@@ -1,4 +1,4 @@
-// A fake V4L2 capture card for tests and benchmarks, behind umockdev (research/harness.md): the
+// A fake V4L2 capture card for tests and benchmarks, behind umockdev (docs/testing.md): the
 // node /dev/videoN exists only in the umockdev testbed, every ioctl on it lands in this class,
 // and its mmap buffers are really shared (the node is a plain file that REQBUFS sizes and the
 // fake writes frames into through its own mapping).

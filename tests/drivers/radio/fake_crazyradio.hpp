@@ -1,5 +1,5 @@
 // A behavioural fake Crazyradio for tests and benchmarks, served through umockdev
-// (research/harness.md): the real libusb finds a 1915:7777 device in a umockdev testbed, and
+// (docs/testing.md): the real libusb finds a 1915:7777 device in a umockdev testbed, and
 // every usbdevfs ioctl on its node comes here. The fake answers like the dongle firmware
 // (vendor setup requests that set channel, address, rate, power, ARC, ARD, ack, inline mode;
 // bulk OUT = one radio packet, bulk IN = status byte + ack payload) and carries a simulated

@@ -52,7 +52,7 @@ Vec3 plant_acceleration(const Setpoint& sp) {
   return (plant.velocity_mps - before) / 1e-3;
 }
 
-// ---- sign conventions (research/crtp.md §3.1) ------------------------------------------------
+// ---- sign conventions (docs/crtp.md §3.1) ------------------------------------------------
 
 TEST(Signs, RpytWireFieldsFromRightHandAttitude) {
   const RpytSetpoint r = to_rpyt({.roll_rad = 0.1, .pitch_rad = 0.2, .yaw_rate_rad_s = 0.3}, 30000);
@@ -336,7 +336,7 @@ TEST(CommandShaper, FeatureActionIsLowPassedAt20Hz) {
 
 TEST(CommandShaper, EdgeStallAndLambdaAdaptationEscapesIt) {
   // All features behind the vehicle (the carpet it is leaving): v̄_f ≈ −ĝ, so with λ = 0.45
-  // v̄ = (2λ − 1)ĝ points backwards (research/experiment.md).
+  // v̄ = (2λ − 1)ĝ points backwards (docs/experiment.md).
   // Behind = image down (+v); symmetric about the axis so that the sum points straight back.
   const auto behind = features_at({Vec2(100.0, 150.0), Vec2(-100.0, 150.0)});
   CommandShaper fixed = shaper();

@@ -190,7 +190,7 @@ RouteRun fly_past_patch(const ControlParams& params) {
 
 TEST(Scenario, FeaturesPullTheRouteSidewaysThenStallAtTheEdge) {
   // λ = 0.45 < 0.5: leaving the patch its features lie behind, v̄ = (2λ − 1)ĝ points back, and
-  // the vehicle stalls at the patch's edge (research/experiment.md, finding 2).
+  // the vehicle stalls at the patch's edge (docs/experiment.md, finding 2).
   const RouteRun run = fly_past_patch(testing::test_params());
   EXPECT_TRUE(run.feature_action);
   EXPECT_GT(run.max_y_m, 1.7);

@@ -1,5 +1,5 @@
 // Encoders against byte-exact vectors written from the firmware's documented layouts
-// (research/crtp.md §3; little-endian IEEE-754 floats), and encode/decode round trips.
+// (docs/crtp.md §3; little-endian IEEE-754 floats), and encode/decode round trips.
 #include <cmath>
 #include <cstdint>
 #include <vector>

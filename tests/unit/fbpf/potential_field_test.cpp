@@ -57,7 +57,7 @@ TEST(Force, DeadZoneRampAndBeyond) {
 
 TEST(Force, PointsTowardsTheFeatureNotSwappedAxes) {
   // A feature to the right of p_c (û > 0, v̂ = 0) attracts to the right. The paper's
-  // atan2(û, v̂) would give φ = 90° and a force along +v: DESIGN.md §4 item 3.
+  // atan2(û, v̂) would give φ = 90° and a force along +v: docs/design.md §4 item 3.
   const Vec2 f = charge_force({300.0, 0.0}, 1.0, 50.0, 150.0);
   EXPECT_NEAR(f.x(), 1.0, kTol);
   EXPECT_NEAR(f.y(), 0.0, kTol);

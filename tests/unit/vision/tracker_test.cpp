@@ -282,7 +282,7 @@ TEST(Tracker, DefaultModelRejectsInjectedOutliers) {
   EXPECT_LE(magsac.accepted_outliers, 0.02);
   EXPECT_GE(magsac.kept_inliers, 0.98);
   EXPECT_LE(a.accepted_outliers, 0.02);  // auto picks H on a floor
-  // The paper's F lets many through on a plane (research/vision.md §2.6).
+  // The paper's F lets many through on a plane (docs/vision.md §2.6).
   EXPECT_GT(f.accepted_outliers, h.accepted_outliers);
 }
 
