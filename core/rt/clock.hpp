@@ -7,11 +7,13 @@
 #include <cstdint>
 #include <ctime>
 
+#include "core/common/units.hpp"
+
 namespace fbpf::core::rt {
 
-inline constexpr std::int64_t kNsPerUs = 1'000;
-inline constexpr std::int64_t kNsPerMs = 1'000'000;
-inline constexpr std::int64_t kNsPerS = 1'000'000'000;
+using core::kNsPerMs;
+using core::kNsPerS;
+using core::kNsPerUs;
 
 [[nodiscard]] inline std::int64_t now_ns() noexcept {
   timespec ts{};
