@@ -63,8 +63,7 @@ function(fbpf_test)
     set(ARG_TIMEOUT 300)
   endif()
   add_executable(${ARG_NAME} ${ARG_SOURCES})
-  target_link_libraries(${ARG_NAME} PRIVATE fbpf::build_flags GTest::gtest GTest::gmock GTest::gtest_main
-                                            ${ARG_LIBS})
+  target_link_libraries(${ARG_NAME} PRIVATE fbpf::build_flags GTest::gtest GTest::gtest_main ${ARG_LIBS})
   target_compile_definitions(${ARG_NAME} PRIVATE
     FBPF_SOURCE_DIR="${PROJECT_SOURCE_DIR}" FBPF_BINARY_DIR="${PROJECT_BINARY_DIR}")
   # One CTest test per executable: the labels and the environment stay proper lists, and a
