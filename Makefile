@@ -4,14 +4,16 @@
 #                 short libFuzzer runs of the parsers
 #   make build    release build only          make bench    run every benchmark program
 #   make debug    debug build                 make format   clang-format every source file
-# Variables: JOBS (parallel build jobs, default nproc).
+#   make tidy     clang-tidy (.clang-tidy) over every source of the release build; fails on findings
+# Variables: JOBS (parallel build jobs, default nproc), TIDY_JOBS (clang-tidy processes, default 2).
 
 JOBS ?= $(shell nproc)
+TIDY_JOBS ?= 2
 SETUP := scripts/setup.sh -q
 FBPF := build/release/daemon/fbpf/fbpf
 
 .PHONY: all setup build release debug asan tsan fuzz test test-release test-asan test-tsan test-fuzz demo bench \
-        format format-check clean
+        format format-check tidy clean
 
 all: build
 
@@ -72,6 +74,13 @@ format:
 
 format-check:
 	@git ls-files '*.cpp' '*.hpp' | xargs clang-format --dry-run -Werror
+
+# run-clang-tidy reads the release build's compile_commands.json (configuring is enough) and
+# takes the checks and the header filter from .clang-tidy, where every warning is an error: any
+# finding makes it exit non-zero.
+tidy: setup
+	@cmake --preset release >/dev/null
+	@run-clang-tidy -p build/release -j $(TIDY_JOBS) -quiet
 
 clean:
 	rm -rf build
