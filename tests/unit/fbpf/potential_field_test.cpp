@@ -14,7 +14,7 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr double kTol = 1e-12;
 
-PotentialField make(FieldParams p = {}) {
+PotentialField make(const FieldParams& p = {}) {
   return PotentialField::create(p).value();
 }
 
@@ -320,7 +320,7 @@ TEST(FieldProperty, ChargesAreInUnitIntervalAndZeroBeyondThetaCs) {
 // ---- parameter validation -----------------------------------------------------------------------
 
 TEST(Params, OutOfRangeRejectedWithTheName) {
-  auto expect_bad = [](FieldParams p, const std::string& name) {
+  auto expect_bad = [](const FieldParams& p, const std::string& name) {
     const auto r = PotentialField::create(p);
     ASSERT_FALSE(r.has_value()) << name;
     EXPECT_EQ(r.error().field, name);
