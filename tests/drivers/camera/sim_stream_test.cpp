@@ -157,9 +157,9 @@ TEST(SimStream, GarbageIsCountedAndTheCameraReconnects) {
     sim_stream::encode(
         {.kind = sim_stream::Kind::kFormat, .width_px = kW, .height_px = kH, .stride_bytes = kW},
         h);
-    (void)!::write(c, h, sizeof h);
+    EXPECT_EQ(::write(c, h, sizeof h), static_cast<ssize_t>(sizeof h));
     std::uint8_t junk[sim_stream::kHeaderBytes] = {'J', 'U', 'N', 'K'};
-    (void)!::write(c, junk, sizeof junk);
+    EXPECT_EQ(::write(c, junk, sizeof junk), static_cast<ssize_t>(sizeof junk));
     ::close(c);
     ::close(server);
   });
