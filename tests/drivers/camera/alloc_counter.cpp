@@ -13,6 +13,8 @@ std::uint64_t thread_allocations() noexcept {
 }
 }  // namespace fbpf::test
 
+// The allocator replacement itself: malloc, free and owning raw pointers are its job.
+// NOLINTBEGIN
 void* operator new(std::size_t size) {
   ++g_allocations;
   if (void* p = std::malloc(size ? size : 1)) return p;
@@ -35,3 +37,4 @@ void operator delete(void* p, std::size_t) noexcept {
 void operator delete[](void* p, std::size_t) noexcept {
   std::free(p);
 }
+// NOLINTEND

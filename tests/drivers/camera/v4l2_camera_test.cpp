@@ -42,14 +42,16 @@ int mismatches(const FrameView& f, std::uint32_t device_sequence, int row0, int 
   int bad = 0;
   for (int y = 0; y < f.height_px; ++y) {
     for (int x = 0; x < f.width_px; ++x) {
-      bad += f.luma[y * f.stride_bytes + x] !=
-             FakeV4l2Device::pattern(device_sequence, x, row0 + row_step * y);
+      if (f.luma[y * f.stride_bytes + x] !=
+          FakeV4l2Device::pattern(device_sequence, x, row0 + row_step * y)) {
+        ++bad;
+      }
     }
   }
   return bad;
 }
 
-std::unique_ptr<Camera> open_started(const std::string& uri, Options options = {}) {
+std::unique_ptr<Camera> open_started(const std::string& uri, const Options& options = {}) {
   auto camera = open_camera(uri, options);
   EXPECT_TRUE(camera) << (camera ? "" : camera.error().message);
   if (!camera) return nullptr;
@@ -544,7 +546,7 @@ TEST(CameraTool, RecordWritesFramesAndTheirTimestamps) {
     int bad = 0;
     for (int y = 0; y < png.rows; ++y) {
       for (int x = 0; x < png.cols; ++x) {
-        bad += png.at<std::uint8_t>(y, x) != FakeV4l2Device::pattern(seq, x, 2 * y);
+        if (png.at<std::uint8_t>(y, x) != FakeV4l2Device::pattern(seq, x, 2 * y)) ++bad;
       }
     }
     EXPECT_EQ(bad, 0) << file;
