@@ -24,7 +24,6 @@ using core::sim::Vec2;
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 constexpr Range kGrey{.min = 0.0, .max = 255.0};
-constexpr Range kPositive{.min = 0.0, .min_open = true};
 constexpr Range kCoordinate{.min = -100.0, .max = 100.0};
 
 Vec2 vec2(const std::vector<double>& v, const Vec2& fallback) {
