@@ -20,6 +20,8 @@ std::atomic<long> g_allocations{0};
 }
 
 #if FBPF_COUNT_ALLOCATIONS
+// The allocator replacement itself: malloc, free and owning raw pointers are its job.
+// NOLINTBEGIN
 void* operator new(std::size_t size) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);  // a counter: no ordering needed
   if (void* p = std::malloc(size == 0 ? 1 : size)) {
@@ -42,6 +44,7 @@ void operator delete(void* p, std::size_t) noexcept {
 void operator delete[](void* p, std::size_t) noexcept {
   std::free(p);
 }
+// NOLINTEND
 #endif
 
 namespace fbpf::core::control::testing {

@@ -475,6 +475,7 @@ TEST(Replay, SameInputsSameOutputs) {
     rig.take_off();
     rig.go_to(3.5, 1.5);
     std::vector<RpytSetpoint> out;
+    out.reserve(500);
     for (int i = 0; i < 500; ++i) {
       out.push_back(rig.tick().setpoint.rpyt);
     }
@@ -498,6 +499,7 @@ TEST(Realtime, StepDoesNotAllocate) {
       FlightController::create(testing::test_params(), pf::FieldParams{}, testing::test_camera())
           .value();
   std::vector<pf::Feature> features;
+  features.reserve(100);
   for (int i = 0; i < 100; ++i) {
     features.push_back({.p_px = Vec2(7.0 * i, 4.7 * i), .inlier = i % 5 != 0});
   }
