@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <utility>
 
 namespace fbpf::core::control {
 
@@ -23,7 +24,8 @@ namespace fbpf::core::control {
 template <class T>
 class LowPass {
  public:
-  explicit LowPass(double cutoff_hz, T initial) : cutoff_hz_(cutoff_hz), value_(initial) {}
+  explicit LowPass(double cutoff_hz, T initial)
+      : cutoff_hz_(cutoff_hz), value_(std::move(initial)) {}
 
   // Starts over at `value` (the next update() blends from it).
   void reset(const T& value) {
