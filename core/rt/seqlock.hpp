@@ -66,7 +66,7 @@ class Seqlock {
     if ((before & 1U) != 0) {
       return false;
     }
-    std::array<std::uint64_t, kWords> words;
+    std::array<std::uint64_t, kWords> words{};
     for (std::size_t i = 0; i < kWords; ++i) {
       // Acquire: keeps the second sequence load below after every word load.
       words[i] = words_[i].load(std::memory_order_acquire);
