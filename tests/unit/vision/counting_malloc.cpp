@@ -19,6 +19,8 @@ std::atomic<std::uint64_t> g_allocations{0};
 }  // namespace
 
 #ifndef FBPF_SANITIZED
+// The allocator replacement itself: glibc's reserved __libc_* entry points are its job.
+// NOLINTBEGIN
 extern "C" {
 void* __libc_malloc(std::size_t size);
 void* __libc_calloc(std::size_t count, std::size_t size);
@@ -68,6 +70,7 @@ void free(void* p) {
   __libc_free(p);
 }
 }
+// NOLINTEND
 #endif
 
 namespace fbpf::test {
