@@ -6,11 +6,14 @@
 #include <vector>
 
 #include "bench/summary.hpp"
+#include "core/common/units.hpp"
 #include "core/control/flight_controller.hpp"
 
 namespace {
 
 using namespace fbpf::core::control;
+using fbpf::core::kNsPerMs;
+using fbpf::core::kNsPerS;
 namespace pf = fbpf::core::pf;
 
 constexpr std::int64_t kStepNs = 10 * kNsPerMs;

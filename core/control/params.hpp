@@ -6,16 +6,13 @@
 #pragma once
 
 #include <cstdint>
-#include <numbers>
 
 #include "core/common/expected.hpp"
+#include "core/common/units.hpp"
 
 namespace fbpf::core::control {
 
 constexpr double kGravityMps2 = 9.81;
-constexpr double kDegToRad = std::numbers::pi / 180.0;
-constexpr std::int64_t kNsPerMs = 1'000'000;
-constexpr std::int64_t kNsPerS = 1'000'000'000;
 // The legacy RPYT thrust field is a u16; the firmware clamps it to 60000 and treats < 1000 as 0.
 constexpr double kThrustCommandFull = 65535.0;
 constexpr double kFirmwareThrustMax = 60000.0;

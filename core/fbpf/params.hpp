@@ -7,13 +7,12 @@
 #include <Eigen/Core>
 
 #include "core/common/expected.hpp"
+#include "core/common/units.hpp"
 
 // core/fbpf's namespace is fbpf::core::pf: fbpf::core::fbpf would shadow the top namespace.
 namespace fbpf::core::pf {
 
 using Vec2 = Eigen::Vector2d;
-
-constexpr double kDegToRad = std::numbers::pi / 180.0;
 
 // Defaults are the paper's flight settings (λ = 0.45, θ̂_cs = 30°, p_c = p_o) with the dead zone
 // and spread of its Fig. 3 (r = 50 px, s = 150 px), which the paper gives for no other setting.

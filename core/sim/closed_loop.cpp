@@ -8,6 +8,7 @@
 
 #include <Eigen/Geometry>
 
+#include "core/common/units.hpp"
 #include "core/control/flight_controller.hpp"
 #include "core/fbpf/image_body_map.hpp"
 
@@ -15,9 +16,8 @@ namespace fbpf::core::sim {
 
 namespace {
 
-constexpr std::int64_t kTickNs = 1'000'000;  // the loop's resolution; dynamics step inside
-constexpr std::int64_t kNsPerS = 1'000'000'000;
-constexpr std::int64_t kCommandRetryNs = 200'000'000;
+constexpr std::int64_t kTickNs = kNsPerMs;  // the loop's resolution; dynamics step inside
+constexpr std::int64_t kCommandRetryNs = 200 * kNsPerMs;
 
 // splitmix64: independent sub-seeds from the trial's seed.
 std::uint64_t sub_seed(std::uint64_t seed, std::uint64_t stream) {

@@ -6,11 +6,12 @@
 
 #include <Eigen/Geometry>
 
+#include "core/common/units.hpp"
+
 namespace fbpf::core::sim {
 
 namespace {
 constexpr double kMinIntegrationRateHz = 500.0;
-constexpr double kDegToRad = std::numbers::pi / 180.0;
 
 // First-order approach to `target` with time constant tau and a rate limit.
 double lag(double value, double target, double tau_s, double max_rate, double dt) {

@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/common/units.hpp"
 #include "daemon/common/toml_reader.hpp"
 
 namespace fbpf::config {
@@ -19,7 +20,7 @@ namespace {
 constexpr double kNoValue = -1e300;
 
 void read_fbpf(TableReader& t, core::pf::FieldParams& p) {
-  using core::pf::kDegToRad;
+  using core::kDegToRad;
   t.number("lambda", p.lambda, {.min = 0.0, .max = 1.0});
   double theta_cs_deg = p.theta_cs_hat_rad / kDegToRad;
   t.number("theta_cs_deg", theta_cs_deg,
@@ -37,7 +38,7 @@ void read_fbpf(TableReader& t, core::pf::FieldParams& p) {
 }
 
 void read_mocap(TableReader& t, drivers::mocap::natnet::NatNetOptions& o) {
-  constexpr std::int64_t kNsPerMs = 1'000'000;
+  using core::kNsPerMs;
   std::string uri = "natnet://" + o.server_ip + "?local=" + o.local_ip;
   t.string("uri", uri);
   if (auto ok = drivers::mocap::natnet::apply_natnet_uri(uri, o); !ok) {
@@ -232,7 +233,7 @@ void read_camera_model(TableReader& t, VisionConfig& v) {
 // [control]: the flight controller (core/control/params.hpp). Durations in ms, angles in deg.
 void read_ms(TableReader& t, std::string_view key, std::int64_t& out_ns, double min_ms,
              double max_ms) {
-  using core::control::kNsPerMs;
+  using core::kNsPerMs;
   double ms = static_cast<double>(out_ns) / static_cast<double>(kNsPerMs);
   t.number(key, ms, {.min = min_ms, .max = max_ms});
   out_ns = static_cast<std::int64_t>(std::llround(ms * static_cast<double>(kNsPerMs)));
@@ -251,6 +252,7 @@ void read_pid(TableReader& t, core::control::PidParams& p) {
 
 void read_control(TableReader& t, core::control::ControlParams& p) {
   using namespace core::control;
+  using core::kDegToRad;
   const Range positive{.min = 0.0, .min_open = true};
   const Range non_negative{.min = 0.0};
   std::string mode = p.output_mode == OutputMode::kRpyt ? "rpyt" : "velocity_world";

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <fstream>
-#include <numbers>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -10,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <toml++/toml.h>
 
+#include "core/common/units.hpp"
 #include "daemon/common/toml_reader.hpp"
 
 namespace fbpf::tool {
@@ -22,7 +22,7 @@ using core::sim::Texture;
 using core::sim::TextureKind;
 using core::sim::Vec2;
 
-constexpr double kDegToRad = std::numbers::pi / 180.0;
+using core::kDegToRad;
 constexpr Range kGrey{.min = 0.0, .max = 255.0};
 constexpr Range kPositive{.min = 0.0, .min_open = true};
 constexpr Range kCoordinate{.min = -100.0, .max = 100.0};

@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <spdlog/spdlog.h>
 
+#include "core/common/units.hpp"
 #include "daemon/common/config.hpp"
 #include "daemon/fbpf/commands.hpp"
 #include "drivers/camera/open_camera.hpp"
@@ -171,7 +172,7 @@ int run_probe(const CameraOptions& o) {
   }
   const cam::Format& f = (*camera)->format();
   cam::FrameView frame;
-  const cam::Status status = (*camera)->next(frame, options->timeout_ms * 1'000'000);
+  const cam::Status status = (*camera)->next(frame, options->timeout_ms * core::kNsPerMs);
   if (o.json) {
     out["stream"] = format_json(f);
     out["first_frame"] = status == cam::Status::kFrame
@@ -230,7 +231,7 @@ int run_record(const CameraOptions& o) {
   int exit_code = 0;
   while (recorded < o.frames) {
     cam::FrameView frame;
-    const cam::Status status = (*camera)->next(frame, options->timeout_ms * 1'000'000);
+    const cam::Status status = (*camera)->next(frame, options->timeout_ms * core::kNsPerMs);
     if (status == cam::Status::kEndOfStream) break;
     if (status != cam::Status::kFrame) {
       spdlog::warn("camera: {}: {}", cam::to_string(status), (*camera)->last_error());

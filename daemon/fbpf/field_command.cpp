@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 #include <spdlog/spdlog.h>
 
+#include "core/common/units.hpp"
 #include "core/fbpf/potential_field.hpp"
 #include "daemon/common/config.hpp"
 #include "daemon/fbpf/commands.hpp"
@@ -114,7 +115,7 @@ int run_field(const FieldOptions& o) {
   }
   core::pf::FieldParams params = cfg.fbpf;
   if (o.lambda) params.lambda = *o.lambda;
-  if (o.theta_cs_deg) params.theta_cs_hat_rad = *o.theta_cs_deg * core::pf::kDegToRad;
+  if (o.theta_cs_deg) params.theta_cs_hat_rad = *o.theta_cs_deg * core::kDegToRad;
   if (o.r_px) params.r_px = *o.r_px;
   if (o.s_px) params.s_px = *o.s_px;
   if (o.repulsive_weight) params.repulsive_weight = *o.repulsive_weight;
@@ -160,7 +161,7 @@ int run_field(const FieldOptions& o) {
 
   // Without a calibration the optical centre is taken as the image centre.
   const Vec2 pc = params.pc_px.value_or(Vec2(frame.cols / 2.0, frame.rows / 2.0));
-  const double goal_rad = o.goal_deg * core::pf::kDegToRad;
+  const double goal_rad = o.goal_deg * core::kDegToRad;
   const Vec2 goal(std::cos(goal_rad), -std::sin(goal_rad));  // 0° = +u, 90° = image up
 
   if (o.json) {

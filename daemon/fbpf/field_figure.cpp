@@ -8,6 +8,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "core/common/units.hpp"
 #include "core/fbpf/field_map.hpp"
 
 namespace fbpf::tool {
@@ -259,7 +260,7 @@ cv::Mat render_field_figure(const FieldFigureInput& in) {
   const cv::Mat pa = with_caption(a, caption);
   std::snprintf(caption, sizeof caption,
                 "(b) charges at p_c (theta_cs^ = %.0f deg, r = %.0f, s = %.0f px)",
-                p.theta_cs_hat_rad / core::pf::kDegToRad, p.r_px, p.s_px);
+                p.theta_cs_hat_rad / core::kDegToRad, p.r_px, p.s_px);
   const cv::Mat pb = with_caption(charge_panel(in, base, charges, result), caption);
   const cv::Mat pc =
       with_caption(field_panel(in, base),

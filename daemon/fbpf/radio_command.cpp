@@ -14,6 +14,7 @@
 #include <spdlog/spdlog.h>
 #include <time.h>
 
+#include "core/common/units.hpp"
 #include "core/proto/crtp/commander.hpp"
 #include "core/proto/crtp/downlink.hpp"
 #include "core/proto/crtp/service.hpp"
@@ -32,8 +33,8 @@ namespace {
 namespace crtp = core::proto::crtp;
 namespace radio = drivers::radio;
 
-constexpr std::int64_t kNsPerMs = 1'000'000;
-constexpr std::int64_t kNsPerS = 1'000'000'000;
+using core::kNsPerMs;
+using core::kNsPerS;
 // Without safelink a request may be lost silently: resend it this often (cflib: 0.2 s).
 constexpr std::int64_t kResendPeriodNs = 200 * kNsPerMs;
 constexpr std::uint16_t kUdpScanFirstPort = 19850;

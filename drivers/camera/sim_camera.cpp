@@ -10,15 +10,16 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include "core/common/units.hpp"
 #include "drivers/camera/clock.hpp"
 #include "drivers/camera/sim_stream.hpp"
 
 namespace fbpf::drivers::camera {
 
 namespace {
-constexpr std::int64_t kNsPerMs = 1'000'000;
+using core::kNsPerMs;
 // A frame that has begun to arrive completes within this, or the sender is considered stuck.
-constexpr std::int64_t kFrameCompletionNs = 1'000'000'000;
+constexpr std::int64_t kFrameCompletionNs = core::kNsPerS;
 }  // namespace
 
 SimCamera::SimCamera(std::string socket_path, const Options& options)

@@ -16,6 +16,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "core/common/units.hpp"
 #include "drivers/camera/clock.hpp"
 #include "drivers/camera/luma_convert.hpp"
 
@@ -23,9 +24,9 @@ namespace fbpf::drivers::camera {
 
 namespace {
 
-constexpr std::int64_t kNsPerMs = 1'000'000;
-constexpr std::int64_t kNsPerUs = 1'000;
-constexpr std::int64_t kNsPerS = 1'000'000'000;
+using core::kNsPerMs;
+using core::kNsPerS;
+using core::kNsPerUs;
 // NTSC field period 1001/60000 s; PAL 1/50 s.
 constexpr std::int64_t kNtscFieldNs = 16'683'333;
 constexpr std::int64_t kPalFieldNs = 20'000'000;

@@ -20,6 +20,7 @@
 #include <memory>
 #include <string>
 
+#include "core/common/units.hpp"
 #include "drivers/camera/backoff.hpp"
 #include "drivers/camera/camera.hpp"
 #include "drivers/camera/options.hpp"
@@ -30,7 +31,7 @@ namespace fbpf::drivers::camera {
 
 class V4l2Camera final : public Camera {
  public:
-  static constexpr std::int64_t kPollFallbackNs = 1'000'000;
+  static constexpr std::int64_t kPollFallbackNs = core::kNsPerMs;
   static constexpr std::size_t kMaxBuffers = 32;
 
   V4l2Camera(std::string device_path, const Options& options);

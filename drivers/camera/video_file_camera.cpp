@@ -11,13 +11,13 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "core/common/units.hpp"
 #include "drivers/camera/clock.hpp"
 #include "drivers/camera/luma_convert.hpp"
 
 namespace fbpf::drivers::camera {
 
 namespace {
-constexpr double kNsPerS = 1e9;
 constexpr double kMaxPlausibleFps = 1000.0;
 // FFmpeg reads every file format that matters; CAP_ANY would also try camera backends
 // (gphoto2 enumerates USB devices, and leaks doing it).
@@ -122,7 +122,8 @@ Expected<void> VideoFileCamera::start() {
   }
   const cv::Mat& g = decoder_->grey;
   pace_hz_ = options_.rate_hz < 0.0 ? native_hz : options_.rate_hz;
-  period_ns_ = static_cast<std::int64_t>(kNsPerS / (pace_hz_ > 0.0 ? pace_hz_ : native_hz));
+  period_ns_ =
+      static_cast<std::int64_t>(core::kNsPerSecond / (pace_hz_ > 0.0 ? pace_hz_ : native_hz));
   format_ = Format{
       .width_px = g.cols,
       .height_px = g.rows,

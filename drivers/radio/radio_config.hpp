@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string>
 
+#include "core/common/units.hpp"
 #include "drivers/radio/open_link.hpp"
 #include "drivers/radio/radio_worker.hpp"
 
@@ -32,14 +33,14 @@ struct RadioConfig {
   o.ard = static_cast<std::uint8_t>(0x80 | c.ard_bytes);
   o.timeouts = {static_cast<unsigned>(c.control_timeout_ms),
                 static_cast<unsigned>(c.out_timeout_ms), static_cast<unsigned>(c.in_timeout_ms)};
-  o.reopen_period_ns = c.reopen_period_ms * 1'000'000;
+  o.reopen_period_ns = c.reopen_period_ms * core::kNsPerMs;
   return o;
 }
 
 [[nodiscard]] inline WorkerOptions worker_options(const RadioConfig& c) {
   WorkerOptions o;
-  o.poll_period_ns = c.poll_period_ms * 1'000'000;
-  o.idle_wait_ns = c.idle_wait_us * 1'000;
+  o.poll_period_ns = c.poll_period_ms * core::kNsPerMs;
+  o.idle_wait_ns = c.idle_wait_us * core::kNsPerUs;
   o.max_resends = static_cast<std::uint32_t>(c.max_resends);
   return o;
 }

@@ -9,11 +9,13 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "core/common/units.hpp"
+
 namespace fbpf::drivers::radio {
 
 namespace {
 
-constexpr std::int64_t kNsPerMs = 1'000'000;
+using core::kNsPerMs;
 // Room for one more byte than a CRTP frame, so that an oversize datagram is seen as such.
 constexpr std::size_t kReceiveBytes = crtp::kMaxFrameBytes + 1;
 

@@ -1,10 +1,13 @@
 #include "core/proto/natnet/latency.hpp"
 
+#include "core/common/units.hpp"
+
 namespace fbpf::core::proto::natnet {
 
 namespace {
 
-constexpr std::uint64_t kNsPerSecond = 1'000'000'000;
+// In uint64, as the tick counts it multiplies.
+constexpr auto kNsPerSUnsigned = static_cast<std::uint64_t>(kNsPerS);
 
 double ticks_to_seconds(std::uint64_t ticks, std::uint64_t frequency_hz) {
   return static_cast<double>(ticks) / static_cast<double>(frequency_hz);
@@ -18,8 +21,8 @@ std::int64_t ticks_to_ns(std::uint64_t ticks, std::uint64_t clock_frequency_hz) 
   }
   const std::uint64_t seconds = ticks / clock_frequency_hz;
   const std::uint64_t rest = ticks % clock_frequency_hz;
-  return static_cast<std::int64_t>(seconds * kNsPerSecond +
-                                   rest * kNsPerSecond / clock_frequency_hz);
+  return static_cast<std::int64_t>(seconds * kNsPerSUnsigned +
+                                   rest * kNsPerSUnsigned / clock_frequency_hz);
 }
 
 FrameLatency frame_latency(const FrameOfData& frame, std::uint64_t clock_frequency_hz) {

@@ -4,6 +4,8 @@
 
 #include <pcap/pcap.h>
 
+#include "core/common/units.hpp"
+
 namespace fbpf::drivers::mocap::natnet {
 
 namespace {
@@ -113,7 +115,7 @@ Expected<CaptureStats> read_udp_capture(
     }
     ++stats.udp;
     UdpDatagram datagram;
-    datagram.t_ns = static_cast<std::int64_t>(header->ts.tv_sec) * 1'000'000'000 +
+    datagram.t_ns = static_cast<std::int64_t>(header->ts.tv_sec) * core::kNsPerS +
                     static_cast<std::int64_t>(header->ts.tv_usec);  // nanoseconds (precision)
     datagram.source_ip = be32(ip + 12);
     datagram.destination_ip = be32(ip + 16);

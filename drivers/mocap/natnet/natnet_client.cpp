@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cstring>
 
+#include "core/common/units.hpp"
 #include "core/proto/natnet/encode.hpp"
 #include "drivers/mocap/natnet/axis.hpp"
 #include "drivers/mocap/natnet/capture_file.hpp"
@@ -16,11 +17,11 @@ namespace {
 constexpr auto kRelaxed = std::memory_order_relaxed;
 // Model definitions are re-requested at most this often while frames say the list changed,
 // and again when a request got no answer.
-constexpr std::int64_t kModelRequestIntervalNs = 500'000'000;
+constexpr std::int64_t kModelRequestIntervalNs = 500 * core::kNsPerMs;
 constexpr int kSenderVersionMajor = 4;
 constexpr int kSenderVersionMinor = 2;
 // An echo answer older than this is not from a request of ours (or too late to be useful).
-constexpr std::int64_t kEchoMaxRoundTripNs = 1'000'000'000;
+constexpr std::int64_t kEchoMaxRoundTripNs = core::kNsPerS;
 
 std::uint16_t message_id(std::span<const std::uint8_t> d) {
   return d.size() >= 2 ? static_cast<std::uint16_t>(d[0] | (d[1] << 8)) : 0xFFFF;

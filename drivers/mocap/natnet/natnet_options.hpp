@@ -10,6 +10,7 @@
 #include <string_view>
 
 #include "core/common/expected.hpp"
+#include "core/common/units.hpp"
 #include "core/proto/natnet/messages.hpp"
 #include "core/proto/natnet/types.hpp"
 
@@ -44,11 +45,11 @@ struct NatNetOptions {
   // the connect, or report a wrong version). Major 0: use the server info's.
   Version forced_version;
   UpAxis up_axis = UpAxis::kYUp;
-  std::int64_t server_info_timeout_ns = 500'000'000;  // per attempt
+  std::int64_t server_info_timeout_ns = 500 * core::kNsPerMs;  // per attempt
   int server_info_attempts = 4;
-  std::int64_t keepalive_period_ns = 1'000'000'000;  // unicast only
-  std::int64_t echo_period_ns = 250'000'000;         // clock-sync exchanges; 0 = off
-  std::int64_t malformed_log_interval_ns = 1'000'000'000;
+  std::int64_t keepalive_period_ns = core::kNsPerS;    // unicast only
+  std::int64_t echo_period_ns = 250 * core::kNsPerMs;  // clock-sync exchanges; 0 = off
+  std::int64_t malformed_log_interval_ns = core::kNsPerS;
   int receive_buffer_bytes = 1 << 20;  // SO_RCVBUF request (the kernel may cap it)
   core::proto::natnet::FrameCapacity capacity;
   core::proto::natnet::ModelCapacity model_capacity;

@@ -18,11 +18,13 @@
 #include <umockdev.h>
 #include <unistd.h>
 
+#include "core/common/units.hpp"
+
 namespace fbpf::test {
 
 namespace {
 
-constexpr std::int64_t kNsPerS = 1'000'000'000;
+using core::kNsPerS;
 constexpr std::size_t kPageBytes = 4096;
 constexpr std::uint8_t kPadByte = 0xEE;
 

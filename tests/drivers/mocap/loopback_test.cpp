@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include "core/common/units.hpp"
 #include "core/rt/latest_cell.hpp"
 #include "drivers/mocap/natnet/natnet_client.hpp"
 #include "drivers/mocap/natnet/natnet_server.hpp"
@@ -22,7 +23,7 @@ namespace {
 
 namespace proto = core::proto::natnet;
 
-constexpr std::int64_t kMs = 1'000'000;
+constexpr std::int64_t kMs = core::kNsPerMs;
 // Generous bound on loops that wait for a datagram to cross loopback: not a timing assertion,
 // only a way to fail instead of hanging.
 constexpr int kMaxIterations = 5000;

@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/common/units.hpp"
 #include "core/proto/crtp/commander.hpp"
 #include "core/proto/crtp/downlink.hpp"
 #include "core/proto/crtp/service.hpp"
@@ -26,7 +27,7 @@ using Bytes = std::vector<std::uint8_t>;
 
 namespace {
 
-constexpr std::int64_t kSecond = 1'000'000'000;
+constexpr std::int64_t kSecond = fbpf::core::kNsPerS;
 
 class CrazyradioTest : public ::testing::Test {
  protected:

@@ -15,6 +15,8 @@
 #include <time.h>
 #include <umockdev.h>
 
+#include "core/common/units.hpp"
+
 namespace fbpf::tests {
 
 namespace {
@@ -27,7 +29,7 @@ constexpr std::size_t kSetupBytes = 8;
 constexpr std::size_t kInlineHeaderBytes = 8;
 
 std::int64_t monotonic_ns() {
-  constexpr std::int64_t kNsPerS = 1'000'000'000;
+  using core::kNsPerS;
   timespec t{};
   clock_gettime(CLOCK_MONOTONIC, &t);
   return std::int64_t{t.tv_sec} * kNsPerS + t.tv_nsec;

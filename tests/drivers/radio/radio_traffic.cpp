@@ -5,6 +5,7 @@
 
 #include <time.h>
 
+#include "core/common/units.hpp"
 #include "core/proto/crtp/commander.hpp"
 #include "core/proto/crtp/localization.hpp"
 
@@ -14,8 +15,8 @@ namespace {
 
 namespace radio = drivers::radio;
 
-constexpr std::int64_t kNsPerS = 1'000'000'000;
-constexpr std::int64_t kDrainPollNs = 1'000'000;
+using core::kNsPerS;
+constexpr std::int64_t kDrainPollNs = core::kNsPerMs;
 
 void sleep_until(std::int64_t t_ns) {
   timespec t{static_cast<time_t>(t_ns / kNsPerS), static_cast<long>(t_ns % kNsPerS)};

@@ -28,7 +28,7 @@ repulsive_weight = 0.25
                               "t.toml");
   ASSERT_TRUE(c.has_value()) << c.error().message;
   EXPECT_DOUBLE_EQ(c->fbpf.lambda, 0.1);
-  EXPECT_NEAR(c->fbpf.theta_cs_hat_rad, 10.0 * core::pf::kDegToRad, 1e-15);
+  EXPECT_NEAR(c->fbpf.theta_cs_hat_rad, 10.0 * core::kDegToRad, 1e-15);
   EXPECT_DOUBLE_EQ(c->fbpf.r_px, 40.0);
   EXPECT_DOUBLE_EQ(c->fbpf.s_px, 120.5);
   ASSERT_TRUE(c->fbpf.pc_px.has_value());

@@ -8,8 +8,8 @@
 namespace fbpf::config {
 namespace {
 
-using core::control::kDegToRad;
-using core::control::kNsPerMs;
+using core::kDegToRad;
+using core::kNsPerMs;
 
 TEST(ControlConfig, AbsentTablesGiveDefaults) {
   const auto c = parse_config("", "empty.toml");

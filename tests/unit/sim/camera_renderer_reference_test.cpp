@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
+#include "core/common/units.hpp"
 #include "core/sim/camera_renderer.hpp"
 #include "core/sim/floor_map.hpp"
 #include "core/sim/quadrotor.hpp"
@@ -17,7 +18,6 @@
 namespace fbpf::core::sim {
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
 using testing::downward_mounting;
 
 // Gravel, carpet and wood beside a plain base: texture at every scale under the camera.
@@ -173,7 +173,8 @@ TEST(CameraRendererReference, MatchesTheSlowPathOnSeveralPoses) {
   cv::Mat image;
   for (const Case& c : cases) {
     const CameraPose pose = camera_pose(
-        c.position_m, rotation_from_euler(c.roll_deg * kDeg, c.pitch_deg * kDeg, c.yaw_deg * kDeg),
+        c.position_m,
+        rotation_from_euler(c.roll_deg * kDegToRad, c.pitch_deg * kDegToRad, c.yaw_deg * kDegToRad),
         downward_mounting());
     renderer->render(*floor, pose, pose, image);
     const cv::Mat slow = reference.render(*floor, pose);

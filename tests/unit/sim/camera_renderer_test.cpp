@@ -7,13 +7,13 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
+#include "core/common/units.hpp"
 #include "core/sim/quadrotor.hpp"
 #include "tests/unit/sim/sim_fixtures.hpp"
 
 namespace fbpf::core::sim {
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
 using testing::downward_mounting;
 
 // Intensity-weighted centroid of the pixels brighter than `threshold` within `radius` of `near`.
@@ -55,7 +55,7 @@ TEST(CameraRenderer, ProjectionMatchesOpenCvFisheye) {
 TEST(CameraRenderer, HorizontalFieldOfViewIs120Degrees) {
   const CameraIntrinsics k = testing::shipped_fisheye();
   Eigen::Vector2d edge;
-  ASSERT_TRUE(project(k, {std::tan(60.0 * kDeg), 0.0, 1.0}, edge));
+  ASSERT_TRUE(project(k, {std::tan(60.0 * kDegToRad), 0.0, 1.0}, edge));
   EXPECT_NEAR(edge.x(), k.cx + 360.0, 0.1);
 }
 
@@ -71,7 +71,8 @@ TEST(CameraRenderer, FloorPointLandsOnPredictedPixel) {
   ASSERT_TRUE(renderer) << renderer.error().message;
 
   const Eigen::Vector3d position(2.0, 1.5, 0.45);
-  const Mat3 r_world_body = rotation_from_euler(4.0 * kDeg, -3.0 * kDeg, 30.0 * kDeg);
+  const Mat3 r_world_body =
+      rotation_from_euler(4.0 * kDegToRad, -3.0 * kDegToRad, 30.0 * kDegToRad);
   const CameraPose pose = camera_pose(position, r_world_body, downward_mounting());
   cv::Mat image;
   renderer->render(*floor, pose, pose, image);
@@ -204,7 +205,8 @@ TEST(CameraRenderer, SamePixelsWithAndWithoutAvx2) {
       if (!fast->uses_avx2()) GTEST_SKIP() << "this CPU has no AVX2";
       portable->disable_avx2();
       for (const double tilt_deg : {0.0, 25.0, 70.0}) {
-        const Mat3 attitude = rotation_from_euler(tilt_deg * kDeg, 0.3 * tilt_deg * kDeg, 0.4);
+        const Mat3 attitude =
+            rotation_from_euler(tilt_deg * kDegToRad, 0.3 * tilt_deg * kDegToRad, 0.4);
         const CameraPose pose = camera_pose({1.7, 1.1, 0.5}, attitude, downward_mounting());
         const CameraPose odd = camera_pose({1.72, 1.1, 0.5}, attitude, downward_mounting());
         cv::Mat a;

@@ -4,10 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include "core/common/units.hpp"
+
 namespace fbpf::core::sim {
 namespace {
-
-constexpr double kDeg = M_PI / 180.0;
 
 Quadrotor hovering_at(double z_m, const QuadrotorParams& params = {}) {
   QuadrotorState s;
@@ -46,9 +46,9 @@ TEST(Quadrotor, AttitudeStepIsAFirstOrderLag) {
   // A 5° roll step: the rate limit (6 rad/s) is not reached, so after one time constant the
   // attitude is at 1 − 1/e of the step.
   q.advance({.roll_deg = 5.0, .thrust = hover}, p.attitude_time_constant_s);
-  EXPECT_NEAR(q.state().roll_rad / (5.0 * kDeg), 1.0 - std::exp(-1.0), 0.02);
+  EXPECT_NEAR(q.state().roll_rad / (5.0 * kDegToRad), 1.0 - std::exp(-1.0), 0.02);
   q.advance({.roll_deg = 5.0, .thrust = hover}, 5.0 * p.attitude_time_constant_s);
-  EXPECT_NEAR(q.state().roll_rad, 5.0 * kDeg, 0.01 * 5.0 * kDeg);
+  EXPECT_NEAR(q.state().roll_rad, 5.0 * kDegToRad, 0.01 * 5.0 * kDegToRad);
 }
 
 TEST(Quadrotor, LargeAttitudeStepIsRateLimited) {
@@ -72,13 +72,13 @@ TEST(Quadrotor, WireSignsMoveTheVehicleTheDocumentedWay) {
     Quadrotor q = hovering_at(0.5);
     q.advance({.pitch_deg = -5.0, .thrust = q.hover_command()}, 0.5);
     EXPECT_GT(q.state().velocity_mps.x(), 0.1);  // nose down: forward
-    EXPECT_LT(q.state().pitch_rad, 0.0 + 5.0 * kDeg + 1e-9);
-    EXPECT_GT(q.state().pitch_rad, 4.0 * kDeg);  // right-hand pitch: nose down positive
+    EXPECT_LT(q.state().pitch_rad, 0.0 + 5.0 * kDegToRad + 1e-9);
+    EXPECT_GT(q.state().pitch_rad, 4.0 * kDegToRad);  // right-hand pitch: nose down positive
   }
   {
     Quadrotor q = hovering_at(0.5);
     q.advance({.yaw_rate_dps = 30.0, .thrust = q.hover_command()}, 1.0);
-    EXPECT_NEAR(q.state().yaw_rad, -30.0 * kDeg, 1e-6);
+    EXPECT_NEAR(q.state().yaw_rad, -30.0 * kDegToRad, 1e-6);
   }
 }
 
@@ -87,7 +87,7 @@ TEST(Quadrotor, WireSignsMoveTheVehicleTheDocumentedWay) {
 TEST(Quadrotor, TiltGivesTheExpectedAccelerationAndTerminalSpeed) {
   const QuadrotorParams p;
   Quadrotor q = hovering_at(1.0, p);
-  const double tilt = 3.0 * kDeg;
+  const double tilt = 3.0 * kDegToRad;
   const std::uint16_t thrust = q.hover_command();
   q.advance({.pitch_deg = -3.0, .thrust = thrust}, 0.5);  // attitude settled
   const double v0 = q.state().velocity_mps.x();

@@ -1,0 +1,3 @@
+fbpf_test(NAME test_common
+  SOURCES units_test.cpp
+  LIBS fbpf::core_common)
