@@ -27,8 +27,8 @@ std::uint64_t sub_seed(std::uint64_t seed, std::uint64_t stream) {
   return z ^ (z >> 31);
 }
 
-std::int64_t now(const TrialClock& clock) {
-  return clock.now_ns ? clock.now_ns(clock.context) : 0;
+std::int64_t now(const ClockSource& clock) {
+  return clock.now();
 }
 
 std::int64_t period_ns(double rate_hz) {
@@ -82,7 +82,7 @@ CameraIntrinsics intrinsics_of(const vision::CameraParams& camera) {
 }
 
 Expected<TrialResult> run_trial(const TrialSetup& setup, const TrialInput& input,
-                                const TrialClock& clock) {
+                                const ClockSource& clock) {
   if (auto ok = check(setup); !ok) {
     return Unexpected(ok.error());
   }

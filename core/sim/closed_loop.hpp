@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "core/common/clock_source.hpp"
 #include "core/common/expected.hpp"
 #include "core/control/params.hpp"
 #include "core/fbpf/params.hpp"
@@ -107,15 +108,10 @@ struct TrialResult {
   TrialTiming timing;
 };
 
-// A CLOCK_MONOTONIC source for TrialTiming, or none.
-struct TrialClock {
-  std::int64_t (*now_ns)(void* context) = nullptr;
-  void* context = nullptr;
-};
-
-// Fails when the setup is incomplete or a component rejects its parameters.
+// `clock` times TrialTiming (no clock: zeros). Fails when the setup is incomplete or a component
+// rejects its parameters.
 [[nodiscard]] Expected<TrialResult> run_trial(const TrialSetup& setup, const TrialInput& input,
-                                              const TrialClock& clock = {});
+                                              const ClockSource& clock = {});
 
 // The renderer's lens for the tracker's camera model (the same calibration).
 [[nodiscard]] CameraIntrinsics intrinsics_of(const vision::CameraParams& camera);

@@ -154,7 +154,7 @@ Expected<void> validate(const TrackerConfig& c) {
 struct Tracker::Impl {
   TrackerConfig config;
   CameraModel camera;
-  StageClock clock;
+  ClockSource clock;
   cv::Size track_size;
   ImagePyramid pyramids[2];
   int current = 0;
@@ -395,7 +395,7 @@ const TrackResult& Tracker::Impl::process(const cv::Mat& frame, std::int64_t sta
 }
 
 Expected<Tracker> Tracker::create(const TrackerConfig& config, const CameraModel& camera,
-                                  StageClock clock) {
+                                  ClockSource clock) {
   if (auto ok = validate(config); !ok) {
     return Unexpected(ok.error());
   }

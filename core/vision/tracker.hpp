@@ -7,7 +7,7 @@
 // previous pyramid. All buffers are sized in create(): in steady state process() allocates
 // nothing (tests/unit/vision/tracker_alloc_test.cpp proves it with a counting allocator).
 //
-// Stage times: core reads no clock. The caller passes a StageClock (a function pointer and a
+// Stage times: core reads no clock. The caller passes a ClockSource (a function pointer and a
 // context); the tracker calls it at stage boundaries. Without one every time is 0.
 //
 // Thread context: a Tracker is thread-bound: one thread (the vision thread) calls process();
@@ -22,6 +22,7 @@
 #include <opencv2/core/mat.hpp>
 #include <opencv2/core/types.hpp>
 
+#include "core/common/clock_source.hpp"
 #include "core/common/expected.hpp"
 #include "core/vision/camera_model.hpp"
 
@@ -117,13 +118,6 @@ struct TrackerConfig {
 // field names the knob ("lk_window_px").
 [[nodiscard]] Expected<void> validate(const TrackerConfig& config);
 
-// A source of CLOCK_MONOTONIC nanoseconds for stage times, called on the tracker's thread.
-struct StageClock {
-  std::int64_t (*now_ns)(void* context) = nullptr;
-  void* context = nullptr;
-  [[nodiscard]] std::int64_t now() const { return now_ns ? now_ns(context) : 0; }
-};
-
 struct TrackedFeature {
   std::uint64_t id = 0;  // unique within a Tracker's life; ids start at 1
   // Frames since detection: 0 = detected in this frame (not yet tested), 1 = tracked into this
@@ -137,7 +131,8 @@ struct TrackedFeature {
   float strength = 0.0f;  // min eigenvalue at detection (cornerMinEigenVal units)
 };
 
-// Each stage's duration from the StageClock, nanoseconds; 0 without a clock.
+// Each stage's duration from the ClockSource (CLOCK_MONOTONIC, called on the tracker's thread),
+// nanoseconds; 0 without a clock.
 struct StageTimes {
   std::int64_t pyramid_ns = 0;  // building this frame's pyramid and gradients (part of track)
   std::int64_t track_ns = 0;    // pyramid + LK forward + backward
@@ -179,7 +174,7 @@ class Tracker {
  public:
   // Sizes every buffer for `camera`'s image (or its field). Errors: invalid config.
   [[nodiscard]] static Expected<Tracker> create(const TrackerConfig& config,
-                                                const CameraModel& camera, StageClock clock = {});
+                                                const CameraModel& camera, ClockSource clock = {});
   Tracker(Tracker&&) noexcept;
   Tracker& operator=(Tracker&&) noexcept;
   ~Tracker();
@@ -187,7 +182,7 @@ class Tracker {
   // Tracks the previous frame's features into `luma_8u` (CV_8UC1, the camera's size or, in
   // field mode, its field's size; any step), classifies them, then detects this frame's new
   // features. A frame of the wrong type or size is rejected (status set, counted, state kept).
-  // No allocation, no exception, no clock read other than the StageClock.
+  // No allocation, no exception, no clock read other than the ClockSource.
   const TrackResult& process(const cv::Mat& luma_8u, std::int64_t stamp_ns);
 
   // Forgets every track (the next frame is a first frame). Ids keep counting.

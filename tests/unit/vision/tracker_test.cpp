@@ -26,7 +26,7 @@ const cv::Mat& texture() {
   return t;
 }
 
-Tracker make_tracker(const TrackerConfig& config = {}, StageClock clock = {}) {
+Tracker make_tracker(const TrackerConfig& config = {}, ClockSource clock = {}) {
   auto t = Tracker::create(config, CameraModel::ideal(kImage.width, kImage.height), clock);
   EXPECT_TRUE(t.has_value()) << t.error().message;
   return std::move(*t);
