@@ -3,6 +3,9 @@
 #include <charconv>
 #include <cmath>
 #include <system_error>
+#include <type_traits>
+
+#include "core/common/uri_query.hpp"
 
 namespace fbpf::drivers::camera {
 
@@ -108,26 +111,22 @@ Expected<T> parse_number(std::string_view key, std::string_view value) {
 }
 
 Expected<void> apply_pair(std::string_view key, std::string_view value, Options& o) {
-  auto set_int = [&](auto& field) -> Expected<void> {
-    auto v = parse_number<std::int64_t>(key, value);
-    if (!v) return Unexpected(v.error());
-    field = static_cast<std::remove_reference_t<decltype(field)>>(*v);
+  // Stores a parsed value in `field`, or passes the parser's error (naming the key) on.
+  const auto set = [](auto& field, auto parsed) -> Expected<void> {
+    if (!parsed) return Unexpected(parsed.error());
+    field = static_cast<std::remove_reference_t<decltype(field)>>(*parsed);
     return {};
   };
-  if (key == "width") return set_int(o.width_px);
-  if (key == "height") return set_int(o.height_px);
-  if (key == "input") return set_int(o.input);
-  if (key == "buffers") return set_int(o.buffers);
-  if (key == "slots") return set_int(o.pool_slots);
-  if (key == "reopen_min_ms") return set_int(o.reopen_min_ms);
-  if (key == "reopen_max_ms") return set_int(o.reopen_max_ms);
-  if (key == "timeout_ms") return set_int(o.timeout_ms);
-  if (key == "rate") {
-    auto v = parse_number<double>(key, value);
-    if (!v) return Unexpected(v.error());
-    o.rate_hz = *v;
-    return {};
-  }
+  const auto integer = [&] { return parse_number<std::int64_t>(key, value); };
+  if (key == "width") return set(o.width_px, integer());
+  if (key == "height") return set(o.height_px, integer());
+  if (key == "input") return set(o.input, integer());
+  if (key == "buffers") return set(o.buffers, integer());
+  if (key == "slots") return set(o.pool_slots, integer());
+  if (key == "reopen_min_ms") return set(o.reopen_min_ms, integer());
+  if (key == "reopen_max_ms") return set(o.reopen_max_ms, integer());
+  if (key == "timeout_ms") return set(o.timeout_ms, integer());
+  if (key == "rate") return set(o.rate_hz, parse_number<double>(key, value));
   if (key == "loop") {
     if (value != "0" && value != "1") {
       return make_error("camera URI: loop=" + std::string(value) + ": expected 0 or 1", "loop");
@@ -135,24 +134,9 @@ Expected<void> apply_pair(std::string_view key, std::string_view value, Options&
     o.loop = value == "1";
     return {};
   }
-  if (key == "format") {
-    auto v = parse_format_choice(value);
-    if (!v) return Unexpected(v.error());
-    o.format = *v;
-    return {};
-  }
-  if (key == "std" || key == "standard") {
-    auto v = parse_standard(value);
-    if (!v) return Unexpected(v.error());
-    o.standard = *v;
-    return {};
-  }
-  if (key == "field") {
-    auto v = parse_field_mode(value);
-    if (!v) return Unexpected(v.error());
-    o.field = *v;
-    return {};
-  }
+  if (key == "format") return set(o.format, parse_format_choice(value));
+  if (key == "std" || key == "standard") return set(o.standard, parse_standard(value));
+  if (key == "field") return set(o.field, parse_field_mode(value));
   return make_error("camera URI: unknown parameter \"" + std::string(key) +
                         "\" (width, height, format, field, input, std, buffers, slots, "
                         "reopen_min_ms, reopen_max_ms, timeout_ms, rate, loop)",
@@ -162,16 +146,12 @@ Expected<void> apply_pair(std::string_view key, std::string_view value, Options&
 }  // namespace
 
 Expected<void> apply_query(std::string_view query, Options& options) {
-  while (!query.empty()) {
-    const auto amp = query.find('&');
-    const std::string_view pair = query.substr(0, amp);
-    query = amp == std::string_view::npos ? std::string_view{} : query.substr(amp + 1);
-    if (pair.empty()) continue;
-    const auto eq = pair.find('=');
-    if (eq == std::string_view::npos) {
-      return make_error("camera URI: \"" + std::string(pair) + "\": expected key=value");
-    }
-    if (auto ok = apply_pair(pair.substr(0, eq), pair.substr(eq + 1), options); !ok) {
+  auto params = core::parse_uri_query(query);
+  if (!params) {
+    return make_error("camera URI: " + params.error().message, params.error().field);
+  }
+  for (const core::QueryParam& p : *params) {
+    if (auto ok = apply_pair(p.key, p.value, options); !ok) {
       return ok;
     }
   }

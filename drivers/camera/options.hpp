@@ -59,7 +59,8 @@ struct Uri {
 
 [[nodiscard]] Expected<Uri> parse_uri(std::string_view uri);
 
-// Applies the query's k=v pairs to `options`; unknown keys and bad values are errors naming them.
+// Applies the query's k=v pairs (percent-decoded: core/common/uri_query.hpp) to `options`;
+// unknown keys and bad values are errors naming them.
 [[nodiscard]] Expected<void> apply_query(std::string_view query, Options& options);
 
 // Range checks shared by the configuration loader and apply_query(); the error names the key.

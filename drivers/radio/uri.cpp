@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <vector>
 
+#include "core/common/uri_query.hpp"
+
 namespace fbpf::drivers::radio {
 
 namespace {
@@ -68,17 +70,20 @@ Expected<LinkUri> parse_radio(std::string_view uri, std::string_view rest) {
       return make_error(std::string(uri) + ": address must be 10 hex digits (e.g. E7E7E7E7E7)");
     }
   }
-  if (!query.empty()) {
-    for (std::string_view option : split(query, '&')) {
-      if (option == "safelink=0") {
-        r.safelink = false;
-      } else if (option == "safelink=1") {
-        r.safelink = true;
-      } else {
-        return make_error(std::string(uri) + ": unknown option \"" + std::string(option) +
-                          "\" (known: safelink=0|1)");
-      }
+  auto options = core::parse_uri_query(query);
+  if (!options) {
+    return make_error(std::string(uri) + ": " + options.error().message);
+  }
+  for (const core::QueryParam& option : *options) {
+    if (option.key != "safelink") {
+      return make_error(std::string(uri) + ": unknown option \"" + option.key +
+                        "\" (known: safelink=0|1)");
     }
+    if (option.value != "0" && option.value != "1") {
+      return make_error(std::string(uri) + ": safelink: expected 0 or 1, got \"" + option.value +
+                        "\"");
+    }
+    r.safelink = option.value == "1";
   }
   return LinkUri{r};
 }

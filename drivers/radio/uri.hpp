@@ -1,6 +1,7 @@
 // Link URIs (docs/design.md §3): `radio://N/CH/RATE/ADDR[?safelink=0|1]` as cflib writes them (N is
 // the dongle's index among the Crazyradios found, or its USB serial; RATE 250K, 1M or 2M; ADDR
 // 10 hex digits, optional), and `udp://HOST[:PORT]` (default port 19850, CrazySim and cflib).
+// The query follows core/common/uri_query.hpp (percent-decoded); unknown keys are errors.
 // Thread context: any (start-up and tools; allocates).
 #pragma once
 

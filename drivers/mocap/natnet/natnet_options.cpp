@@ -3,6 +3,8 @@
 #include <charconv>
 #include <string>
 
+#include "core/common/uri_query.hpp"
+
 namespace fbpf::drivers::mocap::natnet {
 
 namespace {
@@ -72,43 +74,35 @@ Expected<void> apply_natnet_uri(std::string_view uri, NatNetOptions& options) {
       return make_error("mocap URI: bad command port in \"" + std::string(authority) + "\"", "uri");
     }
   }
-  while (!query.empty()) {
-    const std::size_t amp = query.find('&');
-    const std::string_view pair = query.substr(0, amp);
-    query = amp == std::string_view::npos ? "" : query.substr(amp + 1);
-    if (pair.empty()) {
-      continue;
-    }
-    const std::size_t eq = pair.find('=');
-    const std::string_view key = pair.substr(0, eq);
-    const std::string_view value = eq == std::string_view::npos ? "" : pair.substr(eq + 1);
-    const std::string where = "mocap URI: " + std::string(key) + ": ";
+  auto params = core::parse_uri_query(query);
+  if (!params) {
+    return make_error("mocap URI: " + params.error().message, "uri");
+  }
+  for (const auto& [key, value] : *params) {
+    const std::string where = "mocap URI: " + key + ": ";
     std::uint32_t ip = 0;
     if (key == "local") {
       if (!parse_ipv4(value, ip)) {
-        return make_error(where + "expected an IPv4 address, got \"" + std::string(value) + "\"",
-                          "uri");
+        return make_error(where + "expected an IPv4 address, got \"" + value + "\"", "uri");
       }
-      options.local_ip = std::string(value);
+      options.local_ip = value;
     } else if (key == "multicast") {
       if (!parse_ipv4(value, ip) || (ip >> 28) != 0xE) {
-        return make_error(where + "expected an IPv4 multicast group (224.0.0.0/4), got \"" +
-                              std::string(value) + "\"",
-                          "uri");
+        return make_error(
+            where + "expected an IPv4 multicast group (224.0.0.0/4), got \"" + value + "\"", "uri");
       }
-      options.multicast_group = std::string(value);
+      options.multicast_group = value;
     } else if (key == "unicast") {
       if (value != "0" && value != "1") {
-        return make_error(where + "expected 0 or 1, got \"" + std::string(value) + "\"", "uri");
+        return make_error(where + "expected 0 or 1, got \"" + value + "\"", "uri");
       }
       options.unicast = value == "1";
     } else if (key == "body") {
-      options.body = std::string(value);
+      options.body = value;
     } else if (key == "data_port") {
       std::uint16_t port = 0;
       if (!parse_port(value, port)) {
-        return make_error(where + "expected a port 1..65535, got \"" + std::string(value) + "\"",
-                          "uri");
+        return make_error(where + "expected a port 1..65535, got \"" + value + "\"", "uri");
       }
       options.data_port = port;
     } else {

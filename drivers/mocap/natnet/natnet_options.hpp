@@ -56,7 +56,8 @@ struct NatNetOptions {
 };
 
 // Parses natnet://SERVER[:COMMAND_PORT]?local=IP&multicast=GROUP&unicast=0|1&body=NAME-OR-ID
-// &data_port=N into `options` (keys absent from the URI leave their fields as they are).
+// &data_port=N into `options` (keys absent from the URI leave their fields as they are). The
+// query is percent-decoded (core/common/uri_query.hpp: `body=Rigid%20Body`; '+' is a plus).
 // Unknown keys, bad addresses and bad numbers are errors naming the key.
 [[nodiscard]] Expected<void> apply_natnet_uri(std::string_view uri, NatNetOptions& options);
 

@@ -46,6 +46,24 @@ TEST(CameraUri, BadQueriesNameTheKey) {
   EXPECT_NE(r.error().message.find("colour"), std::string::npos);
 }
 
+TEST(CameraUri, QueryIsPercentDecoded) {
+  Options o;
+  ASSERT_TRUE(apply_query("format=gr%65y&rate=%32%35", o));
+  EXPECT_EQ(o.format, FormatChoice::kGrey);
+  EXPECT_EQ(o.rate_hz, 25.0);
+}
+
+TEST(CameraUri, BadEscapesAndDuplicatesNameTheKey) {
+  for (const char* q :
+       {"buffers=%G1", "buffers=6%", "buffers=6&buffers=8", "buffers", "buffers="}) {
+    Options o;
+    const auto r = apply_query(q, o);
+    ASSERT_FALSE(r) << q;
+    EXPECT_EQ(r.error().field, "buffers") << q << ": " << r.error().message;
+    EXPECT_EQ(r.error().message.rfind("camera URI: ", 0), 0U) << r.error().message;
+  }
+}
+
 TEST(OpenCamera, UnknownSchemeIsAnError) {
   auto c = open_camera("rtsp://host/stream");
   ASSERT_FALSE(c);

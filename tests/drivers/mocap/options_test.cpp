@@ -41,6 +41,34 @@ TEST(NatNetUri, Rejections) {
   EXPECT_FALSE(validate(any)) << "joining on INADDR_ANY is refused";
 }
 
+TEST(NatNetUri, QueryIsPercentDecoded) {
+  NatNetOptions o;
+  ASSERT_TRUE(apply_natnet_uri("natnet://1.2.3.4?body=Rigid%20Body&local=127.0.0.%31", o));
+  EXPECT_EQ(o.body, "Rigid Body");
+  EXPECT_EQ(o.local_ip, "127.0.0.1");
+  ASSERT_TRUE(apply_natnet_uri("natnet://1.2.3.4?body=Rigid+Body", o));
+  EXPECT_EQ(o.body, "Rigid+Body") << "'+' is a plus sign (RFC 3986)";
+  ASSERT_TRUE(apply_natnet_uri("natnet://1.2.3.4?body=", o));
+  EXPECT_EQ(o.body, "") << "empty: the first rigid body";
+}
+
+TEST(NatNetUri, BadQueriesNameTheKey) {
+  for (const char* uri : {"natnet://1.2.3.4?body=%G1", "natnet://1.2.3.4?body=Rigid%",
+                          "natnet://1.2.3.4?body=a&body=b", "natnet://1.2.3.4?body"}) {
+    NatNetOptions o;
+    const auto r = apply_natnet_uri(uri, o);
+    ASSERT_FALSE(r) << uri;
+    EXPECT_NE(r.error().message.find("\"body\""), std::string::npos) << r.error().message;
+    EXPECT_EQ(r.error().message.rfind("mocap URI: ", 0), 0U) << r.error().message;
+    EXPECT_EQ(r.error().field, "uri");
+  }
+  NatNetOptions o;
+  const auto unknown = apply_natnet_uri("natnet://1.2.3.4?b%6Fdi=x", o);
+  ASSERT_FALSE(unknown);
+  EXPECT_NE(unknown.error().message.find("bodi: unknown key"), std::string::npos)
+      << "named decoded: " << unknown.error().message;
+}
+
 TEST(NatNetAxis, YUpToZUpIsPlusNinetyAboutX) {
   double p[3];
   double q[4];

@@ -36,6 +36,31 @@ TEST(LinkUri, RadioErrors) {
   }
 }
 
+TEST(LinkUri, RadioQueryIsPercentDecodedAndChecked) {
+  auto decoded = parse_link_uri("radio://0/80/2M?safelink=%30");
+  ASSERT_TRUE(decoded) << decoded.error().message;
+  EXPECT_FALSE(std::get<RadioUri>(*decoded).safelink);
+  auto trailing = parse_link_uri("radio://0/80/2M?safelink=0&");
+  ASSERT_TRUE(trailing) << "an empty piece is skipped: " << trailing.error().message;
+  EXPECT_FALSE(std::get<RadioUri>(*trailing).safelink);
+
+  const auto unknown = parse_link_uri("radio://0/80/2M?safe=0");
+  ASSERT_FALSE(unknown);
+  EXPECT_NE(unknown.error().message.find("unknown option \"safe\""), std::string::npos)
+      << unknown.error().message;
+  const auto value = parse_link_uri("radio://0/80/2M?safelink=2");
+  ASSERT_FALSE(value);
+  EXPECT_NE(value.error().message.find("safelink: expected 0 or 1, got \"2\""), std::string::npos)
+      << value.error().message;
+  for (const char* bad : {"radio://0/80/2M?safelink=%3", "radio://0/80/2M?safelink=0&safelink=1",
+                          "radio://0/80/2M?safelink"}) {
+    const auto r = parse_link_uri(bad);
+    ASSERT_FALSE(r) << bad;
+    EXPECT_NE(r.error().message.find("\"safelink"), std::string::npos) << r.error().message;
+    EXPECT_EQ(r.error().message.rfind(bad, 0), 0U) << "the URI first: " << r.error().message;
+  }
+}
+
 TEST(LinkUri, Udp) {
   auto u = parse_link_uri("udp://127.0.0.1");
   ASSERT_TRUE(u);

@@ -1,3 +1,3 @@
 fbpf_test(NAME test_common
-  SOURCES units_test.cpp clock_source_test.cpp
+  SOURCES units_test.cpp uri_query_test.cpp clock_source_test.cpp
   LIBS fbpf::core_common)
