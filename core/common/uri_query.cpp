@@ -14,20 +14,29 @@ std::optional<int> hex_digit(char c) {
   return std::nullopt;
 }
 
-// `text` with every %XX replaced by its byte; on a bad escape, the escape as written (at most
-// three characters) in `bad`.
-std::optional<std::string> percent_decode(std::string_view text, std::string& bad) {
+// `text` with every %XX replaced by its byte. On failure `why` says what was wrong: a bad
+// escape (shown as written, at most three characters) or a NUL byte, raw or as %00.
+std::optional<std::string> percent_decode(std::string_view text, std::string& why) {
   std::string out;
   out.reserve(text.size());
   for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '\0') {
+      why = "a NUL byte (not allowed)";
+      return std::nullopt;
+    }
     if (text[i] != '%') {
       out.push_back(text[i]);
       continue;
     }
     const std::optional<int> high = i + 1 < text.size() ? hex_digit(text[i + 1]) : std::nullopt;
     const std::optional<int> low = i + 2 < text.size() ? hex_digit(text[i + 2]) : std::nullopt;
-    if (!high || !low || (*high == 0 && *low == 0)) {
-      bad = std::string(text.substr(i, 3));
+    if (!high || !low) {
+      why = "bad percent escape \"" + std::string(text.substr(i, 3)) +
+            "\" (expected % and two hex digits)";
+      return std::nullopt;
+    }
+    if (*high == 0 && *low == 0) {
+      why = "a NUL byte, %00 (not allowed)";
       return std::nullopt;
     }
     out.push_back(static_cast<char>((*high << 4) | *low));
@@ -36,12 +45,9 @@ std::optional<std::string> percent_decode(std::string_view text, std::string& ba
   return out;
 }
 
-Unexpected<Error> bad_escape(std::string_view key, std::string_view where, const std::string& bad,
-                             std::string field) {
-  const std::string why =
-      bad == "%00" ? "%00 (NUL) is not allowed" : "expected % and two hex digits";
-  return make_error("\"" + std::string(key) + "\": bad percent escape \"" + bad + "\" in the " +
-                        std::string(where) + " (" + why + ")",
+Unexpected<Error> undecodable(std::string_view key, std::string_view part, const std::string& why,
+                              std::string field) {
+  return make_error("\"" + std::string(key) + "\": " + std::string(part) + ": " + why,
                     std::move(field));
 }
 
@@ -64,14 +70,14 @@ Expected<std::vector<QueryParam>> parse_uri_query(std::string_view query) {
     if (raw_key.empty()) {
       return make_error("\"" + std::string(pair) + "\": empty key (expected key=value)");
     }
-    std::string bad;
-    std::optional<std::string> key = percent_decode(raw_key, bad);
+    std::string why;
+    std::optional<std::string> key = percent_decode(raw_key, why);
     if (!key) {
-      return bad_escape(raw_key, "key", bad, std::string(raw_key));
+      return undecodable(raw_key, "key", why, std::string(raw_key));
     }
-    std::optional<std::string> value = percent_decode(pair.substr(eq + 1), bad);
+    std::optional<std::string> value = percent_decode(pair.substr(eq + 1), why);
     if (!value) {
-      return bad_escape(raw_key, "value", bad, *key);
+      return undecodable(raw_key, "value", why, *key);
     }
     if (std::any_of(params.begin(), params.end(),
                     [&](const QueryParam& p) { return p.key == *key; })) {

@@ -8,7 +8,7 @@
 // - Each piece is `key=value`, split at its first '=' (the value may hold more). A piece without
 //   '=' or with an empty key is an error; an empty value (`key=`) is a value.
 // - `%XX`, X a hex digit of either case, is the byte 0xXX. A '%' not followed by two hex digits
-//   (`%G1`, a trailing `%`) is an error naming the key, as is `%00` (no NUL in a key or value).
+//   (`%G1`, a trailing `%`) is an error naming the key, as is a NUL byte, raw or `%00`.
 // - '+' is a plus sign, not a space: RFC 3986 gives '+' no meaning in a query; "plus for space"
 //   is HTML form encoding (application/x-www-form-urlencoded). A space is written `%20`.
 // - Every other byte stands for itself (a raw space too, as configuration files write it).

@@ -69,7 +69,7 @@ TEST(UriQuery, EmptyPiecesAreSkipped) {
 }
 
 TEST(UriQuery, BadEscapesAreRefusedNamingTheKey) {
-  for (const char* query : {"body=%G1", "body=%1G", "body=abc%", "body=%4", "body=%00"}) {
+  for (const char* query : {"body=%G1", "body=%1G", "body=abc%", "body=%4"}) {
     const Error e = error_of(query);
     EXPECT_NE(e.message.find("\"body\""), std::string::npos) << query << ": " << e.message;
     EXPECT_NE(e.message.find("percent escape"), std::string::npos) << e.message;
@@ -78,7 +78,11 @@ TEST(UriQuery, BadEscapesAreRefusedNamingTheKey) {
   }
   EXPECT_NE(error_of("body=%G1").message.find("\"%G1\""), std::string::npos) << "the escape shown";
   EXPECT_NE(error_of("body=abc%").message.find("\"%\""), std::string::npos);
-  EXPECT_NE(error_of("body=%00").message.find("NUL"), std::string::npos);
+  for (const std::string& query : {std::string("body=%00"), std::string("body=a\0b", 8)}) {
+    const Error nul = error_of(query);
+    EXPECT_NE(nul.message.find("\"body\": value: a NUL byte"), std::string::npos) << nul.message;
+    EXPECT_EQ(nul.field, "body");
+  }
 
   const Error in_key = error_of("bo%Zdy=1");
   EXPECT_NE(in_key.message.find("\"bo%Zdy\""), std::string::npos) << in_key.message;
