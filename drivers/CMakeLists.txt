@@ -1,5 +1,5 @@
 # The only code that touches devices and sockets; one interface per device kind.
-foreach(kind camera radio mocap)
+foreach(kind platform camera radio mocap)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${kind}/CMakeLists.txt)
     add_subdirectory(${kind})
   endif()

@@ -2,4 +2,5 @@
 fbpf_library(NAME app_config
   SOURCES config.cpp toml_reader.cpp camera_calibration.cpp
   PUBLIC fbpf::core_fbpf fbpf::core_vision fbpf::core_control fbpf::tomlpp
-         fbpf::drivers_mocap_natnet fbpf::drivers_radio fbpf::drivers_camera)
+         fbpf::drivers_mocap_natnet fbpf::drivers_radio fbpf::drivers_camera
+  PRIVATE fbpf::platform)

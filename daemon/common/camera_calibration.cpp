@@ -1,27 +1,25 @@
 #include "daemon/common/camera_calibration.hpp"
 
-#include <fstream>
-#include <sstream>
 #include <string>
+
+#include "drivers/platform/read_file.hpp"
 
 namespace fbpf::config {
 
 Expected<core::vision::CameraModel> load_camera_model(const std::filesystem::path& path) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) {
-    return make_error(path.string() + ": cannot read calibration file");
+  auto text = drivers::platform::read_file(path, kMaxTextFileBytes);
+  if (!text) {
+    return Unexpected(text.error());
   }
-  std::ostringstream text;
-  text << file.rdbuf();
   if (path.extension() == ".toml") {
-    auto config = parse_config(text.str(), path.string());
+    auto config = parse_config(*text, path.string());
     if (!config) return Unexpected(config.error());
     if (!config->vision.camera) {
       return make_error(path.string() + ": no [camera_model] table");
     }
     return core::vision::CameraModel::create(*config->vision.camera);
   }
-  auto params = core::vision::parse_opencv_calibration(text.str(), path.string());
+  auto params = core::vision::parse_opencv_calibration(*text, path.string());
   if (!params) return Unexpected(params.error());
   return core::vision::CameraModel::create(*params);
 }

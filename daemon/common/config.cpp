@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <fstream>
 #include <functional>
 #include <limits>
 #include <sstream>
@@ -11,6 +10,7 @@
 
 #include "core/common/units.hpp"
 #include "daemon/common/toml_reader.hpp"
+#include "drivers/platform/read_file.hpp"
 
 namespace fbpf::config {
 
@@ -445,16 +445,11 @@ Expected<Config> parse_config(std::string_view text, std::string_view source) {
 }
 
 Expected<Config> load_config(const std::filesystem::path& path) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) {
-    return make_error(path.string() + ": cannot read configuration file");
+  auto text = drivers::platform::read_file(path, kMaxTextFileBytes);
+  if (!text) {
+    return Unexpected(text.error());
   }
-  std::ostringstream text;
-  text << file.rdbuf();
-  if (file.bad()) {
-    return make_error(path.string() + ": error while reading configuration file");
-  }
-  return parse_config(text.str(), path.string());
+  return parse_config(*text, path.string());
 }
 
 }  // namespace fbpf::config

@@ -4,6 +4,7 @@
 // Thread context: thread-bound (start-up and tools).
 #pragma once
 
+#include <cstddef>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -41,7 +42,12 @@ struct Config {
 // Parses TOML text; `source` names it in errors (a path, or "<command line>").
 [[nodiscard]] Expected<Config> parse_config(std::string_view text, std::string_view source);
 
-// Reads and parses a file. A missing or unreadable file is an error that says so.
+// The most a text file of fbpf's own (configuration, calibration, arena, features) may hold:
+// fbpf.toml is 18 KiB; anything near this is not one of them.
+inline constexpr std::size_t kMaxTextFileBytes = 1 << 20;
+
+// Reads and parses a file. A missing, unreadable or oversized (> kMaxTextFileBytes) file is an
+// error that says so.
 [[nodiscard]] Expected<Config> load_config(const std::filesystem::path& path);
 
 }  // namespace fbpf::config

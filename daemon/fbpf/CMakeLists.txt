@@ -1,7 +1,8 @@
 # `fbpf experiment`: arena files, the trials, the report (also linked by its tests).
 fbpf_library(NAME experiment
   SOURCES arena_file.cpp experiment.cpp experiment_report.cpp
-  PUBLIC fbpf::core_sim_loop fbpf::app_config fbpf::opencv)
+  PUBLIC fbpf::core_sim_loop fbpf::app_config fbpf::opencv
+  PRIVATE fbpf::platform)
 
 fbpf_executable(NAME fbpf
   SOURCES main.cpp field_command.cpp field_figure.cpp demo_frame.cpp
@@ -15,6 +16,7 @@ fbpf_executable(NAME fbpf
        fbpf::drivers_mocap_natnet
        fbpf::drivers_radio
        fbpf::drivers_camera
-       fbpf::core_vision)
+       fbpf::core_vision
+       fbpf::platform)
 target_include_directories(fbpf PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(fbpf PRIVATE FBPF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,7 +1,6 @@
 #include "daemon/fbpf/arena_file.hpp"
 
 #include <algorithm>
-#include <fstream>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -10,7 +9,9 @@
 #include <toml++/toml.h>
 
 #include "core/common/units.hpp"
+#include "daemon/common/config.hpp"
 #include "daemon/common/toml_reader.hpp"
+#include "drivers/platform/read_file.hpp"
 
 namespace fbpf::tool {
 
@@ -196,13 +197,11 @@ Expected<ArenaFile> parse_arena(const std::string& text, const std::filesystem::
 }
 
 Expected<ArenaFile> load_arena(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) {
-    return make_error(path.string() + ": cannot read arena file");
+  auto text = drivers::platform::read_file(path, config::kMaxTextFileBytes);
+  if (!text) {
+    return Unexpected(text.error());
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_arena(text.str(), path);
+  return parse_arena(*text, path);
 }
 
 }  // namespace fbpf::tool

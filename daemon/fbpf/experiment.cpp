@@ -5,12 +5,10 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
-#include <fstream>
 #include <memory>
 #include <mutex>
 #include <numeric>
 #include <random>
-#include <sstream>
 #include <thread>
 
 #include <time.h>
@@ -18,6 +16,8 @@
 #include "core/fbpf/image_body_map.hpp"
 #include "core/sim/camera_renderer.hpp"
 #include "core/sim/quadrotor.hpp"
+#include "daemon/common/config.hpp"
+#include "drivers/platform/read_file.hpp"
 
 namespace fbpf::tool {
 
@@ -113,13 +113,11 @@ Expected<std::vector<ProbeSample>> probe_straight_line(const TrialSetup& setup, 
 }
 
 Expected<vision::CameraParams> load_calibration(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) {
-    return make_error(path.string() + ": cannot read calibration file");
+  auto text = drivers::platform::read_file(path, config::kMaxTextFileBytes);
+  if (!text) {
+    return Unexpected(text.error());
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  return vision::parse_opencv_calibration(text.str(), path.string());
+  return vision::parse_opencv_calibration(*text, path.string());
 }
 
 Expected<TrialSetup> paper_setup(const ArenaFile& arena, const core::sim::FloorMap& floor,

@@ -2,7 +2,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -20,6 +19,7 @@
 #include "daemon/fbpf/commands.hpp"
 #include "daemon/fbpf/demo_frame.hpp"
 #include "daemon/fbpf/field_figure.hpp"
+#include "drivers/platform/read_file.hpp"
 
 namespace fbpf::tool {
 
@@ -58,10 +58,11 @@ Expected<Vec2> parse_pc(const std::string& text) {
 // One feature per line: `u,v` or `u,v,inlier` (inlier 0 or 1). Blank lines and lines starting
 // with '#' are skipped, as is a first line of column names.
 Expected<std::vector<Feature>> read_features_csv(const std::string& path) {
-  std::ifstream file(path);
-  if (!file) {
-    return make_error(path + ": cannot read features file");
+  const auto text = drivers::platform::read_file(path, config::kMaxTextFileBytes);
+  if (!text) {
+    return Unexpected(text.error());
   }
+  std::istringstream file(*text);
   std::vector<Feature> features;
   std::string line;
   for (int number = 1; std::getline(file, line); ++number) {

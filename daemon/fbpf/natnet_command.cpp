@@ -3,10 +3,9 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
-#include <iterator>
 #include <set>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -22,6 +21,7 @@
 #include "drivers/mocap/natnet/capture_file.hpp"
 #include "drivers/mocap/natnet/natnet_client.hpp"
 #include "drivers/mocap/natnet/natnet_server.hpp"
+#include "drivers/platform/read_file.hpp"
 
 namespace fbpf::tool {
 
@@ -282,7 +282,7 @@ class Decoder {
   int errors_ = 0;
 };
 
-bool is_capture(const std::vector<std::uint8_t>& head) {
+bool is_capture(std::span<const std::uint8_t> head) {
   if (head.size() < 4) {
     return false;
   }
@@ -292,6 +292,9 @@ bool is_capture(const std::vector<std::uint8_t>& head) {
   return magic == 0xA1B2C3D4U || magic == 0xD4C3B2A1U || magic == 0xA1B23C4DU ||
          magic == 0x4D3CB2A1U || magic == 0x0A0D0D0AU;
 }
+
+// `fbpf natnet decode` reads each file whole: one datagram, or a capture (then read by libpcap).
+constexpr std::size_t kMaxDecodeFileBytes = std::size_t{256} << 20;
 
 struct DecodeOptions {
   std::vector<std::string> files;
@@ -310,14 +313,14 @@ int run_decode(const DecodeOptions& o) {
   const std::set<int> ports(o.ports.begin(), o.ports.end());
   int unreadable = 0;
   for (const std::string& path : o.files) {
-    std::ifstream file(path, std::ios::binary);
+    const auto file = drivers::platform::read_file(path, kMaxDecodeFileBytes);
     if (!file) {
-      spdlog::error("{}: cannot read", path);
+      spdlog::error("{}", file.error().message);
       ++unreadable;
       continue;
     }
-    std::vector<std::uint8_t> bytes{std::istreambuf_iterator<char>(file),
-                                    std::istreambuf_iterator<char>()};
+    const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(file->data()),
+                                              file->size());
     if (!is_capture(bytes)) {
       (void)decoder.decode(bytes, path);
       continue;

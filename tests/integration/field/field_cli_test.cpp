@@ -15,6 +15,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "drivers/platform/read_file.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -49,8 +51,8 @@ CliRun run(const std::string& args) {
 }
 
 std::string last_stderr() {
-  std::ifstream f(scratch("stderr.txt"));
-  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+  auto text = fbpf::drivers::platform::read_file(scratch("stderr.txt"), 1 << 20);
+  return text ? *text : text.error().message;
 }
 
 struct Params {

@@ -4,14 +4,13 @@
 
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <thread>
 
 #include <gtest/gtest.h>
 
 #include "daemon/fbpf/experiment.hpp"
+#include "drivers/platform/read_file.hpp"
 
 namespace fbpf::tool {
 namespace {
@@ -96,10 +95,8 @@ TEST(ClosedLoop, PaperArenaFbpfReachesLocalizedStraightLosesLocalization) {
 }
 
 std::string slurp(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
+  auto text = drivers::platform::read_file(p, 16 << 20);
+  return text ? *text : text.error().message;
 }
 
 // `fbpf experiment` twice with the same seed writes the same trials.csv.

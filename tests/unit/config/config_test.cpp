@@ -76,7 +76,17 @@ TEST(Config, ShippedDefaultFileLoadsAndMatchesDefaults) {
 TEST(Config, MissingFileSaysSo) {
   const auto c = load_config("/nonexistent/fbpf.toml");
   ASSERT_FALSE(c.has_value());
-  EXPECT_NE(c.error().message.find("cannot read"), std::string::npos);
+  EXPECT_EQ(c.error().message, "/nonexistent/fbpf.toml: cannot read: No such file or directory");
+}
+
+TEST(Config, OversizedFileIsRefusedUnread) {
+  const auto path = std::filesystem::temp_directory_path() / "fbpf_config_test_oversized.toml";
+  std::ofstream(path) << std::string(kMaxTextFileBytes + 1, '#');
+  const auto c = load_config(path);
+  std::filesystem::remove(path);
+  ASSERT_FALSE(c.has_value());
+  EXPECT_NE(c.error().message.find("larger than the limit of 1048576 bytes"), std::string::npos)
+      << c.error().message;
 }
 
 }  // namespace

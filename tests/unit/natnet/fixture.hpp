@@ -1,13 +1,14 @@
 // Access to the real captures in ../shared/fixtures (read in place; tests skip when absent).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <string>
 #include <vector>
+
+#include "drivers/platform/read_file.hpp"
 
 namespace fbpf::test {
 
@@ -24,9 +25,12 @@ inline std::filesystem::path natnet_fixture_dir() {
   return fixtures_dir() / "natnet/motive-2.1_natnet-3.0";
 }
 
+// The file's bytes; empty when it cannot be read (the caller's checks then fail, naming it).
 inline std::vector<std::uint8_t> read_bytes(const std::filesystem::path& path) {
-  std::ifstream file(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>()};
+  constexpr std::size_t kMaxFixtureBytes = 64 << 20;
+  const auto bytes = drivers::platform::read_file(path, kMaxFixtureBytes);
+  return bytes ? std::vector<std::uint8_t>(bytes->begin(), bytes->end())
+               : std::vector<std::uint8_t>{};
 }
 
 }  // namespace fbpf::test
