@@ -1,8 +1,6 @@
 #include "daemon/fbpf/arena_file.hpp"
 
 #include <algorithm>
-#include <fstream>
-#include <numbers>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -10,7 +8,10 @@
 #include <opencv2/imgcodecs.hpp>
 #include <toml++/toml.h>
 
+#include "core/common/units.hpp"
+#include "daemon/common/config.hpp"
 #include "daemon/common/toml_reader.hpp"
+#include "drivers/platform/read_file.hpp"
 
 namespace fbpf::tool {
 
@@ -22,7 +23,7 @@ using core::sim::Texture;
 using core::sim::TextureKind;
 using core::sim::Vec2;
 
-constexpr double kDegToRad = std::numbers::pi / 180.0;
+using core::kDegToRad;
 constexpr Range kGrey{.min = 0.0, .max = 255.0};
 constexpr Range kCoordinate{.min = -100.0, .max = 100.0};
 
@@ -195,13 +196,11 @@ Expected<ArenaFile> parse_arena(const std::string& text, const std::filesystem::
 }
 
 Expected<ArenaFile> load_arena(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) {
-    return make_error(path.string() + ": cannot read arena file");
+  auto text = drivers::platform::read_file(path, config::kMaxTextFileBytes);
+  if (!text) {
+    return Unexpected(text.error());
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_arena(text.str(), path);
+  return parse_arena(*text, path);
 }
 
 }  // namespace fbpf::tool

@@ -2,7 +2,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -14,11 +13,13 @@
 #include <opencv2/imgproc.hpp>
 #include <spdlog/spdlog.h>
 
+#include "core/common/units.hpp"
 #include "core/fbpf/potential_field.hpp"
 #include "daemon/common/config.hpp"
 #include "daemon/fbpf/commands.hpp"
 #include "daemon/fbpf/demo_frame.hpp"
 #include "daemon/fbpf/field_figure.hpp"
+#include "drivers/platform/read_file.hpp"
 
 namespace fbpf::tool {
 
@@ -57,10 +58,11 @@ Expected<Vec2> parse_pc(const std::string& text) {
 // One feature per line: `u,v` or `u,v,inlier` (inlier 0 or 1). Blank lines and lines starting
 // with '#' are skipped, as is a first line of column names.
 Expected<std::vector<Feature>> read_features_csv(const std::string& path) {
-  std::ifstream file(path);
-  if (!file) {
-    return make_error(path + ": cannot read features file");
+  const auto text = drivers::platform::read_file(path, config::kMaxTextFileBytes);
+  if (!text) {
+    return Unexpected(text.error());
   }
+  std::istringstream file(*text);
   std::vector<Feature> features;
   std::string line;
   for (int number = 1; std::getline(file, line); ++number) {
@@ -114,7 +116,7 @@ int run_field(const FieldOptions& o) {
   }
   core::pf::FieldParams params = cfg.fbpf;
   if (o.lambda) params.lambda = *o.lambda;
-  if (o.theta_cs_deg) params.theta_cs_hat_rad = *o.theta_cs_deg * core::pf::kDegToRad;
+  if (o.theta_cs_deg) params.theta_cs_hat_rad = *o.theta_cs_deg * core::kDegToRad;
   if (o.r_px) params.r_px = *o.r_px;
   if (o.s_px) params.s_px = *o.s_px;
   if (o.repulsive_weight) params.repulsive_weight = *o.repulsive_weight;
@@ -160,7 +162,7 @@ int run_field(const FieldOptions& o) {
 
   // Without a calibration the optical centre is taken as the image centre.
   const Vec2 pc = params.pc_px.value_or(Vec2(frame.cols / 2.0, frame.rows / 2.0));
-  const double goal_rad = o.goal_deg * core::pf::kDegToRad;
+  const double goal_rad = o.goal_deg * core::kDegToRad;
   const Vec2 goal(std::cos(goal_rad), -std::sin(goal_rad));  // 0° = +u, 90° = image up
 
   if (o.json) {
