@@ -18,41 +18,21 @@ all: build
 setup:
 	@$(SETUP)
 
-build release: setup
-	@cmake --preset release >/dev/null
-	@cmake --build --preset release -j $(JOBS)
+# One configure-and-build rule for every preset; `build` is the release one.
+PRESETS := release debug asan tsan fuzz
+build: release
+$(PRESETS): setup
+	@cmake --preset $@ >/dev/null
+	@cmake --build --preset $@ -j $(JOBS)
 
-debug: setup
-	@cmake --preset debug >/dev/null
-	@cmake --build --preset debug -j $(JOBS)
-
-asan: setup
-	@cmake --preset asan >/dev/null
-	@cmake --build --preset asan -j $(JOBS)
-
-tsan: setup
-	@cmake --preset tsan >/dev/null
-	@cmake --build --preset tsan -j $(JOBS)
-
-test-release: release
-	@echo "== release suite"
-	@ctest --preset release
-
-test-asan: asan
-	@echo "== ASan+UBSan unit suite"
-	@ctest --preset asan
-
-test-tsan: tsan
-	@echo "== TSan thread suite"
-	@ctest --preset tsan
-
-fuzz: setup
-	@cmake --preset fuzz >/dev/null
-	@cmake --build --preset fuzz -j $(JOBS)
-
-test-fuzz: fuzz
-	@echo "== libFuzzer short runs"
-	@ctest --preset fuzz
+# test-<preset>: that preset's build and its CTest suite.
+SUITE_release := release suite
+SUITE_asan := ASan+UBSan unit suite
+SUITE_tsan := TSan thread suite
+SUITE_fuzz := libFuzzer short runs
+test-release test-asan test-tsan test-fuzz: test-%: %
+	@echo "== $(SUITE_$*)"
+	@ctest --preset $*
 
 # Every suite runs even when an earlier one fails; the last line counts them all.
 test: setup

@@ -24,6 +24,20 @@ if(FBPF_SANITIZE)
   target_link_options(fbpf_build_flags INTERFACE -fsanitize=${FBPF_SANITIZE})
 endif()
 
+# fbpf_add_subdirectories([dir ...]): add_subdirectory() for each named folder that has a
+# CMakeLists.txt, in the order given; with no names, for every such folder (alphabetical).
+function(fbpf_add_subdirectories)
+  set(dirs ${ARGN})
+  if(NOT dirs)
+    file(GLOB dirs LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+  endif()
+  foreach(dir IN LISTS dirs)
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+      add_subdirectory(${dir})
+    endif()
+  endforeach()
+endfunction()
+
 # fbpf_library(NAME <name> [SOURCES ...] [PUBLIC ...] [PRIVATE ...])
 # Builds target fbpf_<name> with alias fbpf::<name>. Headers are included as
 # "core/fbpf/potential_field.hpp" etc.: the project root is the include root.

@@ -1,7 +1,4 @@
 # Unit tests mirror core/ (unit/<module>), driver tests use fakes (drivers/), integration tests
-# run whole programs (integration/), fuzz targets build with clang (fuzz/).
-foreach(dir unit drivers integration fuzz)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
-endforeach()
+# run whole programs (integration/), fuzz targets build with clang (fuzz/); support/ holds what
+# several of them share (the allocation counter, the sanitizer flags).
+fbpf_add_subdirectories(support unit drivers integration fuzz)
