@@ -23,7 +23,7 @@
 #include "core/vision/lucas_kanade.hpp"
 #include "core/vision/pyramid.hpp"
 #include "core/vision/tracker.hpp"
-#include "tests/unit/vision/counting_malloc.hpp"
+#include "tests/support/alloc_counter.hpp"
 #include "tests/unit/vision/render.hpp"
 
 namespace {
@@ -89,14 +89,14 @@ struct Quality {
   // Runs one frame: wall time (the iteration's time), thread CPU time, allocations.
   template <class Frame>
   void measure(benchmark::State& state, Frame&& run) {
-    const std::uint64_t a0 = fbpf::test::allocation_count();
+    const std::uint64_t a0 = fbpf::test::malloc_count();
     const std::int64_t c0 = thread_cpu_ns();
     const std::int64_t t0 = now_ns();
     run();
     const std::int64_t t1 = now_ns();
     const std::int64_t c1 = thread_cpu_ns();
     // Read before this function's own bookkeeping (which may grow its vectors).
-    allocations += fbpf::test::allocation_count() - a0;
+    allocations += fbpf::test::malloc_count() - a0;
     cpu_ms.push_back(static_cast<double>(c1 - c0) * 1e-6);
     state.SetIterationTime(static_cast<double>(t1 - t0) * 1e-9);
     frame_ms.push_back(static_cast<double>(t1 - t0) * 1e-6);

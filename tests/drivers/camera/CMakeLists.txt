@@ -32,8 +32,8 @@ if(FBPF_SANITIZE MATCHES "address")
        "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:verify_asan_link_order=0")
 endif()
 fbpf_test(NAME test_camera_v4l2
-  SOURCES v4l2_camera_test.cpp alloc_counter.cpp
-  LIBS fbpf::drivers_camera fbpf::camera_fake_v4l2 fbpf::opencv
+  SOURCES v4l2_camera_test.cpp
+  LIBS fbpf::drivers_camera fbpf::camera_fake_v4l2 fbpf::opencv fbpf_test_alloc_counter
   LABELS umockdev unit
   WRAPPER umockdev-wrapper
   ENVIRONMENT ${camera_umockdev_env}

@@ -19,8 +19,8 @@
 
 #include "drivers/camera/open_camera.hpp"
 #include "drivers/camera/v4l2_probe.hpp"
-#include "tests/drivers/camera/alloc_counter.hpp"
 #include "tests/drivers/camera/fake_v4l2_device.hpp"
+#include "tests/support/alloc_counter.hpp"
 
 namespace fbpf::drivers::camera {
 namespace {
@@ -435,12 +435,12 @@ TEST(V4l2Camera, NoAllocationPerFrameAfterStart) {
   FrameView frame;
   ASSERT_EQ(camera->next(frame, kTimeoutNs), Status::kFrame);
   camera->release(frame);
-  const std::uint64_t before = test::thread_allocations();
+  const std::uint64_t before = test::thread_new_count();
   for (int i = 0; i < 50; ++i) {
     ASSERT_EQ(camera->next(frame, kTimeoutNs), Status::kFrame);
     camera->release(frame);
   }
-  EXPECT_EQ(test::thread_allocations() - before, 0U);
+  EXPECT_EQ(test::thread_new_count() - before, 0U);
 }
 
 TEST(V4l2Camera, WatchdogTimesOutWhenNoFrameComes) {

@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/unit/control/alloc_counter.hpp"
+#include "tests/support/alloc_counter.hpp"
 #include "tests/unit/control/rig.hpp"
 
 namespace fbpf::core::control {
@@ -491,9 +491,6 @@ TEST(Replay, SameInputsSameOutputs) {
 }
 
 TEST(Realtime, StepDoesNotAllocate) {
-  if (!testing::counting_allocations()) {
-    GTEST_SKIP() << "allocation counting is off under the sanitizers (they replace operator new)";
-  }
   auto controller =
       FlightController::create(testing::test_params(), pf::FieldParams{}, testing::test_camera())
           .value();
@@ -516,7 +513,7 @@ TEST(Realtime, StepDoesNotAllocate) {
   go.kind = CommandKind::kGoTo;
   go.goal_xy_m = Vec2(3.5, 1.5);
   std::size_t max_events = 0;
-  const long before = testing::allocation_count();
+  const std::uint64_t before = test::new_count();
   for (int i = 0; i < 2000; ++i) {
     t += 10 * kMs;
     pose.stamp_ns = t;
@@ -529,7 +526,7 @@ TEST(Realtime, StepDoesNotAllocate) {
   }
   EXPECT_EQ(controller.state(), S::kNavigating);
   EXPECT_GT(max_events, 0U);
-  EXPECT_EQ(testing::allocation_count() - before, 0);
+  EXPECT_EQ(test::new_count() - before, 0U);
 }
 
 }  // namespace

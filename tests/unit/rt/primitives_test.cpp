@@ -10,14 +10,8 @@
 #include "core/rt/latest_cell.hpp"
 #include "core/rt/spsc_ring.hpp"
 
+namespace fbpf::core::rt {
 namespace {
-
-using fbpf::core::rt::FrameHandle;
-using fbpf::core::rt::FramePool;
-using fbpf::core::rt::LatestCell;
-using fbpf::core::rt::LatestReader;
-using fbpf::core::rt::ReadStatus;
-using fbpf::core::rt::SpscRing;
 
 TEST(SpscRing, FifoOrderFullAndEmpty) {
   SpscRing<int> ring(3);
@@ -271,3 +265,4 @@ TEST(FramePool, WaitTimesOutWithoutAPublication) {
 }
 
 }  // namespace
+}  // namespace fbpf::core::rt

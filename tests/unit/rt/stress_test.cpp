@@ -19,21 +19,10 @@
 #include "core/rt/latest_cell.hpp"
 #include "core/rt/spsc_ring.hpp"
 #include "core/rt/trace_buffer.hpp"
-#include "tests/unit/rt/sanitizers.hpp"
+#include "tests/support/sanitizers.hpp"
 
+namespace fbpf::core::rt {
 namespace {
-
-using fbpf::core::rt::EventCatalog;
-using fbpf::core::rt::EventDrain;
-using fbpf::core::rt::EventLog;
-using fbpf::core::rt::FrameHandle;
-using fbpf::core::rt::FramePool;
-using fbpf::core::rt::LatestCell;
-using fbpf::core::rt::LatestReader;
-using fbpf::core::rt::ReadStatus;
-using fbpf::core::rt::SpscRing;
-using fbpf::core::rt::TraceBuffer;
-using fbpf::core::rt::TraceEvent;
 
 constexpr std::uint64_t kScale = fbpf::test::kThreadSanitizer ? 1 : 8;
 
@@ -347,3 +336,4 @@ TEST(EventLogStress, RecordsArriveWholeInOrderAndDropsAreCountedExactly) {
 }
 
 }  // namespace
+}  // namespace fbpf::core::rt

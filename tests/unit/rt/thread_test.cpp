@@ -20,7 +20,7 @@
 #include "core/rt/clock.hpp"
 #include "core/rt/periodic_loop.hpp"
 #include "core/rt/rt_thread.hpp"
-#include "tests/unit/rt/sanitizers.hpp"
+#include "tests/support/sanitizers.hpp"
 
 namespace {
 

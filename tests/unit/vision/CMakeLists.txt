@@ -8,8 +8,8 @@ fbpf_test(NAME test_vision
 
 # Its own program: the counting malloc replaces the allocator of the whole process.
 fbpf_test(NAME test_vision_alloc
-  SOURCES tracker_alloc_test.cpp counting_malloc.cpp
-  LIBS fbpf::core_vision fbpf_test_vision_render)
+  SOURCES tracker_alloc_test.cpp
+  LIBS fbpf::core_vision fbpf_test_vision_render fbpf_test_alloc_counter)
 
 fbpf_test(NAME test_vision_config
   SOURCES vision_config_test.cpp

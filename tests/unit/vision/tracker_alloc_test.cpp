@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "core/vision/tracker.hpp"
-#include "tests/unit/vision/counting_malloc.hpp"
+#include "tests/support/alloc_counter.hpp"
 #include "tests/unit/vision/render.hpp"
 
 namespace fbpf::core::vision {
@@ -20,7 +20,7 @@ struct Case {
 };
 
 TEST(TrackerAllocations, SteadyStateAllocatesNothing) {
-  if (!test::counting_available()) {
+  if (!test::malloc_counting()) {
     GTEST_SKIP() << "the counting allocator is off under sanitizers (they own malloc)";
   }
   const cv::Mat texture = test::make_texture(1024, 3);
@@ -52,9 +52,9 @@ TEST(TrackerAllocations, SteadyStateAllocatesNothing) {
     std::uint64_t allocations = 0;
     int inliers = 0;
     for (std::size_t k = 2; k < frames.size(); ++k) {
-      const std::uint64_t before = test::allocation_count();
+      const std::uint64_t before = test::malloc_count();
       const TrackResult& r = tracker->process(frames[k], static_cast<std::int64_t>(k));
-      allocations += test::allocation_count() - before;
+      allocations += test::malloc_count() - before;
       inliers += r.inlier_count;
     }
     EXPECT_EQ(allocations, 0u) << to_string(c.policy) << " " << to_string(c.selection) << " "
@@ -62,9 +62,9 @@ TEST(TrackerAllocations, SteadyStateAllocatesNothing) {
     EXPECT_GT(inliers, 500);  // it really tracked
   }
   // The counter does count: a vector allocates.
-  const std::uint64_t before = test::allocation_count();
+  const std::uint64_t before = test::malloc_count();
   std::vector<int> v(1000);
-  EXPECT_GT(test::allocation_count(), before);
+  EXPECT_GT(test::malloc_count(), before);
 }
 
 }  // namespace
