@@ -228,6 +228,17 @@ Expected<Cursor, DecodeError> open(Bytes datagram, MessageId expected) {
   return cursor;
 }
 
+Expected<Cursor, DecodeError> open_versioned(Bytes datagram, const Version& version,
+                                             MessageId expected) {
+  if (!version.known()) {
+    return Unexpected(DecodeError{DecodeErrorCode::kUnknownVersion, "version", 0});
+  }
+  if (!version.at_least(2, 0)) {
+    return Unexpected(DecodeError{DecodeErrorCode::kUnsupported, "version", 0});
+  }
+  return open(datagram, expected);
+}
+
 DecodeResult finish(const Cursor& cursor, const char* end_field) {
   if (!cursor.ok()) {
     return Unexpected(cursor.error());

@@ -65,10 +65,23 @@ bool close_section(Cursor& c, const Version& v, const Section& s, const char* by
   return !s.sized ? c.ok() : detail::close_sized(c, v, s.end, bytes_field);
 }
 
+// One list of the frame: a section whose items `read_one` reads and `list` keeps; `total` gets
+// the count the wire gave.
+template <class T, class ReadOne>
+void read_section(Cursor& c, const Version& v, const char* count_field, const char* bytes_field,
+                  std::size_t min_element_bytes, BoundedVec<T>& list, std::uint32_t& total,
+                  FrameOfData& f, ReadOne&& read_one) {
+  const Section s = open_section(c, v, count_field, bytes_field, min_element_bytes);
+  total = s.count;
+  detail::read_kept(c, s.count, list, f.truncated, read_one);
+  close_section(c, v, s, bytes_field);
+}
+
 // One rigid-body record (also skeleton bones and asset rigid bodies). `markers` receives the
 // marker list of pre-3.0 streams; `frame` tracks truncation.
-void read_rigid_body(Cursor& c, const Version& v, RigidBody& body,
-                     BoundedVec<RigidBodyMarker>& markers, FrameOfData& frame) {
+RigidBody read_rigid_body(Cursor& c, const Version& v, BoundedVec<RigidBodyMarker>& markers,
+                          FrameOfData& frame) {
+  RigidBody body;
   body.id = c.i32("rigid_body.id");
   body.position_m = c.vec3("rigid_body.position");
   body.orientation = c.quat("rigid_body.orientation");
@@ -79,27 +92,15 @@ void read_rigid_body(Cursor& c, const Version& v, RigidBody& body,
     }
     const std::uint32_t n = c.count("rigid_body.marker_count", per_marker);
     body.first_marker = static_cast<std::uint32_t>(markers.size());
-    std::uint32_t stored = 0;
-    for (std::uint32_t i = 0; i < n && c.ok(); ++i) {
-      const Vec3 p = c.vec3("rigid_body.marker_position");
-      if (detail::keep(c, markers, RigidBodyMarker{p, 0, 0.0F}, frame.truncated)) {
-        ++stored;
-      }
-    }
-    body.marker_count = stored;
+    body.marker_count = detail::read_kept(c, n, markers, frame.truncated, [&] {
+      return RigidBodyMarker{c.vec3("rigid_body.marker_position"), 0, 0.0F};
+    });
     if (v.at_least(2, 0)) {
-      for (std::uint32_t i = 0; i < n && c.ok(); ++i) {
-        const std::int32_t id = c.i32("rigid_body.marker_id");
-        if (i < stored) {
-          markers[body.first_marker + i].id = id;
-        }
-      }
-      for (std::uint32_t i = 0; i < n && c.ok(); ++i) {
-        const float size = c.f32("rigid_body.marker_size");
-        if (i < stored) {
-          markers[body.first_marker + i].size_m = size;
-        }
-      }
+      detail::read_column(c, n, markers, body.first_marker, body.marker_count, &RigidBodyMarker::id,
+                          [&] { return c.i32("rigid_body.marker_id"); });
+      detail::read_column(c, n, markers, body.first_marker, body.marker_count,
+                          &RigidBodyMarker::size_m,
+                          [&] { return c.f32("rigid_body.marker_size"); });
     }
   }
   if (v.at_least(2, 0)) {
@@ -108,140 +109,104 @@ void read_rigid_body(Cursor& c, const Version& v, RigidBody& body,
   if (v.at_least(2, 6)) {
     body.params = c.i16("rigid_body.params");
   }
+  return body;
 }
 
-// Reads `n` rigid-body records into `out`; returns how many were stored.
+// Reads `n` rigid-body records into `out` (its first stored one at `first`); returns how many
+// were stored.
 std::uint32_t read_rigid_bodies(Cursor& c, const Version& v, std::uint32_t n,
-                                BoundedVec<RigidBody>& out, FrameOfData& frame) {
-  std::uint32_t stored = 0;
-  for (std::uint32_t i = 0; i < n && c.ok(); ++i) {
-    RigidBody body;
-    read_rigid_body(c, v, body, frame.rigid_body_markers, frame);
-    if (detail::keep(c, out, body, frame.truncated)) {
-      ++stored;
-    }
-  }
-  return stored;
+                                BoundedVec<RigidBody>& out, std::uint32_t& first,
+                                FrameOfData& frame) {
+  first = static_cast<std::uint32_t>(out.size());
+  return detail::read_kept(c, n, out, frame.truncated,
+                           [&] { return read_rigid_body(c, v, frame.rigid_body_markers, frame); });
 }
 
 void read_marker_sets(Cursor& c, const Version& v, FrameOfData& f) {
-  const Section s = open_section(c, v, "marker_sets.count", "marker_sets.bytes", 5);
-  f.marker_sets_total = s.count;
-  for (std::uint32_t i = 0; i < s.count && c.ok(); ++i) {
-    MarkerSet set;
-    set.name = c.cstr("marker_set.name");
-    const std::uint32_t n = c.count("marker_set.marker_count", kVec3Bytes);
-    set.first_marker = static_cast<std::uint32_t>(f.marker_set_markers.size());
-    for (std::uint32_t m = 0; m < n && c.ok(); ++m) {
-      const Vec3 p = c.vec3("marker_set.marker");
-      if (detail::keep(c, f.marker_set_markers, p, f.truncated)) {
-        ++set.marker_count;
-      }
-    }
-    detail::keep(c, f.marker_sets, set, f.truncated);
-  }
-  close_section(c, v, s, "marker_sets.bytes");
-}
-
-void read_legacy_markers(Cursor& c, const Version& v, FrameOfData& f) {
-  const Section s = open_section(c, v, "legacy_markers.count", "legacy_markers.bytes", kVec3Bytes);
-  f.legacy_markers_total = s.count;
-  for (std::uint32_t i = 0; i < s.count && c.ok(); ++i) {
-    const Vec3 p = c.vec3("legacy_marker");
-    detail::keep(c, f.legacy_markers, p, f.truncated);
-  }
-  close_section(c, v, s, "legacy_markers.bytes");
+  read_section(c, v, "marker_sets.count", "marker_sets.bytes", 5, f.marker_sets,
+               f.marker_sets_total, f, [&] {
+                 MarkerSet set;
+                 set.name = c.cstr("marker_set.name");
+                 const std::uint32_t n = c.count("marker_set.marker_count", kVec3Bytes);
+                 set.first_marker = static_cast<std::uint32_t>(f.marker_set_markers.size());
+                 set.marker_count = detail::read_kept(c, n, f.marker_set_markers, f.truncated,
+                                                      [&] { return c.vec3("marker_set.marker"); });
+                 return set;
+               });
 }
 
 void read_skeletons(Cursor& c, const Version& v, FrameOfData& f) {
-  const Section s = open_section(c, v, "skeletons.count", "skeletons.bytes", 8);
-  f.skeletons_total = s.count;
-  for (std::uint32_t i = 0; i < s.count && c.ok(); ++i) {
-    Skeleton skeleton;
-    skeleton.id = c.i32("skeleton.id");
-    const std::uint32_t bones = c.count("skeleton.bone_count", rigid_body_min_bytes(v));
-    skeleton.first_bone = static_cast<std::uint32_t>(f.skeleton_bones.size());
-    skeleton.bone_count = read_rigid_bodies(c, v, bones, f.skeleton_bones, f);
-    detail::keep(c, f.skeletons, skeleton, f.truncated);
-  }
-  close_section(c, v, s, "skeletons.bytes");
+  read_section(
+      c, v, "skeletons.count", "skeletons.bytes", 8, f.skeletons, f.skeletons_total, f, [&] {
+        Skeleton skeleton;
+        skeleton.id = c.i32("skeleton.id");
+        const std::uint32_t bones = c.count("skeleton.bone_count", rigid_body_min_bytes(v));
+        skeleton.bone_count =
+            read_rigid_bodies(c, v, bones, f.skeleton_bones, skeleton.first_bone, f);
+        return skeleton;
+      });
+}
+
+AssetMarker read_asset_marker(Cursor& c) {
+  AssetMarker marker;
+  detail::read_marker_run(
+      c, {"asset_marker.id", "asset_marker.position", "asset_marker.size", "asset_marker.params"},
+      marker);
+  marker.residual_m = c.f32("asset_marker.residual");
+  return marker;
 }
 
 void read_assets(Cursor& c, const Version& v, FrameOfData& f) {
   constexpr std::size_t kAssetMarkerBytes = 4 + kVec3Bytes + 4 + 2 + 4;
-  const Section s = open_section(c, v, "assets.count", "assets.bytes", 12);
-  f.assets_total = s.count;
-  for (std::uint32_t i = 0; i < s.count && c.ok(); ++i) {
+  read_section(c, v, "assets.count", "assets.bytes", 12, f.assets, f.assets_total, f, [&] {
     Asset asset;
     asset.id = c.i32("asset.id");
     const std::uint32_t bodies = c.count("asset.rigid_body_count", rigid_body_min_bytes(v));
-    asset.first_rigid_body = static_cast<std::uint32_t>(f.asset_rigid_bodies.size());
-    asset.rigid_body_count = read_rigid_bodies(c, v, bodies, f.asset_rigid_bodies, f);
+    asset.rigid_body_count =
+        read_rigid_bodies(c, v, bodies, f.asset_rigid_bodies, asset.first_rigid_body, f);
     const std::uint32_t markers = c.count("asset.marker_count", kAssetMarkerBytes);
     asset.first_marker = static_cast<std::uint32_t>(f.asset_markers.size());
-    for (std::uint32_t m = 0; m < markers && c.ok(); ++m) {
-      AssetMarker marker;
-      marker.id = c.i32("asset_marker.id");
-      marker.position_m = c.vec3("asset_marker.position");
-      marker.size_m = c.f32("asset_marker.size");
-      marker.params = c.i16("asset_marker.params");
-      marker.residual_m = c.f32("asset_marker.residual");
-      if (detail::keep(c, f.asset_markers, marker, f.truncated)) {
-        ++asset.marker_count;
-      }
-    }
-    detail::keep(c, f.assets, asset, f.truncated);
-  }
-  close_section(c, v, s, "assets.bytes");
+    asset.marker_count = detail::read_kept(c, markers, f.asset_markers, f.truncated,
+                                           [&] { return read_asset_marker(c); });
+    return asset;
+  });
 }
 
 void read_labeled_markers(Cursor& c, const Version& v, FrameOfData& f) {
-  const Section s =
-      open_section(c, v, "labeled_markers.count", "labeled_markers.bytes", labeled_marker_bytes(v));
-  f.labeled_markers_total = s.count;
-  for (std::uint32_t i = 0; i < s.count && c.ok(); ++i) {
-    LabeledMarker marker;
-    marker.id = c.i32("labeled_marker.id");
-    marker.position_m = c.vec3("labeled_marker.position");
-    marker.size_m = c.f32("labeled_marker.size");
-    if (v.at_least(2, 6)) {
-      marker.params = c.i16("labeled_marker.params");
-    }
-    if (v.at_least(3, 0)) {
-      marker.residual_m = c.f32("labeled_marker.residual");
-    }
-    detail::keep(c, f.labeled_markers, marker, f.truncated);
-  }
-  close_section(c, v, s, "labeled_markers.bytes");
+  read_section(c, v, "labeled_markers.count", "labeled_markers.bytes", labeled_marker_bytes(v),
+               f.labeled_markers, f.labeled_markers_total, f, [&] {
+                 LabeledMarker marker;
+                 marker.id = c.i32("labeled_marker.id");
+                 marker.position_m = c.vec3("labeled_marker.position");
+                 marker.size_m = c.f32("labeled_marker.size");
+                 if (v.at_least(2, 6)) {
+                   marker.params = c.i16("labeled_marker.params");
+                 }
+                 if (v.at_least(3, 0)) {
+                   marker.residual_m = c.f32("labeled_marker.residual");
+                 }
+                 return marker;
+               });
 }
 
 // Force plates and devices share one shape: id, channels, samples per channel.
 void read_analog(Cursor& c, const Version& v, const char* count_field, const char* bytes_field,
                  BoundedVec<AnalogDevice>& out, std::uint32_t& total, FrameOfData& f) {
-  const Section s = open_section(c, v, count_field, bytes_field, 8);
-  total = s.count;
-  for (std::uint32_t i = 0; i < s.count && c.ok(); ++i) {
+  read_section(c, v, count_field, bytes_field, 8, out, total, f, [&] {
     AnalogDevice device;
     device.id = c.i32("analog.id");
     const std::uint32_t channels = c.count("analog.channel_count", 4);
     device.first_channel = static_cast<std::uint32_t>(f.analog_channels.size());
-    for (std::uint32_t ch = 0; ch < channels && c.ok(); ++ch) {
+    device.channel_count = detail::read_kept(c, channels, f.analog_channels, f.truncated, [&] {
       AnalogChannel channel;
       const std::uint32_t samples = c.count("analog.sample_count", 4);
       channel.first_sample = static_cast<std::uint32_t>(f.analog_samples.size());
-      for (std::uint32_t k = 0; k < samples && c.ok(); ++k) {
-        const float value = c.f32("analog.sample");
-        if (detail::keep(c, f.analog_samples, value, f.truncated)) {
-          ++channel.sample_count;
-        }
-      }
-      if (detail::keep(c, f.analog_channels, channel, f.truncated)) {
-        ++device.channel_count;
-      }
-    }
-    detail::keep(c, out, device, f.truncated);
-  }
-  close_section(c, v, s, bytes_field);
+      channel.sample_count = detail::read_kept(c, samples, f.analog_samples, f.truncated,
+                                               [&] { return c.f32("analog.sample"); });
+      return channel;
+    });
+    return device;
+  });
 }
 
 void read_suffix(Cursor& c, const Version& v, FrameOfData& f) {
@@ -274,30 +239,20 @@ void read_suffix(Cursor& c, const Version& v, FrameOfData& f) {
 
 }  // namespace
 
-DecodeResult decode_frame(Bytes datagram, const Version& version, FrameOfData& out) {
+DecodeResult decode_frame(Bytes datagram, const Version& v, FrameOfData& out) {
   out.clear();
-  if (!version.known()) {
-    return Unexpected(DecodeError{DecodeErrorCode::kUnknownVersion, "version", 0});
-  }
-  if (!version.at_least(2, 0)) {
-    return Unexpected(DecodeError{DecodeErrorCode::kUnsupported, "version", 0});
-  }
-  auto cursor = detail::open(datagram, MessageId::kFrameOfData);
+  auto cursor = detail::open_versioned(datagram, v, MessageId::kFrameOfData);
   if (!cursor) {
     return Unexpected(cursor.error());
   }
   Cursor& c = *cursor;
-  const Version& v = version;
   out.frame_number = c.i32("frame.number");
   read_marker_sets(c, v, out);
-  read_legacy_markers(c, v, out);
-  {
-    const Section s =
-        open_section(c, v, "rigid_bodies.count", "rigid_bodies.bytes", rigid_body_min_bytes(v));
-    out.rigid_bodies_total = s.count;
-    read_rigid_bodies(c, v, s.count, out.rigid_bodies, out);
-    close_section(c, v, s, "rigid_bodies.bytes");
-  }
+  read_section(c, v, "legacy_markers.count", "legacy_markers.bytes", kVec3Bytes, out.legacy_markers,
+               out.legacy_markers_total, out, [&] { return c.vec3("legacy_marker"); });
+  read_section(c, v, "rigid_bodies.count", "rigid_bodies.bytes", rigid_body_min_bytes(v),
+               out.rigid_bodies, out.rigid_bodies_total, out,
+               [&] { return read_rigid_body(c, v, out.rigid_body_markers, out); });
   if (v.at_least(2, 1)) {
     read_skeletons(c, v, out);
   }

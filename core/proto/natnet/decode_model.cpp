@@ -28,20 +28,16 @@ constexpr std::size_t rigid_body_description_min_bytes(const Version& v) {
   return bytes;
 }
 
-void read_name_list(Cursor& c, std::uint32_t n, const char* field, ModelDefinitions& m,
+// A counted list of names (`count_field`, then one `name_field` each) kept in m.names.
+void read_name_list(Cursor& c, const char* count_field, const char* name_field, ModelDefinitions& m,
                     std::uint32_t& first, std::uint32_t& stored) {
+  const std::uint32_t n = c.count(count_field, 1);
   first = static_cast<std::uint32_t>(m.names.size());
-  stored = 0;
-  for (std::uint32_t i = 0; i < n && c.ok(); ++i) {
-    const std::string_view name = c.cstr(field);
-    if (detail::keep(c, m.names, name, m.truncated)) {
-      ++stored;
-    }
-  }
+  stored = detail::read_kept(c, n, m.names, m.truncated, [&] { return c.cstr(name_field); });
 }
 
-void read_rigid_body_description(Cursor& c, const Version& v, RigidBodyDescription& body,
-                                 ModelDefinitions& m) {
+RigidBodyDescription read_rigid_body_description(Cursor& c, const Version& v, ModelDefinitions& m) {
+  RigidBodyDescription body;
   if (v.at_least(2, 0)) {
     body.name = c.cstr("rigid_body_description.name");
   }
@@ -52,51 +48,38 @@ void read_rigid_body_description(Cursor& c, const Version& v, RigidBodyDescripti
     body.rotation_offset = c.quat("rigid_body_description.rotation_offset");
   }
   if (!v.at_least(3, 0)) {
-    return;
+    return body;
   }
   std::size_t per_marker = kVec3Bytes + 4;
   if (v.at_least(4, 0)) {
     per_marker += 1;
   }
   const std::uint32_t n = c.count("rigid_body_description.marker_count", per_marker);
-  body.first_marker = static_cast<std::uint32_t>(m.rigid_body_markers.size());
-  std::uint32_t stored = 0;
-  for (std::uint32_t i = 0; i < n && c.ok(); ++i) {
-    const Vec3 p = c.vec3("rigid_body_description.marker_position");
-    if (detail::keep(c, m.rigid_body_markers, RigidBodyDescriptionMarker{p, 0, {}}, m.truncated)) {
-      ++stored;
-    }
-  }
-  body.marker_count = stored;
-  for (std::uint32_t i = 0; i < n && c.ok(); ++i) {
-    const std::int32_t label = c.i32("rigid_body_description.marker_label");
-    if (i < stored) {
-      m.rigid_body_markers[body.first_marker + i].active_label = label;
-    }
-  }
+  auto& markers = m.rigid_body_markers;
+  body.first_marker = static_cast<std::uint32_t>(markers.size());
+  body.marker_count = detail::read_kept(c, n, markers, m.truncated, [&] {
+    return RigidBodyDescriptionMarker{c.vec3("rigid_body_description.marker_position"), 0, {}};
+  });
+  detail::read_column(c, n, markers, body.first_marker, body.marker_count,
+                      &RigidBodyDescriptionMarker::active_label,
+                      [&] { return c.i32("rigid_body_description.marker_label"); });
   if (v.at_least(4, 0)) {
-    for (std::uint32_t i = 0; i < n && c.ok(); ++i) {
-      const std::string_view name = c.cstr("rigid_body_description.marker_name");
-      if (i < stored) {
-        m.rigid_body_markers[body.first_marker + i].name = name;
-      }
-    }
+    detail::read_column(c, n, markers, body.first_marker, body.marker_count,
+                        &RigidBodyDescriptionMarker::name,
+                        [&] { return c.cstr("rigid_body_description.marker_name"); });
   }
+  return body;
 }
 
-// Reads `n` rigid-body descriptions into `out`; returns how many were stored.
-std::uint32_t read_rigid_body_descriptions(Cursor& c, const Version& v, std::uint32_t n,
+// Reads a count (`count_field`) and that many rigid-body descriptions into `out`, the first
+// stored one at `first`; returns how many were stored.
+std::uint32_t read_rigid_body_descriptions(Cursor& c, const Version& v, const char* count_field,
                                            BoundedVec<RigidBodyDescription>& out,
-                                           ModelDefinitions& m) {
-  std::uint32_t stored = 0;
-  for (std::uint32_t i = 0; i < n && c.ok(); ++i) {
-    RigidBodyDescription body;
-    read_rigid_body_description(c, v, body, m);
-    if (detail::keep(c, out, body, m.truncated)) {
-      ++stored;
-    }
-  }
-  return stored;
+                                           std::uint32_t& first, ModelDefinitions& m) {
+  const std::uint32_t n = c.count(count_field, rigid_body_description_min_bytes(v));
+  first = static_cast<std::uint32_t>(out.size());
+  return detail::read_kept(c, n, out, m.truncated,
+                           [&] { return read_rigid_body_description(c, v, m); });
 }
 
 template <class T>
@@ -111,8 +94,8 @@ void store(Cursor& c, BoundedVec<T>& list, const T& item, DescriptionType type,
 void read_marker_set(Cursor& c, ModelDefinitions& m) {
   MarkerSetDescription set;
   set.name = c.cstr("marker_set_description.name");
-  const std::uint32_t n = c.count("marker_set_description.marker_count", 1);
-  read_name_list(c, n, "marker_set_description.marker_name", m, set.first_name, set.name_count);
+  read_name_list(c, "marker_set_description.marker_count", "marker_set_description.marker_name", m,
+                 set.first_name, set.name_count);
   store(c, m.marker_sets, set, DescriptionType::kMarkerSet, m);
 }
 
@@ -120,10 +103,8 @@ void read_skeleton(Cursor& c, const Version& v, ModelDefinitions& m) {
   SkeletonDescription skeleton;
   skeleton.name = c.cstr("skeleton_description.name");
   skeleton.id = c.i32("skeleton_description.id");
-  const std::uint32_t n =
-      c.count("skeleton_description.bone_count", rigid_body_description_min_bytes(v));
-  skeleton.first_bone = static_cast<std::uint32_t>(m.bones.size());
-  skeleton.bone_count = read_rigid_body_descriptions(c, v, n, m.bones, m);
+  skeleton.bone_count = read_rigid_body_descriptions(c, v, "skeleton_description.bone_count",
+                                                     m.bones, skeleton.first_bone, m);
   store(c, m.skeletons, skeleton, DescriptionType::kSkeleton, m);
 }
 
@@ -138,9 +119,8 @@ void read_force_plate(Cursor& c, ModelDefinitions& m) {
   (void)c.skip(kForcePlateCornerBytes, "force_plate_description.corners");
   plate.plate_type = c.i32("force_plate_description.plate_type");
   plate.channel_data_type = c.i32("force_plate_description.channel_data_type");
-  const std::uint32_t n = c.count("force_plate_description.channel_count", 1);
-  read_name_list(c, n, "force_plate_description.channel_name", m, plate.first_channel_name,
-                 plate.channel_count);
+  read_name_list(c, "force_plate_description.channel_count", "force_plate_description.channel_name",
+                 m, plate.first_channel_name, plate.channel_count);
   store(c, m.force_plates, plate, DescriptionType::kForcePlate, m);
 }
 
@@ -151,9 +131,8 @@ void read_device(Cursor& c, ModelDefinitions& m) {
   device.serial = c.cstr("device_description.serial");
   device.device_type = c.i32("device_description.device_type");
   device.channel_data_type = c.i32("device_description.channel_data_type");
-  const std::uint32_t n = c.count("device_description.channel_count", 1);
-  read_name_list(c, n, "device_description.channel_name", m, device.first_channel_name,
-                 device.channel_count);
+  read_name_list(c, "device_description.channel_count", "device_description.channel_name", m,
+                 device.first_channel_name, device.channel_count);
   store(c, m.devices, device, DescriptionType::kDevice, m);
 }
 
@@ -171,23 +150,19 @@ void read_asset(Cursor& c, const Version& v, ModelDefinitions& m) {
   asset.name = c.cstr("asset_description.name");
   asset.asset_type = c.i32("asset_description.type");
   asset.id = c.i32("asset_description.id");
-  const std::uint32_t bodies =
-      c.count("asset_description.rigid_body_count", rigid_body_description_min_bytes(v));
-  asset.first_rigid_body = static_cast<std::uint32_t>(m.asset_rigid_bodies.size());
-  asset.rigid_body_count = read_rigid_body_descriptions(c, v, bodies, m.asset_rigid_bodies, m);
+  asset.rigid_body_count = read_rigid_body_descriptions(
+      c, v, "asset_description.rigid_body_count", m.asset_rigid_bodies, asset.first_rigid_body, m);
   const std::uint32_t markers = c.count("asset_description.marker_count", kAssetMarkerMinBytes);
   asset.first_marker = static_cast<std::uint32_t>(m.asset_markers.size());
-  for (std::uint32_t i = 0; i < markers && c.ok(); ++i) {
+  asset.marker_count = detail::read_kept(c, markers, m.asset_markers, m.truncated, [&] {
     AssetDescriptionMarker marker;
     marker.name = c.cstr("asset_description.marker_name");
-    marker.id = c.i32("asset_description.marker_id");
-    marker.position_m = c.vec3("asset_description.marker_position");
-    marker.size_m = c.f32("asset_description.marker_size");
-    marker.params = c.i16("asset_description.marker_params");
-    if (detail::keep(c, m.asset_markers, marker, m.truncated)) {
-      ++asset.marker_count;
-    }
-  }
+    detail::read_marker_run(c,
+                            {"asset_description.marker_id", "asset_description.marker_position",
+                             "asset_description.marker_size", "asset_description.marker_params"},
+                            marker);
+    return marker;
+  });
   store(c, m.assets, asset, DescriptionType::kAsset, m);
 }
 
@@ -198,12 +173,10 @@ void read_description(Cursor& c, const Version& v, std::int32_t type, std::size_
     case DescriptionType::kMarkerSet:
       read_marker_set(c, m);
       return;
-    case DescriptionType::kRigidBody: {
-      RigidBodyDescription body;
-      read_rigid_body_description(c, v, body, m);
-      store(c, m.rigid_bodies, body, DescriptionType::kRigidBody, m);
+    case DescriptionType::kRigidBody:
+      store(c, m.rigid_bodies, read_rigid_body_description(c, v, m), DescriptionType::kRigidBody,
+            m);
       return;
-    }
     case DescriptionType::kSkeleton:
       read_skeleton(c, v, m);
       return;
@@ -234,21 +207,13 @@ void read_description(Cursor& c, const Version& v, std::int32_t type, std::size_
 
 }  // namespace
 
-DecodeResult decode_model_definitions(Bytes datagram, const Version& version,
-                                      ModelDefinitions& out) {
+DecodeResult decode_model_definitions(Bytes datagram, const Version& v, ModelDefinitions& out) {
   out.clear();
-  if (!version.known()) {
-    return Unexpected(DecodeError{DecodeErrorCode::kUnknownVersion, "version", 0});
-  }
-  if (!version.at_least(2, 0)) {
-    return Unexpected(DecodeError{DecodeErrorCode::kUnsupported, "version", 0});
-  }
-  auto cursor = detail::open(datagram, MessageId::kModelDef);
+  auto cursor = detail::open_versioned(datagram, v, MessageId::kModelDef);
   if (!cursor) {
     return Unexpected(cursor.error());
   }
   Cursor& c = *cursor;
-  const Version& v = version;
   const bool sized = v.at_least(4, 1);
   const std::uint32_t n = c.count("descriptions.count", sized ? 8 : 4);
   out.descriptions_total = n;

@@ -69,6 +69,21 @@ class Writer {
   }
   void count(std::size_t n) { i32(static_cast<std::int32_t>(n)); }
 
+  // Each of items[first, first + n) in order, written by `write_one` (a list stored as a slice
+  // of one of the message's flat arrays).
+  template <class List, class WriteOne>
+  void each(const List& items, std::uint32_t first, std::uint32_t n, WriteOne&& write_one) {
+    for (std::uint32_t i = 0; i < n; ++i) {
+      write_one(items[first + i]);
+    }
+  }
+  // The count n, then each of items[first, first + n).
+  template <class List, class WriteOne>
+  void counted(const List& items, std::uint32_t first, std::uint32_t n, WriteOne&& write_one) {
+    count(n);
+    each(items, first, n, write_one);
+  }
+
   // A 4.1+ byte count: reserve it now, fill it with end_sized() after the body.
   std::size_t begin_sized() {
     const std::size_t at = out_.size();
@@ -132,17 +147,14 @@ void write_rigid_body(Writer& w, const Version& v, const RigidBody& body,
   w.vec3(body.position_m);
   w.quat(body.orientation);
   if (!v.at_least(3, 0)) {
-    w.count(body.marker_count);
-    for (std::uint32_t i = 0; i < body.marker_count; ++i) {
-      w.vec3(frame.rigid_body_markers[body.first_marker + i].position_m);
-    }
+    const auto& markers = frame.rigid_body_markers;
+    w.counted(markers, body.first_marker, body.marker_count,
+              [&](const RigidBodyMarker& m) { w.vec3(m.position_m); });
     if (v.at_least(2, 0)) {
-      for (std::uint32_t i = 0; i < body.marker_count; ++i) {
-        w.i32(frame.rigid_body_markers[body.first_marker + i].id);
-      }
-      for (std::uint32_t i = 0; i < body.marker_count; ++i) {
-        w.f32(frame.rigid_body_markers[body.first_marker + i].size_m);
-      }
+      w.each(markers, body.first_marker, body.marker_count,
+             [&](const RigidBodyMarker& m) { w.i32(m.id); });
+      w.each(markers, body.first_marker, body.marker_count,
+             [&](const RigidBodyMarker& m) { w.f32(m.size_m); });
     }
   }
   if (v.at_least(2, 0)) {
@@ -158,14 +170,11 @@ void write_analog(Writer& w, const Version& v, const BoundedVec<AnalogDevice>& d
   const SizedList list(w, v, devices.size());
   for (const AnalogDevice& device : devices) {
     w.i32(device.id);
-    w.count(device.channel_count);
-    for (std::uint32_t ch = 0; ch < device.channel_count; ++ch) {
-      const AnalogChannel& channel = f.analog_channels[device.first_channel + ch];
-      w.count(channel.sample_count);
-      for (std::uint32_t k = 0; k < channel.sample_count; ++k) {
-        w.f32(f.analog_samples[channel.first_sample + k]);
-      }
-    }
+    w.counted(f.analog_channels, device.first_channel, device.channel_count,
+              [&](const AnalogChannel& channel) {
+                w.counted(f.analog_samples, channel.first_sample, channel.sample_count,
+                          [&](float sample) { w.f32(sample); });
+              });
   }
 }
 
@@ -175,10 +184,8 @@ void write_frame_body(Writer& w, const Version& v, const FrameOfData& f) {
     const SizedList list(w, v, f.marker_sets.size());
     for (const MarkerSet& set : f.marker_sets) {
       w.cstr(set.name);
-      w.count(set.marker_count);
-      for (std::uint32_t i = 0; i < set.marker_count; ++i) {
-        w.vec3(f.marker_set_markers[set.first_marker + i]);
-      }
+      w.counted(f.marker_set_markers, set.first_marker, set.marker_count,
+                [&](const Vec3& p) { w.vec3(p); });
     }
   }
   {
@@ -197,29 +204,23 @@ void write_frame_body(Writer& w, const Version& v, const FrameOfData& f) {
     const SizedList list(w, v, f.skeletons.size());
     for (const Skeleton& skeleton : f.skeletons) {
       w.i32(skeleton.id);
-      w.count(skeleton.bone_count);
-      for (std::uint32_t i = 0; i < skeleton.bone_count; ++i) {
-        write_rigid_body(w, v, f.skeleton_bones[skeleton.first_bone + i], f);
-      }
+      w.counted(f.skeleton_bones, skeleton.first_bone, skeleton.bone_count,
+                [&](const RigidBody& bone) { write_rigid_body(w, v, bone, f); });
     }
   }
   if (v.at_least(4, 1)) {
     const SizedList list(w, v, f.assets.size());
     for (const Asset& asset : f.assets) {
       w.i32(asset.id);
-      w.count(asset.rigid_body_count);
-      for (std::uint32_t i = 0; i < asset.rigid_body_count; ++i) {
-        write_rigid_body(w, v, f.asset_rigid_bodies[asset.first_rigid_body + i], f);
-      }
-      w.count(asset.marker_count);
-      for (std::uint32_t i = 0; i < asset.marker_count; ++i) {
-        const AssetMarker& m = f.asset_markers[asset.first_marker + i];
+      w.counted(f.asset_rigid_bodies, asset.first_rigid_body, asset.rigid_body_count,
+                [&](const RigidBody& body) { write_rigid_body(w, v, body, f); });
+      w.counted(f.asset_markers, asset.first_marker, asset.marker_count, [&](const AssetMarker& m) {
         w.i32(m.id);
         w.vec3(m.position_m);
         w.f32(m.size_m);
         w.i16(m.params);
         w.f32(m.residual_m);
-      }
+      });
     }
   }
   if (v.at_least(2, 3)) {
@@ -281,25 +282,19 @@ void write_rigid_body_description(Writer& w, const Version& v, const RigidBodyDe
   if (!v.at_least(3, 0)) {
     return;
   }
-  w.count(body.marker_count);
-  for (std::uint32_t i = 0; i < body.marker_count; ++i) {
-    w.vec3(m.rigid_body_markers[body.first_marker + i].position_m);
-  }
-  for (std::uint32_t i = 0; i < body.marker_count; ++i) {
-    w.i32(m.rigid_body_markers[body.first_marker + i].active_label);
-  }
+  const auto& markers = m.rigid_body_markers;
+  w.counted(markers, body.first_marker, body.marker_count,
+            [&](const RigidBodyDescriptionMarker& marker) { w.vec3(marker.position_m); });
+  w.each(markers, body.first_marker, body.marker_count,
+         [&](const RigidBodyDescriptionMarker& marker) { w.i32(marker.active_label); });
   if (v.at_least(4, 0)) {
-    for (std::uint32_t i = 0; i < body.marker_count; ++i) {
-      w.cstr(m.rigid_body_markers[body.first_marker + i].name);
-    }
+    w.each(markers, body.first_marker, body.marker_count,
+           [&](const RigidBodyDescriptionMarker& marker) { w.cstr(marker.name); });
   }
 }
 
 void write_names(Writer& w, const ModelDefinitions& m, std::uint32_t first, std::uint32_t n) {
-  w.count(n);
-  for (std::uint32_t i = 0; i < n; ++i) {
-    w.cstr(m.names[first + i]);
-  }
+  w.counted(m.names, first, n, [&](std::string_view name) { w.cstr(name); });
 }
 
 void write_description(Writer& w, const Version& v, const DescriptionRef& ref,
@@ -318,10 +313,9 @@ void write_description(Writer& w, const Version& v, const DescriptionRef& ref,
       const SkeletonDescription& skeleton = m.skeletons[ref.index];
       w.cstr(skeleton.name);
       w.i32(skeleton.id);
-      w.count(skeleton.bone_count);
-      for (std::uint32_t i = 0; i < skeleton.bone_count; ++i) {
-        write_rigid_body_description(w, v, m.bones[skeleton.first_bone + i], m);
-      }
+      w.counted(
+          m.bones, skeleton.first_bone, skeleton.bone_count,
+          [&](const RigidBodyDescription& bone) { write_rigid_body_description(w, v, bone, m); });
       return;
     }
     case DescriptionType::kForcePlate: {
@@ -361,19 +355,17 @@ void write_description(Writer& w, const Version& v, const DescriptionRef& ref,
       w.cstr(asset.name);
       w.i32(asset.asset_type);
       w.i32(asset.id);
-      w.count(asset.rigid_body_count);
-      for (std::uint32_t i = 0; i < asset.rigid_body_count; ++i) {
-        write_rigid_body_description(w, v, m.asset_rigid_bodies[asset.first_rigid_body + i], m);
-      }
-      w.count(asset.marker_count);
-      for (std::uint32_t i = 0; i < asset.marker_count; ++i) {
-        const AssetDescriptionMarker& marker = m.asset_markers[asset.first_marker + i];
-        w.cstr(marker.name);
-        w.i32(marker.id);
-        w.vec3(marker.position_m);
-        w.f32(marker.size_m);
-        w.i16(marker.params);
-      }
+      w.counted(
+          m.asset_rigid_bodies, asset.first_rigid_body, asset.rigid_body_count,
+          [&](const RigidBodyDescription& body) { write_rigid_body_description(w, v, body, m); });
+      w.counted(m.asset_markers, asset.first_marker, asset.marker_count,
+                [&](const AssetDescriptionMarker& marker) {
+                  w.cstr(marker.name);
+                  w.i32(marker.id);
+                  w.vec3(marker.position_m);
+                  w.f32(marker.size_m);
+                  w.i16(marker.params);
+                });
       return;
     }
   }
