@@ -36,44 +36,37 @@ std::vector<std::uint8_t> yuyv_frame() {
   return f;
 }
 
-void BM_yuyv_to_luma(benchmark::State& state) {
+// The conversions' settings: microseconds, the median of five runs.
+void per_frame(benchmark::internal::Benchmark* b) {
+  b->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
+}
+
+// One 720x480 YUYV frame (or, with every other row, one field) to luma by `convert`.
+using LumaConvert = void (*)(const std::uint8_t*, int, std::uint8_t*, int, int, int);
+void convert_bench(benchmark::State& state, LumaConvert convert, int src_stride_bytes, int rows) {
   const auto src = yuyv_frame();
-  std::vector<std::uint8_t> dst(static_cast<std::size_t>(kWidthPx * kHeightPx));
+  std::vector<std::uint8_t> dst(static_cast<std::size_t>(kWidthPx * rows));
   for (auto _ : state) {
-    cam::yuyv_to_luma(src.data(), 2 * kWidthPx, dst.data(), kWidthPx, kWidthPx, kHeightPx);
+    convert(src.data(), src_stride_bytes, dst.data(), kWidthPx, kWidthPx, rows);
     benchmark::DoNotOptimize(dst.data());
     benchmark::ClobberMemory();
   }
 }
-BENCHMARK(BM_yuyv_to_luma)
-    ->Unit(benchmark::kMicrosecond)
-    ->Repetitions(5)
-    ->ReportAggregatesOnly(true);
+
+void BM_yuyv_to_luma(benchmark::State& state) {
+  convert_bench(state, cam::yuyv_to_luma, 2 * kWidthPx, kHeightPx);
+}
+BENCHMARK(BM_yuyv_to_luma)->Apply(per_frame);
 
 void BM_yuyv_to_luma_scalar(benchmark::State& state) {
-  const auto src = yuyv_frame();
-  std::vector<std::uint8_t> dst(static_cast<std::size_t>(kWidthPx * kHeightPx));
-  for (auto _ : state) {
-    cam::yuyv_to_luma_scalar(src.data(), 2 * kWidthPx, dst.data(), kWidthPx, kWidthPx, kHeightPx);
-    benchmark::DoNotOptimize(dst.data());
-    benchmark::ClobberMemory();
-  }
+  convert_bench(state, cam::yuyv_to_luma_scalar, 2 * kWidthPx, kHeightPx);
 }
-BENCHMARK(BM_yuyv_to_luma_scalar)
-    ->Unit(benchmark::kMicrosecond)
-    ->Repetitions(5)
-    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_yuyv_to_luma_scalar)->Apply(per_frame);
 
 void BM_yuyv_field(benchmark::State& state) {
-  const auto src = yuyv_frame();
-  std::vector<std::uint8_t> dst(static_cast<std::size_t>(kWidthPx * kHeightPx / 2));
-  for (auto _ : state) {
-    cam::yuyv_to_luma(src.data(), 4 * kWidthPx, dst.data(), kWidthPx, kWidthPx, kHeightPx / 2);
-    benchmark::DoNotOptimize(dst.data());
-    benchmark::ClobberMemory();
-  }
+  convert_bench(state, cam::yuyv_to_luma, 4 * kWidthPx, kHeightPx / 2);
 }
-BENCHMARK(BM_yuyv_field)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_yuyv_field)->Apply(per_frame);
 
 void BM_capture_fake(benchmark::State& state) {
   if (!fbpf::test::FakeV4l2Device::preload_active()) {
@@ -123,8 +116,7 @@ void BM_umockdev_ioctl(benchmark::State& state) {
 BENCHMARK(BM_umockdev_ioctl)->Unit(benchmark::kMicrosecond)->MinTime(0.3);
 
 double cpu_us(const fbpf::bench::Figures& f, const std::string& name) {
-  const auto it = f.find(name);
-  return it == f.end() ? std::nan("") : it->second.cpu_ns / 1e3;
+  return fbpf::bench::cpu_ns(f, name) / 1e3;
 }
 
 }  // namespace

@@ -82,10 +82,7 @@ int main(int argc, char** argv) {
     const double navigating = fbpf::bench::real_ns(f, "BM_step/1");
     const double hovering = fbpf::bench::real_ns(f, "BM_step/0");
     // CPU time beside real time: on a loaded shared machine real time includes preemption.
-    const auto cpu = [&f](const char* name) {
-      const auto it = f.find(name);
-      return it == f.end() ? std::nan("") : it->second.cpu_ns;
-    };
+    const auto cpu = [&f](const char* name) { return fbpf::bench::cpu_ns(f, name); };
     char line[200];
     std::snprintf(line, sizeof line,
                   "step_ns=%.1f step_cpu_ns=%.1f step_hover_ns=%.1f step_hover_cpu_ns=%.1f "

@@ -76,17 +76,14 @@ BENCHMARK(BM_encode_frame_v30)->Repetitions(5)->ReportAggregatesOnly(true);
 
 int main(int argc, char** argv) {
   return fbpf::bench::run_with_summary(argc, argv, [](const fbpf::bench::Figures& f) {
-    const auto cpu_ns = [&](const char* name) {
-      const auto it = f.find(name);
-      return it != f.end() ? it->second.cpu_ns : std::nan("");
-    };
+    using fbpf::bench::cpu_ns;
     // Real time is what the 1 µs target is about; CPU time shows what a shared machine's
     // contention adds.
     char line[200];
     std::snprintf(line, sizeof line,
                   "decode_frame_ns=%.1f decode_frame_cpu_ns=%.1f decode_frame_v42_ns=%.1f "
                   "encode_frame_ns=%.1f",
-                  fbpf::bench::real_ns(f, "BM_decode_frame_v30"), cpu_ns("BM_decode_frame_v30"),
+                  fbpf::bench::real_ns(f, "BM_decode_frame_v30"), cpu_ns(f, "BM_decode_frame_v30"),
                   fbpf::bench::real_ns(f, "BM_decode_frame_v42"),
                   fbpf::bench::real_ns(f, "BM_encode_frame_v30"));
     return std::string(line);

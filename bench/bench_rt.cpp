@@ -366,10 +366,7 @@ std::string summarize(const fbpf::bench::Figures& f) {
   };
   // Thread CPU time per operation: on a shared machine the wall time of a one-thread loop
   // mostly measures how often other users' processes preempted it.
-  const auto cpu_ns = [&](const char* name) {
-    const auto it = f.find(name);
-    return it == f.end() ? std::nan("") : it->second.cpu_ns;
-  };
+  const auto cpu_ns = [&f](const char* name) { return fbpf::bench::cpu_ns(f, name); };
   const double spsc = queue("BM_throughput", "OurRing", "mops");
   const double boost = queue("BM_throughput", "BoostQueue", "mops");
   const double moody = queue("BM_throughput", "MoodycamelQueue", "mops");

@@ -13,15 +13,8 @@
 #include "core/sim/floor_map.hpp"
 #include "core/sim/quadrotor.hpp"
 
+namespace fbpf::core::sim {
 namespace {
-
-using fbpf::core::sim::Arena;
-using fbpf::core::sim::CameraIntrinsics;
-using fbpf::core::sim::CameraRenderer;
-using fbpf::core::sim::FloorMap;
-using fbpf::core::sim::Mat3;
-using fbpf::core::sim::TextureKind;
-using fbpf::core::sim::Vec2;
 
 const FloorMap& textured_floor() {
   static const FloorMap floor = [] {
@@ -67,7 +60,7 @@ void BM_render(benchmark::State& state) {
   for (auto _ : state) {
     x += 0.01;
     if (x > 2.5) x = 1.5;
-    const auto pose = fbpf::core::sim::camera_pose({x, 1.5, 0.45}, Mat3::Identity(), downward());
+    const auto pose = camera_pose({x, 1.5, 0.45}, Mat3::Identity(), downward());
     renderer->render(floor, pose, pose, image);
     benchmark::DoNotOptimize(image.data);
   }
@@ -101,9 +94,9 @@ BENCHMARK(BM_renderer_create)
     ->ReportAggregatesOnly(true);
 
 void BM_dynamics_second(benchmark::State& state) {
-  fbpf::core::sim::QuadrotorState s;
+  QuadrotorState s;
   s.position_m = {1.0, 1.0, 0.5};
-  auto q = fbpf::core::sim::Quadrotor::create({}, s);
+  auto q = Quadrotor::create({}, s);
   const std::uint16_t hover = q->hover_command();
   for (auto _ : state) {
     for (int i = 0; i < 100; ++i) {
@@ -118,9 +111,10 @@ BENCHMARK(BM_dynamics_second)
     ->ReportAggregatesOnly(true);
 
 }  // namespace
+}  // namespace fbpf::core::sim
 
 int main(int argc, char** argv) {
-  textured_floor();  // built before timing
+  fbpf::core::sim::textured_floor();  // built before timing
   return fbpf::bench::run_interleaved_with_summary(argc, argv, [](const fbpf::bench::Figures& f) {
     const double render = fbpf::bench::real_ns(f, "BM_render/0/1");
     const double portable = fbpf::bench::real_ns(f, "BM_render/0/0");

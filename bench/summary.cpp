@@ -69,6 +69,11 @@ double real_ns(const Figures& figures, const std::string& name) {
   return it == figures.end() ? std::numeric_limits<double>::quiet_NaN() : it->second.real_ns;
 }
 
+double cpu_ns(const Figures& figures, const std::string& name) {
+  const auto it = figures.find(name);
+  return it == figures.end() ? std::numeric_limits<double>::quiet_NaN() : it->second.cpu_ns;
+}
+
 double counter(const Figures& figures, const std::string& name, const std::string& key) {
   const auto it = figures.find(name);
   if (it == figures.end()) {

@@ -33,6 +33,7 @@ int run_interleaved_with_summary(int argc, char** argv,
 
 // A figure by name, or NaN when that benchmark did not run (filtered out).
 double real_ns(const Figures& figures, const std::string& name);
+double cpu_ns(const Figures& figures, const std::string& name);
 double counter(const Figures& figures, const std::string& name, const std::string& counter);
 
 }  // namespace fbpf::bench

@@ -3,6 +3,7 @@
 
 #include <atomic>
 #include <filesystem>
+#include <memory>
 #include <random>
 #include <thread>
 #include <vector>
@@ -54,6 +55,27 @@ bool matches(const FrameView& v, std::uint64_t sequence) {
   return true;
 }
 
+// A sender on a fresh socket and a sim:// camera started against it.
+struct Connected {
+  std::unique_ptr<SimFrameSender> sender;
+  std::unique_ptr<Camera> camera;
+};
+
+void open_connected(const char* tag, Connected& out) {
+  const std::string path = socket_path(tag);
+  auto sender = SimFrameSender::listen(path, {.width_px = kW, .height_px = kH});
+  ASSERT_TRUE(sender) << sender.error().message;
+  auto camera = open_camera("sim://" + path);
+  ASSERT_TRUE(camera);
+  // start() needs the sender's announcement: accept from another thread while it waits.
+  std::thread accept([&] { (*sender)->wait_for_client(2000); });
+  auto started = (*camera)->start();
+  accept.join();
+  ASSERT_TRUE(started) << started.error().message;
+  out.sender = std::move(*sender);
+  out.camera = std::move(*camera);
+}
+
 TEST(SimStream, HeaderRoundTripsAndEveryBadFieldIsRejected) {
   const sim_stream::Header h{.kind = sim_stream::Kind::kFrame,
                              .width_px = 720,
@@ -88,57 +110,47 @@ TEST(SimStream, HeaderRoundTripsAndEveryBadFieldIsRejected) {
 }
 
 TEST(SimStream, SenderToCameraWithTheSimulatorsTimestamps) {
-  const std::string path = socket_path("basic");
-  auto sender = SimFrameSender::listen(path, {.width_px = kW, .height_px = kH});
-  ASSERT_TRUE(sender) << sender.error().message;
-  auto camera = open_camera("sim://" + path);
-  ASSERT_TRUE(camera);
-  // start() needs the sender's announcement: accept from another thread while it waits.
-  std::thread accept([&] { (*sender)->wait_for_client(2000); });
-  auto started = (*camera)->start();
-  accept.join();
-  ASSERT_TRUE(started) << started.error().message;
-  EXPECT_EQ((*camera)->format().width_px, kW);
-  EXPECT_EQ((*camera)->format().height_px, kH);
+  Connected link;
+  ASSERT_NO_FATAL_FAILURE(open_connected("basic", link));
+  auto& sender = link.sender;
+  auto& camera = link.camera;
+  EXPECT_EQ(camera->format().width_px, kW);
+  EXPECT_EQ(camera->format().height_px, kH);
 
   for (std::uint64_t seq = 0; seq < 5; ++seq) {
     const std::uint64_t sent_seq = seq == 4 ? 7 : seq;  // a gap of 3 before the last
     const auto f = frame_for(sent_seq, kW + 8);         // a padded stride on the sender's side
-    const auto r = (*sender)->send(
-        f.data(), kW + 8, 1'000'000'000LL + static_cast<std::int64_t>(sent_seq) * 33'000'000,
-        sent_seq);
+    const auto r =
+        sender->send(f.data(), kW + 8,
+                     1'000'000'000LL + static_cast<std::int64_t>(sent_seq) * 33'000'000, sent_seq);
     EXPECT_EQ(r.delivered, 1);
     FrameView v;
-    ASSERT_EQ((*camera)->next(v, kTimeoutNs), Status::kFrame) << (*camera)->last_error();
+    ASSERT_EQ(camera->next(v, kTimeoutNs), Status::kFrame) << camera->last_error();
     EXPECT_EQ(v.sequence, sent_seq);
     EXPECT_EQ(v.t_ns, 1'000'000'000LL + static_cast<std::int64_t>(sent_seq) * 33'000'000);
     EXPECT_TRUE(matches(v, sent_seq));
-    (*camera)->release(v);
+    camera->release(v);
   }
-  EXPECT_EQ((*camera)->stats().drops, 3U);
-  EXPECT_EQ((*camera)->stats().bad_frames, 0U);
+  EXPECT_EQ(camera->stats().drops, 3U);
+  EXPECT_EQ(camera->stats().bad_frames, 0U);
 }
 
 TEST(SimStream, NewestFrameWinsWhenTheConsumerIsSlow) {
-  const std::string path = socket_path("newest");
-  auto sender = SimFrameSender::listen(path, {.width_px = kW, .height_px = kH});
-  ASSERT_TRUE(sender);
-  auto camera = open_camera("sim://" + path);
-  ASSERT_TRUE(camera);
-  std::thread accept([&] { (*sender)->wait_for_client(2000); });
-  ASSERT_TRUE((*camera)->start());
-  accept.join();
+  Connected link;
+  ASSERT_NO_FATAL_FAILURE(open_connected("newest", link));
+  auto& sender = link.sender;
+  auto& camera = link.camera;
   for (std::uint64_t seq = 0; seq < 6; ++seq) {
     const auto f = frame_for(seq);
-    (*sender)->send(f.data(), kW, static_cast<std::int64_t>(seq), seq);
+    sender->send(f.data(), kW, static_cast<std::int64_t>(seq), seq);
   }
   FrameView v;
-  ASSERT_EQ((*camera)->next(v, kTimeoutNs), Status::kFrame);
+  ASSERT_EQ(camera->next(v, kTimeoutNs), Status::kFrame);
   EXPECT_EQ(v.sequence, 5U);
   EXPECT_TRUE(matches(v, 5));
-  EXPECT_EQ((*camera)->stats().superseded, 5U);
-  EXPECT_EQ((*camera)->stats().drops, 0U);
-  (*camera)->release(v);
+  EXPECT_EQ(camera->stats().superseded, 5U);
+  EXPECT_EQ(camera->stats().drops, 0U);
+  camera->release(v);
 }
 
 TEST(SimStream, GarbageIsCountedAndTheCameraReconnects) {
@@ -197,19 +209,15 @@ TEST(SimStream, GarbageIsCountedAndTheCameraReconnects) {
 // The daemon's wiring: the capture thread publishes, the vision thread takes the newest from
 // the pool; checksummed content proves no tearing (run under TSan).
 TEST(SimStream, PublishedFramesReachAConsumerThreadIntact) {
-  const std::string path = socket_path("publish");
-  auto sender = SimFrameSender::listen(path, {.width_px = kW, .height_px = kH});
-  ASSERT_TRUE(sender);
-  auto camera = open_camera("sim://" + path);
-  ASSERT_TRUE(camera);
-  std::thread accept([&] { (*sender)->wait_for_client(2000); });
-  ASSERT_TRUE((*camera)->start());
-  accept.join();
+  Connected link;
+  ASSERT_NO_FATAL_FAILURE(open_connected("publish", link));
+  auto& sender = link.sender;
+  auto& camera = link.camera;
   constexpr std::uint64_t kFrames = 200;
   std::atomic<bool> producing{true};
   std::atomic<int> bad{0};
   std::atomic<std::uint64_t> taken{0};
-  core::rt::FramePool* pool = (*camera)->frames();
+  core::rt::FramePool* pool = camera->frames();
   std::thread vision([&] {
     std::uint64_t last = 0;
     while (producing.load(std::memory_order_acquire) ||
@@ -229,16 +237,16 @@ TEST(SimStream, PublishedFramesReachAConsumerThreadIntact) {
   std::thread feed([&] {
     for (std::uint64_t seq = 0; seq < kFrames; ++seq) {
       const auto f = frame_for(seq);
-      (*sender)->send(f.data(), kW, static_cast<std::int64_t>(seq), seq);
+      sender->send(f.data(), kW, static_cast<std::int64_t>(seq), seq);
     }
   });
   std::uint64_t got = 0;
   while (got < kFrames) {
     FrameView v;
-    const Status s = (*camera)->next(v, 500'000'000);
+    const Status s = camera->next(v, 500'000'000);
     if (s != Status::kFrame) break;
     got = v.sequence + 1;
-    (*camera)->publish(v);
+    camera->publish(v);
   }
   feed.join();
   producing.store(false, std::memory_order_release);

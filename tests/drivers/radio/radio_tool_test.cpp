@@ -18,6 +18,7 @@
 #include "core/proto/crtp/commander.hpp"
 #include "core/proto/crtp/packet.hpp"
 #include "tests/drivers/radio/fake_crazyradio.hpp"
+#include "tests/support/loopback_udp.hpp"
 
 namespace crtp = fbpf::core::proto::crtp;
 using fbpf::tests::FakeCrazyradio;
@@ -48,23 +49,12 @@ std::string run(const std::string& command, int& status) {
 // A minimal simulated Crazyflie over UDP: link source, version replies, echo.
 class UdpCrazyflie {
  public:
-  UdpCrazyflie() {
-    fd_ = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a);
-    socklen_t n = sizeof a;
-    getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &n);
-    port_ = ntohs(a.sin_port);
-    thread_ = std::thread([this] { serve(); });
-  }
+  UdpCrazyflie() : thread_([this] { serve(); }) {}
   ~UdpCrazyflie() {
     running_.store(false, std::memory_order_release);
     thread_.join();
-    close(fd_);
   }
-  [[nodiscard]] std::uint16_t port() const { return port_; }
+  [[nodiscard]] std::uint16_t port() const { return socket_.port(); }
   [[nodiscard]] int setpoints() const { return setpoints_.load(std::memory_order_acquire); }
   [[nodiscard]] int stops() const { return stops_.load(std::memory_order_acquire); }
   // What the commander got, in order: U unlock (legacy, thrust 0), S legacy with thrust,
@@ -77,24 +67,20 @@ class UdpCrazyflie {
  private:
   void serve() {
     while (running_.load(std::memory_order_acquire)) {
-      pollfd p{fd_, POLLIN, 0};
-      if (poll(&p, 1, 20) <= 0) {
-        continue;
-      }
       std::array<std::uint8_t, 64> in{};
       sockaddr_in from{};
-      socklen_t n = sizeof from;
-      const ssize_t got =
-          recvfrom(fd_, in.data(), in.size(), 0, reinterpret_cast<sockaddr*>(&from), &n);
-      auto packet =
-          crtp::packet_from_frame({in.data(), got > 0 ? static_cast<std::size_t>(got) : 0});
+      const std::size_t got = socket_.receive(in, 20, from);
+      if (got == 0) {
+        continue;
+      }
+      auto packet = crtp::packet_from_frame({in.data(), got});
       if (!packet) {
         continue;
       }
       std::vector<std::uint8_t> reply;
       const crtp::Packet& q = *packet;
       if (q.is(crtp::Port::kLink, 0)) {
-        reply.assign(in.begin(), in.begin() + got);
+        reply.assign(in.begin(), in.begin() + static_cast<std::ptrdiff_t>(got));
       } else if (q.is(crtp::Port::kLink, 1)) {
         reply = {0xFD};
         const char banner[] = "Bitcraze Crazyflie";
@@ -117,7 +103,7 @@ class UdpCrazyflie {
         note('N');
       }
       if (!reply.empty()) {
-        sendto(fd_, reply.data(), reply.size(), 0, reinterpret_cast<sockaddr*>(&from), n);
+        socket_.send_to(reply, from);
       }
     }
   }
@@ -129,8 +115,7 @@ class UdpCrazyflie {
     }
   }
 
-  int fd_ = -1;
-  std::uint16_t port_ = 0;
+  fbpf::test::LoopbackUdpSocket socket_;
   mutable std::mutex mutex_;
   std::string log_;
   std::atomic<bool> running_{true};

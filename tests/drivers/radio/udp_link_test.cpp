@@ -19,6 +19,7 @@
 #include "core/proto/crtp/service.hpp"
 #include "drivers/radio/open_link.hpp"
 #include "drivers/radio/radio_worker.hpp"
+#include "tests/support/loopback_udp.hpp"
 
 using namespace fbpf::drivers::radio;
 namespace crtp = fbpf::core::proto::crtp;
@@ -29,39 +30,19 @@ namespace {
 // A UDP peer on 127.0.0.1 (the simulator's side).
 class Peer {
  public:
-  Peer() {
-    fd_ = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    EXPECT_EQ(bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-    socklen_t n = sizeof a;
-    getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &n);
-    port_ = ntohs(a.sin_port);
-  }
-  ~Peer() { close(fd_); }
-  [[nodiscard]] std::uint16_t port() const { return port_; }
+  Peer() { EXPECT_TRUE(socket_.bound()); }
+  [[nodiscard]] std::uint16_t port() const { return socket_.port(); }
 
   // The next datagram within 5 s (empty on timeout: the test then fails on content).
   Bytes receive() {
-    pollfd p{fd_, POLLIN, 0};
-    if (poll(&p, 1, 5000) <= 0) {
-      return {};
-    }
     Bytes buffer(64);
-    socklen_t n = sizeof from_;
-    const ssize_t got =
-        recvfrom(fd_, buffer.data(), buffer.size(), 0, reinterpret_cast<sockaddr*>(&from_), &n);
-    buffer.resize(got > 0 ? static_cast<std::size_t>(got) : 0);
+    buffer.resize(socket_.receive(buffer, 5000, from_));
     return buffer;
   }
-  void reply(const Bytes& bytes) {
-    sendto(fd_, bytes.data(), bytes.size(), 0, reinterpret_cast<sockaddr*>(&from_), sizeof from_);
-  }
+  void reply(const Bytes& bytes) { socket_.send_to(bytes, from_); }
 
  private:
-  int fd_ = -1;
-  std::uint16_t port_ = 0;
+  fbpf::test::LoopbackUdpSocket socket_;
   sockaddr_in from_{};
 };
 
