@@ -17,6 +17,13 @@ namespace fbpf::core::proto::natnet::detail {
 // 2.0 or newer.
 [[nodiscard]] Expected<Cursor, DecodeError> open_versioned(Bytes datagram, const Version& version,
                                                            MessageId expected);
+// The same after emptying `out` (a FrameOfData or ModelDefinitions), which the decoder fills.
+template <class Message>
+[[nodiscard]] Expected<Cursor, DecodeError> open_versioned(Bytes datagram, const Version& version,
+                                                           MessageId expected, Message& out) {
+  out.clear();
+  return open_versioned(datagram, version, expected);
+}
 // Success if the cursor is fine and consumed everything; else the error.
 [[nodiscard]] DecodeResult finish(const Cursor& cursor, const char* end_field);
 

@@ -240,8 +240,7 @@ void read_suffix(Cursor& c, const Version& v, FrameOfData& f) {
 }  // namespace
 
 DecodeResult decode_frame(Bytes datagram, const Version& v, FrameOfData& out) {
-  out.clear();
-  auto cursor = detail::open_versioned(datagram, v, MessageId::kFrameOfData);
+  auto cursor = detail::open_versioned(datagram, v, MessageId::kFrameOfData, out);
   if (!cursor) {
     return Unexpected(cursor.error());
   }

@@ -208,8 +208,7 @@ void read_description(Cursor& c, const Version& v, std::int32_t type, std::size_
 }  // namespace
 
 DecodeResult decode_model_definitions(Bytes datagram, const Version& v, ModelDefinitions& out) {
-  out.clear();
-  auto cursor = detail::open_versioned(datagram, v, MessageId::kModelDef);
+  auto cursor = detail::open_versioned(datagram, v, MessageId::kModelDef, out);
   if (!cursor) {
     return Unexpected(cursor.error());
   }
