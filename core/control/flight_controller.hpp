@@ -1,7 +1,11 @@
 // The 100 Hz flight controller: flight state machine, goal controller, command shaping with the
 // Feature Based Potential Field, velocity/altitude loops and failsafes, as one pure step:
 //
-//   step(t_ns, pose, vision, command) → (setpoint, state, events)
+//   step(t_ns, pose, vision, command) → (setpoint, state, sub-state, events)
+//
+// It composes three units: the failsafe monitors (core/control/failsafe_monitors.hpp), the
+// state machine (core/control/flight_state_machine.hpp) and the output stage
+// (core/control/output_stage.hpp); what it keeps itself is the clock and the inputs.
 //
 // Time is an input (CLOCK_MONOTONIC ns, or any monotonic clock the inputs share), so a flight
 // replays exactly. Nothing in step() allocates, locks, throws or logs.
@@ -88,7 +92,8 @@ struct Telemetry {
 struct StepOutput {
   Setpoint setpoint;
   FlightState state = FlightState::kIdle;
-  std::uint32_t failsafes = 0;  // failsafe_bit(...) of every active failsafe
+  FlightSubState sub_state = FlightSubState::kNone;  // what `state` is doing, when it says
+  std::uint32_t failsafes = 0;                       // failsafe_bit(...) of every active failsafe
   EventList events;
   Telemetry telemetry;
 };
@@ -108,6 +113,7 @@ class FlightController {
                                 const Command& command);
 
   [[nodiscard]] FlightState state() const;
+  [[nodiscard]] FlightSubState sub_state() const;
   [[nodiscard]] const ControlParams& params() const;
 
   FlightController(FlightController&&) noexcept;

@@ -22,6 +22,24 @@ const char* to_string(FlightState state) {
   return "?";
 }
 
+const char* to_string(FlightSubState sub_state) {
+  switch (sub_state) {
+    case FlightSubState::kNone:
+      return "none";
+    case FlightSubState::kTakeOffPending:
+      return "takeoff_pending";
+    case FlightSubState::kBlindDescent:
+      return "blind_descent";
+    case FlightSubState::kGeofenceHold:
+      return "geofence_hold";
+    case FlightSubState::kGeofenceLanding:
+      return "geofence_landing";
+    case FlightSubState::kVisionHold:
+      return "vision_hold";
+  }
+  return "?";
+}
+
 const char* to_string(CommandKind command) {
   switch (command) {
     case CommandKind::kNone:

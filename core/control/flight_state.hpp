@@ -22,6 +22,18 @@ enum class FlightState : std::uint8_t {
 };
 constexpr std::size_t kFlightStateCount = 7;
 
+// What a state is doing when the state alone does not say it (StepOutput::sub_state). Each
+// belongs to one state; kNone everywhere else.
+enum class FlightSubState : std::uint8_t {
+  kNone,
+  kTakeOffPending,   // Armed: a take-off waits for the zero-thrust unlock
+  kBlindDescent,     // Landing without pose: level attitude, timed descent, then motors off
+  kGeofenceHold,     // Hovering after a breach, inside the fence, until the landing starts
+  kGeofenceLanding,  // Landing after the breach hover
+  kVisionHold,       // Navigating, holding where vision was lost (VisionLossAction::kHold)
+};
+constexpr std::size_t kFlightSubStateCount = 6;
+
 enum class CommandKind : std::uint8_t {
   kNone,     // no command this tick
   kArm,      // Idle → Armed: stream zero thrust (unlock)
@@ -124,6 +136,7 @@ class EventList {
 };
 
 [[nodiscard]] const char* to_string(FlightState state);
+[[nodiscard]] const char* to_string(FlightSubState sub_state);
 [[nodiscard]] const char* to_string(CommandKind command);
 [[nodiscard]] const char* to_string(Failsafe failsafe);
 [[nodiscard]] const char* to_string(EventKind kind);

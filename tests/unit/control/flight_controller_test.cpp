@@ -36,6 +36,16 @@ std::int64_t state_ms(const Rig& rig, S to, std::int64_t since) {
   return -1;
 }
 
+// When the sub-state `sub` was entered, relative to `since`, in ms; −1 if it was not.
+std::int64_t sub_state_ms(const Rig& rig, FlightSubState sub, std::int64_t since) {
+  for (const auto& [t, entered] : rig.sub_states) {
+    if (entered == sub && t >= since) {
+      return (t - since) / kMs;
+    }
+  }
+  return -1;
+}
+
 TEST(Scenario, TakeOffGoalLanding) {
   Rig rig;
   const std::int64_t t0 = rig.t_ns;
@@ -43,10 +53,12 @@ TEST(Scenario, TakeOffGoalLanding) {
   EXPECT_EQ(first.state, S::kArmed);
   EXPECT_EQ(first.setpoint.kind, SetpointKind::kRpyt);
   EXPECT_EQ(first.setpoint.rpyt.thrust, 0);  // the zero-thrust unlock
+  EXPECT_EQ(first.sub_state, FlightSubState::kTakeOffPending);
   // The unlock streams for exactly unlock_ms = 200 ms, then the climb starts.
   EXPECT_EQ(state_ms(rig, S::kTakingOff, t0), -1);
   ASSERT_TRUE(rig.run_until_state(S::kTakingOff, 1.0));
   EXPECT_EQ(state_ms(rig, S::kTakingOff, t0), 200);
+  EXPECT_EQ(rig.last.sub_state, FlightSubState::kNone);
   EXPECT_GT(rig.last.setpoint.rpyt.thrust, 10000);
   // 0.5 m at 0.3 m/s climb: the hover within 1.6 .. 3 s.
   ASSERT_TRUE(rig.run_until_state(S::kHovering, 5.0));
@@ -75,6 +87,8 @@ TEST(Scenario, TakeOffGoalLanding) {
 
   const std::int64_t t_land = rig.t_ns;
   rig.command(CommandKind::kLand);
+  EXPECT_EQ(rig.last.state, S::kLanding);  // a commanded landing: no sub-state
+  EXPECT_EQ(rig.last.sub_state, FlightSubState::kNone);
   ASSERT_TRUE(rig.run_until_state(S::kIdle, 10.0));
   const std::int64_t land_ms = state_ms(rig, S::kIdle, t_land);
   EXPECT_GE(land_ms, 2000);  // 0.5 m at 0.2 m/s
@@ -96,7 +110,9 @@ TEST(Scenario, PoseStaleDescentAndRecovery) {
   // Age > 100 ms first at t_cut + 100 ms (age 110 ms): raised and descending at once.
   EXPECT_EQ(event_ms(rig, EventKind::kFailsafeRaised, Reason::kPoseStale, t_cut), 100);
   EXPECT_EQ(state_ms(rig, S::kLanding, t_cut), 100);
+  EXPECT_EQ(sub_state_ms(rig, FlightSubState::kBlindDescent, t_cut), 100);
   EXPECT_EQ(rig.last.state, S::kLanding);
+  EXPECT_EQ(rig.last.sub_state, FlightSubState::kBlindDescent);
   EXPECT_LT(rig.last.setpoint.rpyt.thrust, 34290);
   const double z_before = rig.plant.position_m.z();
   EXPECT_LT(z_before, 0.5);
@@ -106,6 +122,7 @@ TEST(Scenario, PoseStaleDescentAndRecovery) {
   rig.run_for(0.5);
   EXPECT_EQ(event_ms(rig, EventKind::kFailsafeCleared, Reason::kNone, t_back), 200);
   EXPECT_EQ(state_ms(rig, S::kHovering, t_back), 200);
+  EXPECT_EQ(sub_state_ms(rig, FlightSubState::kNone, t_back), 200);
   EXPECT_EQ(rig.last.failsafes & failsafe_bit(Failsafe::kPoseStale), 0U);
   rig.run_for(2.0);
   EXPECT_EQ(rig.last.state, S::kHovering);
@@ -149,6 +166,12 @@ std::vector<pf::Feature> floor_patch(const Rig& rig, const Vec2& centre, double 
   return out;
 }
 
+// Vision of a 0.8 m patch at world `centre` with `inliers` inliers (read on every step).
+constexpr std::size_t kGoodInliers = 100;
+void see_patch(Rig& rig, const Vec2& centre, const std::size_t& inliers) {
+  rig.see([centre](const Rig& r) { return floor_patch(r, centre, 0.4); }, inliers);
+}
+
 struct RouteRun {
   double max_y_m = 0.0;
   double max_lambda = 0.0;
@@ -161,16 +184,7 @@ struct RouteRun {
 // at (2.0, 2.2): the FBPF bends the path towards it.
 RouteRun fly_past_patch(const ControlParams& params) {
   Rig rig(params);
-  std::vector<pf::Feature> features;
-  rig.vision_source = [&](const Rig& r) {
-    features = floor_patch(r, Vec2(2.0, 2.2), 0.4);
-    VisionInput v;
-    v.valid = true;
-    v.stamp_ns = r.t_ns;
-    v.features = features;
-    v.inlier_count = 100;  // localization itself stays fine
-    return v;
-  };
+  see_patch(rig, Vec2(2.0, 2.2), kGoodInliers);  // localization itself stays fine
   RouteRun run;
   if (!rig.take_off()) {
     return run;
@@ -214,17 +228,8 @@ TEST(Scenario, LambdaAdaptationEscapesTheEdgeStall) {
 
 TEST(Scenario, VisionLostGoalOnlyAndRecovery) {
   Rig rig;
-  std::vector<pf::Feature> features;
   std::size_t inliers = 100;
-  rig.vision_source = [&](const Rig& r) {
-    features = floor_patch(r, Vec2(2.0, 2.2), 0.4);
-    VisionInput v;
-    v.valid = true;
-    v.stamp_ns = r.t_ns;
-    v.features = features;
-    v.inlier_count = inliers;
-    return v;
-  };
+  see_patch(rig, Vec2(2.0, 2.2), inliers);
   ASSERT_TRUE(rig.take_off());
   rig.go_to(3.5, 1.5);
   rig.run_for(1.0);
@@ -263,17 +268,8 @@ TEST(Scenario, VisionLostHoldThenLand) {
   params.failsafe.vision_action = VisionLossAction::kHold;
   params.failsafe.vision_hold_timeout_ns = 2 * kNsPerS;
   Rig rig(params);
-  std::vector<pf::Feature> features;
   std::size_t inliers = 100;
-  rig.vision_source = [&](const Rig& r) {
-    features = floor_patch(r, Vec2(2.0, 1.5), 0.4);
-    VisionInput v;
-    v.valid = true;
-    v.stamp_ns = r.t_ns;
-    v.features = features;
-    v.inlier_count = inliers;
-    return v;
-  };
+  see_patch(rig, Vec2(2.0, 1.5), inliers);
   ASSERT_TRUE(rig.take_off());
   rig.go_to(3.5, 1.5);
   rig.run_for(2.0);
@@ -286,7 +282,9 @@ TEST(Scenario, VisionLostHoldThenLand) {
   EXPECT_NEAR(rig.plant.position_m.x(), x_hold, 0.03);  // holding, not flying on
   ASSERT_TRUE(rig.run_until_state(S::kLanding, 3.0));
   // Raised at +100 ms, held for 2 s, then landing.
+  EXPECT_EQ(sub_state_ms(rig, FlightSubState::kVisionHold, t_low), 100);
   EXPECT_EQ(state_ms(rig, S::kLanding, t_low), 2100);
+  EXPECT_EQ(rig.last.sub_state, FlightSubState::kNone);
   EXPECT_NE(rig.find(EventKind::kStateChanged, Reason::kVisionHoldTimeout), nullptr);
   ASSERT_TRUE(rig.run_until_state(S::kIdle, 10.0));
 }
@@ -303,6 +301,8 @@ TEST(Scenario, GeofenceBreachHoversThenLands) {
   rig.tick();
   EXPECT_EQ(event_ms(rig, EventKind::kFailsafeRaised, Reason::kGeofenceBreach, t_breach), 0);
   EXPECT_EQ(rig.last.state, S::kHovering);
+  EXPECT_EQ(rig.last.sub_state, FlightSubState::kGeofenceHold);
+  EXPECT_EQ(rig.controller.sub_state(), FlightSubState::kGeofenceHold);
   // A new goal is refused while the breach sequence runs.
   const StepOutput& refused = rig.go_to(2.0, 1.5, 9);
   EXPECT_EQ(refused.state, S::kHovering);
@@ -312,9 +312,18 @@ TEST(Scenario, GeofenceBreachHoversThenLands) {
   // It flies back inside the margin (cleared), then lands after the 2 s hover.
   ASSERT_TRUE(rig.run_until_state(S::kLanding, 3.0));
   EXPECT_EQ(state_ms(rig, S::kLanding, t_breach), 2000);
+  EXPECT_EQ(sub_state_ms(rig, FlightSubState::kGeofenceLanding, t_breach), 2000);
   EXPECT_NE(rig.find(EventKind::kFailsafeCleared), nullptr);
   EXPECT_LE(rig.plant.position_m.y(), 3.45);
   ASSERT_TRUE(rig.run_until_state(S::kIdle, 10.0));
+  EXPECT_EQ(rig.last.sub_state, FlightSubState::kNone);
+}
+
+TEST(Vocabulary, EverySubStateHasAName) {
+  for (std::size_t i = 0; i < kFlightSubStateCount; ++i) {
+    EXPECT_STRNE(to_string(static_cast<FlightSubState>(i)), "?") << i;
+  }
+  EXPECT_STREQ(to_string(FlightSubState::kBlindDescent), "blind_descent");
 }
 
 TEST(Guards, RejectionsSayWhy) {
@@ -462,16 +471,7 @@ TEST(Outputs, VelocityWorldModeStreamsVelocityAndPose) {
 TEST(Replay, SameInputsSameOutputs) {
   const auto fly = [] {
     Rig rig;
-    std::vector<pf::Feature> features;
-    rig.vision_source = [&](const Rig& r) {
-      features = floor_patch(r, Vec2(2.0, 2.2), 0.4);
-      VisionInput v;
-      v.valid = true;
-      v.stamp_ns = r.t_ns;
-      v.features = features;
-      v.inlier_count = 100;
-      return v;
-    };
+    see_patch(rig, Vec2(2.0, 2.2), kGoodInliers);
     rig.take_off();
     rig.go_to(3.5, 1.5);
     std::vector<RpytSetpoint> out;

@@ -2,8 +2,10 @@
 // pose sampled from the plant every control step (as a latest-value cell would hold it).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -50,9 +52,13 @@ class Rig {
     if (vision_source) {
       vision = vision_source(*this);
     }
+    const FlightSubState before = last.sub_state;
     last = controller.step(t_ns, pose, vision, command);
     for (const Event& e : last.events) {
       events.push_back(e);
+    }
+    if (last.sub_state != before) {
+      sub_states.push_back({t_ns, last.sub_state});
     }
     for (int i = 0; i < 10; ++i) {
       plant.advance(last.setpoint, 1e-3);
@@ -94,6 +100,21 @@ class Rig {
     return false;
   }
 
+  // Vision results on every step: the features `features_of` sees from the rig's pose, with
+  // `inliers` inliers (read on each step: the test may change it as it goes).
+  void see(std::function<std::vector<pf::Feature>(const Rig&)> features_of,
+           const std::size_t& inliers) {
+    vision_source = [this, features_of = std::move(features_of), &inliers](const Rig& r) {
+      seen = features_of(r);
+      VisionInput v;
+      v.valid = true;
+      v.stamp_ns = r.t_ns;
+      v.features = seen;
+      v.inlier_count = inliers;
+      return v;
+    };
+  }
+
   bool run_until_state(FlightState state, double max_s) {
     return run_until([state](const StepOutput& o) { return o.state == state; }, max_s);
   }
@@ -128,8 +149,11 @@ class Rig {
   PoseInput pose;
   VisionInput vision;
   std::function<VisionInput(const Rig&)> vision_source;
+  std::vector<pf::Feature> seen;  // the features of the latest see() result
   StepOutput last;
   std::vector<Event> events;
+  // Every change of the reported sub-state: (t_ns, the sub-state entered).
+  std::vector<std::pair<std::int64_t, FlightSubState>> sub_states;
 };
 
 }  // namespace fbpf::core::control::testing

@@ -185,14 +185,7 @@ TEST_P(StateTable, VisionLost) {
   Rig rig(params);
   std::vector<pf::Feature> features(60, pf::Feature{.p_px = Vec2(100.0, 100.0), .inlier = true});
   std::size_t inliers = 60;
-  rig.vision_source = [&](const Rig& r) {
-    VisionInput v;
-    v.valid = true;
-    v.stamp_ns = r.t_ns;
-    v.features = features;
-    v.inlier_count = inliers;
-    return v;
-  };
+  rig.see([&](const Rig&) { return features; }, inliers);
   bring_to(rig, state);
   rig.run_for(0.5);  // vision recovered for long enough
   rig.events.clear();

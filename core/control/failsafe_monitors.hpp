@@ -1,0 +1,60 @@
+// The flight controller's failsafe monitors: pose staleness, vision loss and the geofence, each
+// a Hysteresis that raises and clears with a reason, apart from the state machine that reacts
+// to them. The geofence's geometry (inside, nearest point inside) lives here too: the state
+// machine checks goals and picks the breach hover point with it.
+// Thread context: thread-bound (owned by one controller); no allocation.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "core/control/flight_state.hpp"
+#include "core/control/hysteresis.hpp"
+#include "core/control/params.hpp"
+
+namespace fbpf::core::control {
+
+// True when `p` lies inside the fence shrunk by `shrink_m` on every side (and below its top).
+[[nodiscard]] bool inside_fence(const GeofenceParams& fence, const Eigen::Vector3d& p,
+                                double shrink_m);
+
+// The point inside the fence nearest `p`, twice its margin in (holding it clears the breach).
+[[nodiscard]] Eigen::Vector3d clamp_to_fence(const GeofenceParams& fence, const Eigen::Vector3d& p);
+
+// What the monitors read each step: the latest accepted inputs.
+struct MonitorInputs {
+  bool has_pose = false;
+  std::int64_t pose_stamp_ns = 0;
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+  bool has_vision = false;
+  std::int64_t vision_stamp_ns = 0;
+  std::size_t inlier_count = 0;
+};
+
+class FailsafeMonitors {
+ public:
+  FailsafeMonitors(const FailsafeParams& failsafe, const GeofenceParams& geofence);
+
+  // Updates every monitor at t_ns; each raise or clear pushes its event (stamped t_ns).
+  void update(std::int64_t t_ns, const MonitorInputs& in, EventList& events);
+
+  // The pose (vision result) is younger than pose_stale (vision_stale) at the last update.
+  [[nodiscard]] bool pose_fresh() const { return pose_fresh_; }
+  [[nodiscard]] bool vision_fresh() const { return vision_fresh_; }
+  [[nodiscard]] bool active(Failsafe failsafe) const;
+  // failsafe_bit(...) of every active failsafe.
+  [[nodiscard]] std::uint32_t bits() const;
+
+ private:
+  FailsafeParams failsafe_;
+  GeofenceParams geofence_;
+  Hysteresis pose_;
+  Hysteresis vision_;
+  Hysteresis fence_;
+  bool pose_fresh_ = false;
+  bool vision_fresh_ = false;
+};
+
+}  // namespace fbpf::core::control
