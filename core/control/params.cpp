@@ -2,8 +2,9 @@
 
 #include <cmath>
 #include <optional>
-#include <sstream>
 #include <string>
+
+#include "core/common/range_error.hpp"
 
 namespace fbpf::core::control {
 
@@ -60,9 +61,7 @@ class Checker {
 
  private:
   void fail(const char* key, double value, const char* text) {
-    std::ostringstream message;
-    message << key << " = " << value << " is out of range: must be " << text;
-    error_ = Error{message.str(), key};
+    error_ = range_error(key, value, text).error();
   }
   std::optional<Error> error_;
 };
@@ -126,29 +125,34 @@ Expected<void> validate(const ControlParams& p) {
 
   const FlightParams& f = p.flight;
   c.positive("flight.min_height_m", f.min_height_m);
+  c.positive("flight.takeoff_height_m", f.takeoff_height_m);
   c.rule(f.takeoff_height_m >= f.min_height_m, "flight.takeoff_height_m",
          "must be at least min_height_m");
   c.positive("flight.climb_speed_mps", f.climb_speed_mps);
   c.positive("flight.descent_speed_mps", f.descent_speed_mps);
   c.positive("flight.takeoff_tolerance_m", f.takeoff_tolerance_m);
-  c.positive("flight.takeoff_timeout_ms", ms(f.takeoff_timeout_ns));
+  c.in("flight.takeoff_timeout_ms", ms(f.takeoff_timeout_ns), 100.0, 600000.0,
+       "in [100, 600000] ms");
   c.positive("flight.touchdown_height_m", f.touchdown_height_m);
   c.rule(f.touchdown_height_m < f.min_height_m, "flight.touchdown_height_m",
          "must be below min_height_m");
   c.in("flight.unlock_ms", ms(f.unlock_ns), 20.0, 5000.0, "in [20, 5000] ms");
-  c.positive("flight.arm_timeout_ms", ms(f.arm_timeout_ns));
+  c.in("flight.arm_timeout_ms", ms(f.arm_timeout_ns), 100.0, 3600000.0, "in [100, 3600000] ms");
 
   const FailsafeParams& s2 = p.failsafe;
   c.in("failsafe.pose_stale_ms", ms(s2.pose_stale_ns), 10.0, 1000.0, "in [10, 1000] ms");
-  c.non_negative("failsafe.pose_recover_ms", ms(s2.pose_recover_ns));
+  c.in("failsafe.pose_recover_ms", ms(s2.pose_recover_ns), 0.0, 10000.0, "in [0, 10000] ms");
   c.in("failsafe.vision_stale_ms", ms(s2.vision_stale_ns), 10.0, 10000.0, "in [10, 10000] ms");
   c.in("failsafe.lost_inliers", static_cast<double>(s2.lost_inliers), 0.0, 10000.0,
        "in [0, 10000]");
+  c.in("failsafe.recover_inliers", static_cast<double>(s2.recover_inliers), 0.0, 10000.0,
+       "in [0, 10000]");
   c.rule(s2.recover_inliers >= s2.lost_inliers, "failsafe.recover_inliers",
          "must be at least lost_inliers (hysteresis)");
-  c.non_negative("failsafe.vision_lost_ms", ms(s2.vision_lost_ns));
-  c.non_negative("failsafe.vision_recover_ms", ms(s2.vision_recover_ns));
-  c.non_negative("failsafe.vision_hold_timeout_ms", ms(s2.vision_hold_timeout_ns));
+  c.in("failsafe.vision_lost_ms", ms(s2.vision_lost_ns), 0.0, 10000.0, "in [0, 10000] ms");
+  c.in("failsafe.vision_recover_ms", ms(s2.vision_recover_ns), 0.0, 10000.0, "in [0, 10000] ms");
+  c.in("failsafe.vision_hold_timeout_ms", ms(s2.vision_hold_timeout_ns), 0.0, 3600000.0,
+       "in [0, 3600000] ms");
   c.positive("failsafe.blind_descent_speed_mps", s2.blind_descent_speed_mps);
   c.positive("failsafe.blind_descent_accel_mps2", s2.blind_descent_accel_mps2);
   c.rule(s2.blind_descent_accel_mps2 < kGravityMps2, "failsafe.blind_descent_accel_mps2",
@@ -166,7 +170,7 @@ Expected<void> validate(const ControlParams& p) {
              std::isfinite(z.y_max_m),
          "geofence.x_min_m", "fence bounds must be finite");
   c.positive("geofence.z_max_m", z.z_max_m);
-  c.non_negative("geofence.hover_ms", ms(z.hover_ns));
+  c.in("geofence.hover_ms", ms(z.hover_ns), 0.0, 600000.0, "in [0, 600000] ms");
   return c.result();
 }
 

@@ -2,8 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <string>
+
+#include "core/common/range_error.hpp"
 
 namespace fbpf::core::pf {
 
@@ -13,34 +14,28 @@ bool finite(const Vec2& v) {
   return std::isfinite(v.x()) && std::isfinite(v.y());
 }
 
-Unexpected<Error> range_error(const char* name, double value, const char* range) {
-  std::ostringstream text;
-  text << name << " = " << value << " is out of range: must be " << range;
-  return make_error(text.str(), name);
-}
-
 }  // namespace
 
 Expected<void> validate(const FieldParams& params) {
-  if (!(params.lambda >= 0.0 && params.lambda <= 1.0)) {
-    return range_error("lambda", params.lambda, "in [0, 1]");
+  const Interval unit{.min = 0.0, .max = 1.0};
+  if (auto ok = check_range("lambda", params.lambda, unit); !ok) {
+    return ok;
   }
+  // Checked in radians, reported in the configuration's degrees.
   if (!(params.theta_cs_hat_rad > 0.0 && params.theta_cs_hat_rad < 2.0 * std::numbers::pi)) {
-    return range_error("theta_cs_deg", params.theta_cs_hat_rad / kDegToRad, "in (0, 360) degrees");
+    return range_error("theta_cs_deg", params.theta_cs_hat_rad / kDegToRad,
+                       Interval{.min = 0.0, .max = 360.0, .min_open = true, .max_open = true});
   }
-  if (!(params.r_px >= 0.0) || !std::isfinite(params.r_px)) {
-    return range_error("r_px", params.r_px, ">= 0 and finite");
+  if (auto ok = check_range("r_px", params.r_px, {.min = 0.0}); !ok) {
+    return ok;
   }
-  if (!(params.s_px > 0.0) || !std::isfinite(params.s_px)) {
-    return range_error("s_px", params.s_px, "> 0 and finite");
+  if (auto ok = check_range("s_px", params.s_px, {.min = 0.0, .min_open = true}); !ok) {
+    return ok;
   }
   if (params.pc_px && !finite(*params.pc_px)) {
-    return make_error("pc_px must be finite", "pc_px");
+    return make_error("pc_px: must be finite", "pc_px");
   }
-  if (!(params.repulsive_weight >= 0.0 && params.repulsive_weight <= 1.0)) {
-    return range_error("repulsive_weight", params.repulsive_weight, "in [0, 1]");
-  }
-  return {};
+  return check_range("repulsive_weight", params.repulsive_weight, unit);
 }
 
 double attractive_charge(double theta_rad, double theta_cs_rad) {

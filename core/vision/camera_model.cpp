@@ -8,6 +8,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "core/common/range_error.hpp"
+
 namespace fbpf::core::vision {
 
 namespace {
@@ -213,15 +215,13 @@ Expected<void> validate(const CameraParams& p) {
   auto bad = [](const std::string& field, const std::string& why) {
     return make_error(field + ": " + why, field);
   };
-  if (p.width_px < 1 || p.width_px > kMaxImageSidePx) {
-    return bad("width_px", std::to_string(p.width_px) + " is out of range: must be in [1, 16384]");
+  const Interval side{.min = 1.0, .max = static_cast<double>(kMaxImageSidePx)};
+  const Interval positive{.min = 0.0, .min_open = true};
+  for (auto ok :
+       {check_range("width_px", p.width_px, side), check_range("height_px", p.height_px, side),
+        check_range("fx_px", p.fx_px, positive), check_range("fy_px", p.fy_px, positive)}) {
+    if (!ok) return ok;
   }
-  if (p.height_px < 1 || p.height_px > kMaxImageSidePx) {
-    return bad("height_px",
-               std::to_string(p.height_px) + " is out of range: must be in [1, 16384]");
-  }
-  if (!(std::isfinite(p.fx_px) && p.fx_px > 0.0)) return bad("fx_px", "must be finite and > 0");
-  if (!(std::isfinite(p.fy_px) && p.fy_px > 0.0)) return bad("fy_px", "must be finite and > 0");
   if (!std::isfinite(p.cx_px)) return bad("cx_px", "must be finite");
   if (!std::isfinite(p.cy_px)) return bad("cy_px", "must be finite");
   const int n = p.distortion_count;

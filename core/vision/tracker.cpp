@@ -5,6 +5,7 @@
 #include <limits>
 #include <string>
 
+#include "core/common/range_error.hpp"
 #include "core/vision/corners.hpp"
 #include "core/vision/lucas_kanade.hpp"
 #include "core/vision/pyramid.hpp"
@@ -19,27 +20,6 @@ constexpr int kDetectionBorderPx = 4;
 // Pyramid levels above the base for the forward-backward check's backward track.
 constexpr int kBackwardLevels = 1;
 constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
-
-template <class T>
-Expected<void> check_range(const char* field, T value, T min, T max) {
-  if (!(value >= min && value <= max)) {
-    return make_error(std::string(field) + ": " + std::to_string(value) +
-                          " is out of range: must be in [" + std::to_string(min) + ", " +
-                          std::to_string(max) + "]",
-                      field);
-  }
-  return {};
-}
-
-Expected<void> check_open(const char* field, double value, double min, double max) {
-  if (!(value > min && value < max)) {
-    return make_error(std::string(field) + ": " + std::to_string(value) +
-                          " is out of range: must be in (" + std::to_string(min) + ", " +
-                          std::to_string(max) + ")",
-                      field);
-  }
-  return {};
-}
 
 // Window height in field mode: rows are twice as far apart.
 int window_height(const TrackerConfig& c) {
@@ -114,28 +94,36 @@ std::string_view to_string(FrameStatus s) {
 }
 
 Expected<void> validate(const TrackerConfig& c) {
+  // Closed intervals [min, max], and (min, max] or (min, max) where a bound is open.
+  const auto in = [](double min, double max) { return Interval{.min = min, .max = max}; };
+  const auto above = [](double min, double max) {
+    return Interval{.min = min, .max = max, .min_open = true};
+  };
+  const auto count = [](int n) { return static_cast<double>(n); };
   for (auto ok : {
-           check_range("max_features", c.max_features, 1, kMaxFeatures),
-           check_range("quality_level", c.quality_level, 1e-9, 1.0),
-           check_range("min_eigen_floor", c.min_eigen_floor, 0.0, 1e6),
-           check_range("min_distance_px", c.min_distance_px, 0.0, 200.0),
-           check_range("grid_cols", c.grid_cols, 1, 100),
-           check_range("grid_rows", c.grid_rows, 1, 100),
-           check_range("refresh_every_frames", c.refresh_every_frames, 1, 100000),
-           check_range("persistent_min_tracks", c.persistent_min_tracks, 0, c.max_features),
-           check_range("lk_window_px", c.lk_window_px, 5, 61),
-           check_range("lk_levels", c.lk_levels, 0, 6),
-           check_range("lk_max_iterations", c.lk_max_iterations, 1, 100),
-           check_range("lk_epsilon_px", c.lk_epsilon_px, 1e-6, 10.0),
-           check_range("lk_min_eigen", c.lk_min_eigen, 0.0, 1.0),
-           check_range("fb_max_error_px", c.fb_max_error_px, 0.0, 100.0),
-           check_range("homography_threshold_px", c.homography_threshold_px, 1e-3, 100.0),
-           check_range("fundamental_threshold_px", c.fundamental_threshold_px, 1e-3, 100.0),
-           check_open("ransac_confidence", c.ransac_confidence, 0.0, 1.0),
-           check_range("ransac_max_iterations", c.ransac_max_iterations, 1, 100000),
-           check_range("auto_homography_ratio", c.auto_homography_ratio, 0.0, 1.0),
-           check_range("lost_below_inliers", c.lost_below_inliers, 0, kMaxFeatures),
-           check_range("lost_after_frames", c.lost_after_frames, 1, 1000),
+           check_range("max_features", c.max_features, in(1, kMaxFeatures)),
+           check_range("quality_level", c.quality_level, above(0.0, 1.0)),
+           check_range("min_eigen_floor", c.min_eigen_floor, in(0.0, 1e6)),
+           check_range("min_distance_px", c.min_distance_px, in(0.0, 200.0)),
+           check_range("grid_cols", c.grid_cols, in(1, 100)),
+           check_range("grid_rows", c.grid_rows, in(1, 100)),
+           check_range("refresh_every_frames", c.refresh_every_frames, in(1, 100000)),
+           check_range("persistent_min_tracks", c.persistent_min_tracks,
+                       in(0, count(c.max_features))),
+           check_range("lk_window_px", c.lk_window_px, in(5, 61)),
+           check_range("lk_levels", c.lk_levels, in(0, 6)),
+           check_range("lk_max_iterations", c.lk_max_iterations, in(1, 100)),
+           check_range("lk_epsilon_px", c.lk_epsilon_px, above(0.0, 10.0)),
+           check_range("lk_min_eigen", c.lk_min_eigen, in(0.0, 1.0)),
+           check_range("fb_max_error_px", c.fb_max_error_px, in(0.0, 100.0)),
+           check_range("homography_threshold_px", c.homography_threshold_px, in(1e-3, 100.0)),
+           check_range("fundamental_threshold_px", c.fundamental_threshold_px, in(1e-3, 100.0)),
+           check_range("ransac_confidence", c.ransac_confidence,
+                       {.min = 0.0, .max = 1.0, .min_open = true, .max_open = true}),
+           check_range("ransac_max_iterations", c.ransac_max_iterations, in(1, 100000)),
+           check_range("auto_homography_ratio", c.auto_homography_ratio, in(0.0, 1.0)),
+           check_range("lost_below_inliers", c.lost_below_inliers, in(0, kMaxFeatures)),
+           check_range("lost_after_frames", c.lost_after_frames, in(1, 1000)),
        }) {
     if (!ok) return ok;
   }

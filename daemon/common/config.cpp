@@ -18,21 +18,34 @@ namespace {
 // Marks a coefficient the file does not give.
 constexpr double kNoValue = -1e300;
 
+// An integer into a field of type Int: a value the type cannot hold is a type error (the
+// component's validate() checks the range).
+template <class Int>
+void read_int(TableReader& t, std::string_view key, Int& out) {
+  std::int64_t value = static_cast<std::int64_t>(out);
+  t.integer(key, value, static_cast<std::int64_t>(std::numeric_limits<Int>::min()),
+            std::numeric_limits<Int>::max() > std::numeric_limits<std::int64_t>::max()
+                ? std::numeric_limits<std::int64_t>::max()
+                : static_cast<std::int64_t>(std::numeric_limits<Int>::max()));
+  out = static_cast<Int>(value);
+}
+
+// The tables of components with a validate() of their own read types only: validate() is the
+// one range check, and TableReader::check() reports its failure at the key's line.
 void read_fbpf(TableReader& t, core::pf::FieldParams& p) {
   using core::pf::kDegToRad;
-  t.number("lambda", p.lambda, {.min = 0.0, .max = 1.0});
+  t.number("lambda", p.lambda);
   double theta_cs_deg = p.theta_cs_hat_rad / kDegToRad;
-  t.number("theta_cs_deg", theta_cs_deg,
-           {.min = 0.0, .max = 360.0, .min_open = true, .max_open = true});
+  t.number("theta_cs_deg", theta_cs_deg);
   p.theta_cs_hat_rad = theta_cs_deg * kDegToRad;
-  t.number("r_px", p.r_px, {.min = 0.0});
-  t.number("s_px", p.s_px, {.min = 0.0, .min_open = true});
+  t.number("r_px", p.r_px);
+  t.number("s_px", p.s_px);
   std::vector<double> pc;
   t.numbers("pc_px", pc, 2);
   if (pc.size() == 2) {
     p.pc_px = core::pf::Vec2(pc[0], pc[1]);
   }
-  t.number("repulsive_weight", p.repulsive_weight, {.min = 0.0, .max = 1.0});
+  t.number("repulsive_weight", p.repulsive_weight);
   t.check(core::pf::validate(p));
 }
 
@@ -52,30 +65,22 @@ void read_mocap(TableReader& t, drivers::mocap::natnet::NatNetOptions& o) {
   t.choice("up_axis", up_axis, {"y", "z"});
   o.up_axis =
       up_axis == "y" ? drivers::mocap::natnet::UpAxis::kYUp : drivers::mocap::natnet::UpAxis::kZUp;
-  auto milliseconds = [&](std::string_view key, std::int64_t& ns, std::int64_t min,
-                          std::int64_t max) {
+  // Ranges: validate(NatNetOptions). Durations in ms.
+  auto milliseconds = [&](std::string_view key, std::int64_t& ns) {
     std::int64_t ms = ns / kNsPerMs;
-    t.integer(key, ms, min, max);
+    t.integer(key, ms, std::numeric_limits<std::int64_t>::min() / kNsPerMs,
+              std::numeric_limits<std::int64_t>::max() / kNsPerMs);
     ns = ms * kNsPerMs;
   };
-  milliseconds("server_info_timeout_ms", o.server_info_timeout_ns, 1, 60'000);
-  std::int64_t attempts = o.server_info_attempts;
-  t.integer("server_info_attempts", attempts, 1, 100);
-  o.server_info_attempts = static_cast<int>(attempts);
-  milliseconds("keepalive_period_ms", o.keepalive_period_ns, 10, 60'000);
-  milliseconds("echo_period_ms", o.echo_period_ns, 0, 60'000);
-  milliseconds("malformed_log_interval_ms", o.malformed_log_interval_ns, 0, 3'600'000);
-  std::int64_t receive_buffer = o.receive_buffer_bytes;
-  t.integer("receive_buffer_bytes", receive_buffer, 65'536, 64 << 20);
-  o.receive_buffer_bytes = static_cast<int>(receive_buffer);
-  auto capacity = [&](std::string_view key, std::size_t& n, std::int64_t min, std::int64_t max) {
-    auto value = static_cast<std::int64_t>(n);
-    t.integer(key, value, min, max);
-    n = static_cast<std::size_t>(value);
-  };
-  capacity("max_rigid_bodies", o.capacity.rigid_bodies, 1, 1024);
-  capacity("max_markers", o.capacity.markers, 0, 65'536);
-  capacity("max_model_rigid_bodies", o.model_capacity.rigid_bodies, 1, 4096);
+  milliseconds("server_info_timeout_ms", o.server_info_timeout_ns);
+  read_int(t, "server_info_attempts", o.server_info_attempts);
+  milliseconds("keepalive_period_ms", o.keepalive_period_ns);
+  milliseconds("echo_period_ms", o.echo_period_ns);
+  milliseconds("malformed_log_interval_ms", o.malformed_log_interval_ns);
+  read_int(t, "receive_buffer_bytes", o.receive_buffer_bytes);
+  read_int(t, "max_rigid_bodies", o.capacity.rigid_bodies);
+  read_int(t, "max_markers", o.capacity.markers);
+  read_int(t, "max_model_rigid_bodies", o.model_capacity.rigid_bodies);
   t.check(drivers::mocap::natnet::validate(o));
 }
 
@@ -100,43 +105,26 @@ void read_camera(TableReader& t, drivers::camera::Options& o) {
   namespace cam = drivers::camera;
   t.string("uri", o.uri);
   if (auto uri = cam::parse_uri(o.uri); !uri) t.fail("uri", uri.error().message);
-  std::int64_t v = o.width_px;
-  t.integer("width_px", v, 16, 4096);
-  o.width_px = static_cast<int>(v);
-  v = o.height_px;
-  t.integer("height_px", v, 16, 4096);
-  o.height_px = static_cast<int>(v);
+  read_int(t, "width_px", o.width_px);
+  read_int(t, "height_px", o.height_px);
   std::string text = cam::to_string(o.format);
   t.choice("format", text, {"auto", "yuyv", "grey", "mjpeg"});
   if (auto f = cam::parse_format_choice(text)) o.format = *f;
   text = cam::to_string(o.field);
   t.choice("field", text, {"frame", "top", "bottom", "alternate"});
   if (auto f = cam::parse_field_mode(text)) o.field = *f;
-  v = o.input;
-  t.integer("input", v, -1, 255);
-  o.input = static_cast<int>(v);
+  read_int(t, "input", o.input);
   text = cam::to_string(o.standard);
   t.choice("standard", text, {"none", "ntsc", "pal"});
   if (auto s = cam::parse_standard(text)) o.standard = *s;
-  v = o.buffers;
-  t.integer("buffers", v, 2, 32);
-  o.buffers = static_cast<int>(v);
-  v = o.pool_slots;
-  t.integer("pool_slots", v, 2, 64);
-  o.pool_slots = static_cast<int>(v);
-  t.integer("reopen_min_ms", o.reopen_min_ms, 1, 600000);
-  t.integer("reopen_max_ms", o.reopen_max_ms, 1, 600000);
-  t.number("rate_hz", o.rate_hz, {.max = 1000.0});
+  read_int(t, "buffers", o.buffers);
+  read_int(t, "pool_slots", o.pool_slots);
+  read_int(t, "reopen_min_ms", o.reopen_min_ms);
+  read_int(t, "reopen_max_ms", o.reopen_max_ms);
+  t.number("rate_hz", o.rate_hz);
   t.boolean("loop", o.loop);
-  t.integer("timeout_ms", o.timeout_ms, 1, 60000);
+  read_int(t, "timeout_ms", o.timeout_ms);
   t.check(cam::validate(o));
-}
-
-template <class Int>
-void read_int(TableReader& t, std::string_view key, Int& out, std::int64_t min, std::int64_t max) {
-  std::int64_t value = static_cast<std::int64_t>(out);
-  t.integer(key, value, min, max);
-  out = static_cast<Int>(value);
 }
 
 // An enumeration from its configuration name; `names[i]` names the value Enum(i).
@@ -150,48 +138,41 @@ void read_enum(TableReader& t, std::string_view key, Enum& out,
   }
 }
 
-// core/vision's errors start with the field's name, which the reader already prints.
-Expected<void> without_field_prefix(const Expected<void>& validated) {
-  if (validated) return validated;
-  Error e = validated.error();
-  const std::string prefix = e.field + ": ";
-  if (e.message.starts_with(prefix)) e.message.erase(0, prefix.size());
-  return Unexpected(std::move(e));
-}
-
 void read_vision(TableReader& t, VisionConfig& v) {
   using namespace core::vision;
   TrackerConfig& c = v.tracker;
-  read_int(t, "max_features", c.max_features, 1, 2000);
-  t.number("quality_level", c.quality_level, {.min = 0.0, .max = 1.0, .min_open = true});
-  t.number("min_eigen_floor", c.min_eigen_floor, {.min = 0.0});
-  t.number("min_distance_px", c.min_distance_px, {.min = 0.0, .max = 200.0});
+  read_int(t, "max_features", c.max_features);
+  t.number("quality_level", c.quality_level);
+  t.number("min_eigen_floor", c.min_eigen_floor);
+  t.number("min_distance_px", c.min_distance_px);
   read_enum(t, "selection", c.selection, {"strongest", "grid"});
-  read_int(t, "grid_cols", c.grid_cols, 1, 100);
-  read_int(t, "grid_rows", c.grid_rows, 1, 100);
+  read_int(t, "grid_cols", c.grid_cols);
+  read_int(t, "grid_rows", c.grid_rows);
   read_enum(t, "policy", c.policy, {"paper", "refresh", "persistent"});
-  read_int(t, "refresh_every_frames", c.refresh_every_frames, 1, 100000);
-  read_int(t, "persistent_min_tracks", c.persistent_min_tracks, 0, 2000);
-  read_int(t, "lk_window_px", c.lk_window_px, 5, 61);
-  read_int(t, "lk_levels", c.lk_levels, 0, 6);
-  read_int(t, "lk_max_iterations", c.lk_max_iterations, 1, 100);
-  t.number("lk_epsilon_px", c.lk_epsilon_px, {.min = 0.0, .max = 10.0, .min_open = true});
-  t.number("lk_min_eigen", c.lk_min_eigen, {.min = 0.0, .max = 1.0});
-  t.number("fb_max_error_px", c.fb_max_error_px, {.min = 0.0, .max = 100.0});
+  read_int(t, "refresh_every_frames", c.refresh_every_frames);
+  read_int(t, "persistent_min_tracks", c.persistent_min_tracks);
+  read_int(t, "lk_window_px", c.lk_window_px);
+  read_int(t, "lk_levels", c.lk_levels);
+  read_int(t, "lk_max_iterations", c.lk_max_iterations);
+  t.number("lk_epsilon_px", c.lk_epsilon_px);
+  t.number("lk_min_eigen", c.lk_min_eigen);
+  t.number("fb_max_error_px", c.fb_max_error_px);
   read_enum(t, "model", c.model, {"fundamental", "homography", "auto"});
   read_enum(t, "homography_solver", c.homography_solver, {"fbpf", "opencv_magsac"});
-  t.number("homography_threshold_px", c.homography_threshold_px, {.min = 0.001, .max = 100.0});
-  t.number("fundamental_threshold_px", c.fundamental_threshold_px, {.min = 0.001, .max = 100.0});
-  t.number("ransac_confidence", c.ransac_confidence,
-           {.min = 0.0, .max = 1.0, .min_open = true, .max_open = true});
-  read_int(t, "ransac_max_iterations", c.ransac_max_iterations, 1, 100000);
-  t.number("auto_homography_ratio", c.auto_homography_ratio, {.min = 0.0, .max = 1.0});
-  read_int(t, "ransac_seed", c.ransac_seed, 0, std::numeric_limits<std::int64_t>::max());
+  t.number("homography_threshold_px", c.homography_threshold_px);
+  t.number("fundamental_threshold_px", c.fundamental_threshold_px);
+  t.number("ransac_confidence", c.ransac_confidence);
+  read_int(t, "ransac_max_iterations", c.ransac_max_iterations);
+  t.number("auto_homography_ratio", c.auto_homography_ratio);
+  // The seed is any non-negative TOML integer (TOML has no unsigned type).
+  std::int64_t seed = static_cast<std::int64_t>(c.ransac_seed);
+  t.integer("ransac_seed", seed, 0);
+  c.ransac_seed = static_cast<std::uint64_t>(seed);
   read_enum(t, "field", c.field, {"none", "even", "odd"});
-  read_int(t, "lost_below_inliers", c.lost_below_inliers, 0, 2000);
-  read_int(t, "lost_after_frames", c.lost_after_frames, 1, 1000);
+  read_int(t, "lost_below_inliers", c.lost_below_inliers);
+  read_int(t, "lost_after_frames", c.lost_after_frames);
   t.string("calibration", v.calibration_file);
-  t.check(without_field_prefix(core::vision::validate(c)));
+  t.check(validate(c));
 }
 
 void read_camera_model(TableReader& t, VisionConfig& v) {
@@ -199,11 +180,10 @@ void read_camera_model(TableReader& t, VisionConfig& v) {
   if (!t.present()) return;
   CameraParams p;
   read_enum(t, "model", p.lens, {"pinhole", "fisheye"});
-  read_int(t, "width_px", p.width_px, 1, 16384);
-  read_int(t, "height_px", p.height_px, 1, 16384);
-  const Range positive{.min = 0.0, .min_open = true};
-  t.number("fx_px", p.fx_px, positive);
-  t.number("fy_px", p.fy_px, positive);
+  read_int(t, "width_px", p.width_px);
+  read_int(t, "height_px", p.height_px);
+  t.number("fx_px", p.fx_px);
+  t.number("fy_px", p.fy_px);
   t.number("cx_px", p.cx_px);
   t.number("cy_px", p.cy_px);
   // OpenCV's coefficient names; the count follows from the highest one given.
@@ -225,51 +205,50 @@ void read_camera_model(TableReader& t, VisionConfig& v) {
   } else {
     p.distortion_count = highest == 0 ? 0 : highest <= 4 ? 4 : highest == 5 ? 5 : 8;
   }
-  t.check(without_field_prefix(validate(p)));
+  t.check(validate(p));
   v.camera = p;
 }
 
-// [control]: the flight controller (core/control/params.hpp). Durations in ms, angles in deg.
-void read_ms(TableReader& t, std::string_view key, std::int64_t& out_ns, double min_ms,
-             double max_ms) {
+// [control]: the flight controller (core/control/params.hpp). Durations in ms, angles in deg;
+// validate() checks every range (in the file's units) and the rules across fields.
+void read_ms(TableReader& t, std::string_view key, std::int64_t& out_ns) {
   using core::control::kNsPerMs;
+  // Beyond a year a duration means nothing here; the bound keeps ms → ns inside int64.
+  constexpr double kLongestMs = 365.0 * 24 * 3600 * 1000;
   double ms = static_cast<double>(out_ns) / static_cast<double>(kNsPerMs);
-  t.number(key, ms, {.min = min_ms, .max = max_ms});
+  t.number(key, ms, {.min = -kLongestMs, .max = kLongestMs});
   out_ns = static_cast<std::int64_t>(std::llround(ms * static_cast<double>(kNsPerMs)));
 }
 
 void read_pid(TableReader& t, core::control::PidParams& p) {
-  const Range non_negative{.min = 0.0};
-  t.number("kp", p.kp, non_negative);
-  t.number("ki", p.ki, non_negative);
-  t.number("kd", p.kd, non_negative);
-  t.number("integral_limit", p.integral_limit, non_negative);
-  t.number("output_limit", p.output_limit, {.min = 0.0, .min_open = true});
-  t.number("integral_band", p.integral_band, non_negative);
-  t.number("derivative_cutoff_hz", p.derivative_cutoff_hz, {.min = 0.0, .min_open = true});
+  t.number("kp", p.kp);
+  t.number("ki", p.ki);
+  t.number("kd", p.kd);
+  t.number("integral_limit", p.integral_limit);
+  t.number("output_limit", p.output_limit);
+  t.number("integral_band", p.integral_band);
+  t.number("derivative_cutoff_hz", p.derivative_cutoff_hz);
 }
 
 void read_control(TableReader& t, core::control::ControlParams& p) {
   using namespace core::control;
-  const Range positive{.min = 0.0, .min_open = true};
-  const Range non_negative{.min = 0.0};
   std::string mode = p.output_mode == OutputMode::kRpyt ? "rpyt" : "velocity_world";
   t.choice("output_mode", mode, {"rpyt", "velocity_world"});
   p.output_mode = mode == "rpyt" ? OutputMode::kRpyt : OutputMode::kVelocityWorld;
 
   TableReader vehicle = t.table("vehicle");
   VehicleParams& v = p.vehicle;
-  vehicle.number("mass_kg", v.mass_kg, positive);
-  vehicle.number("max_thrust_n", v.max_thrust_n, positive);
-  vehicle.number("hover_thrust", v.hover_thrust, {.min = 1000.0, .max = 60000.0});
-  vehicle.number("thrust_min", v.thrust_min, {.min = 1000.0, .max = 60000.0});
-  vehicle.number("thrust_max", v.thrust_max, {.min = 1000.0, .max = 60000.0});
+  vehicle.number("mass_kg", v.mass_kg);
+  vehicle.number("max_thrust_n", v.max_thrust_n);
+  vehicle.number("hover_thrust", v.hover_thrust);
+  vehicle.number("thrust_min", v.thrust_min);
+  vehicle.number("thrust_max", v.thrust_max);
   double tilt_deg = v.max_tilt_rad / kDegToRad;
-  vehicle.number("max_tilt_deg", tilt_deg, {.min = 1.0, .max = 45.0});
+  vehicle.number("max_tilt_deg", tilt_deg);
   v.max_tilt_rad = tilt_deg * kDegToRad;
-  vehicle.number("yaw_kp", v.yaw_kp_per_s, non_negative);
+  vehicle.number("yaw_kp", v.yaw_kp_per_s);
   double yaw_rate_dps = v.max_yaw_rate_rad_s / kDegToRad;
-  vehicle.number("max_yaw_rate_dps", yaw_rate_dps, {.min = 0.0, .max = 360.0});
+  vehicle.number("max_yaw_rate_dps", yaw_rate_dps);
   v.max_yaw_rate_rad_s = yaw_rate_dps * kDegToRad;
 
   TableReader velocity_pid = t.table("velocity_pid");
@@ -278,62 +257,62 @@ void read_control(TableReader& t, core::control::ControlParams& p) {
   read_pid(vertical_velocity_pid, p.vertical_velocity_pid);
 
   TableReader altitude = t.table("altitude");
-  altitude.number("kp", p.altitude.kp_per_s, non_negative);
-  altitude.number("max_speed_mps", p.altitude.max_speed_mps, positive);
+  altitude.number("kp", p.altitude.kp_per_s);
+  altitude.number("max_speed_mps", p.altitude.max_speed_mps);
   TableReader position = t.table("position");
-  position.number("kp", p.position.kp_per_s, non_negative);
-  position.number("max_speed_mps", p.position.max_speed_mps, positive);
+  position.number("kp", p.position.kp_per_s);
+  position.number("max_speed_mps", p.position.max_speed_mps);
 
   TableReader goal = t.table("goal");
-  goal.number("cruise_speed_mps", p.goal.cruise_speed_mps, {.min = 0.01, .max = 3.0});
-  goal.number("slowdown_radius_m", p.goal.slowdown_radius_m, positive);
-  goal.number("min_speed_mps", p.goal.min_speed_mps, non_negative);
-  goal.number("goal_radius_m", p.goal.goal_radius_m, positive);
+  goal.number("cruise_speed_mps", p.goal.cruise_speed_mps);
+  goal.number("slowdown_radius_m", p.goal.slowdown_radius_m);
+  goal.number("min_speed_mps", p.goal.min_speed_mps);
+  goal.number("goal_radius_m", p.goal.goal_radius_m);
 
   TableReader shaping = t.table("shaping");
-  shaping.number("feature_cutoff_hz", p.shaping.feature_cutoff_hz, positive);
-  shaping.number("velocity_cutoff_hz", p.shaping.velocity_cutoff_hz, positive);
+  shaping.number("feature_cutoff_hz", p.shaping.feature_cutoff_hz);
+  shaping.number("velocity_cutoff_hz", p.shaping.velocity_cutoff_hz);
 
   TableReader adapt = t.table("lambda_adapt");
   LambdaAdaptParams& a = p.shaping.lambda_adapt;
   adapt.boolean("enabled", a.enabled);
-  adapt.number("lambda_min", a.lambda_min, {.min = 0.0, .max = 1.0});
-  adapt.number("lambda_max", a.lambda_max, {.min = 0.0, .max = 1.0});
-  adapt.number("raise_rate_per_s", a.raise_rate_per_s, {.min = 0.0, .max = 10.0});
-  adapt.number("lower_rate_per_s", a.lower_rate_per_s, {.min = 0.0, .max = 10.0});
-  adapt.number("relax_rate_per_s", a.relax_rate_per_s, {.min = 0.0, .max = 10.0});
-  adapt.number("stall_ratio", a.stall_ratio, {.min = 0.0, .max = 1.0});
-  adapt.number("progress_cutoff_hz", a.progress_cutoff_hz, positive);
-  adapt.integer("thin_inliers", a.thin_inliers, 0, 10000);
+  adapt.number("lambda_min", a.lambda_min);
+  adapt.number("lambda_max", a.lambda_max);
+  adapt.number("raise_rate_per_s", a.raise_rate_per_s);
+  adapt.number("lower_rate_per_s", a.lower_rate_per_s);
+  adapt.number("relax_rate_per_s", a.relax_rate_per_s);
+  adapt.number("stall_ratio", a.stall_ratio);
+  adapt.number("progress_cutoff_hz", a.progress_cutoff_hz);
+  adapt.integer("thin_inliers", a.thin_inliers);
 
   TableReader flight = t.table("flight");
   FlightParams& f = p.flight;
-  flight.number("takeoff_height_m", f.takeoff_height_m, positive);
-  flight.number("min_height_m", f.min_height_m, positive);
-  flight.number("climb_speed_mps", f.climb_speed_mps, positive);
-  flight.number("descent_speed_mps", f.descent_speed_mps, positive);
-  flight.number("takeoff_tolerance_m", f.takeoff_tolerance_m, positive);
-  read_ms(flight, "takeoff_timeout_ms", f.takeoff_timeout_ns, 100.0, 600000.0);
-  flight.number("touchdown_height_m", f.touchdown_height_m, positive);
-  read_ms(flight, "unlock_ms", f.unlock_ns, 20.0, 5000.0);
-  read_ms(flight, "arm_timeout_ms", f.arm_timeout_ns, 100.0, 3600000.0);
+  flight.number("takeoff_height_m", f.takeoff_height_m);
+  flight.number("min_height_m", f.min_height_m);
+  flight.number("climb_speed_mps", f.climb_speed_mps);
+  flight.number("descent_speed_mps", f.descent_speed_mps);
+  flight.number("takeoff_tolerance_m", f.takeoff_tolerance_m);
+  read_ms(flight, "takeoff_timeout_ms", f.takeoff_timeout_ns);
+  flight.number("touchdown_height_m", f.touchdown_height_m);
+  read_ms(flight, "unlock_ms", f.unlock_ns);
+  read_ms(flight, "arm_timeout_ms", f.arm_timeout_ns);
 
   TableReader failsafe = t.table("failsafe");
   FailsafeParams& s = p.failsafe;
-  read_ms(failsafe, "pose_stale_ms", s.pose_stale_ns, 10.0, 1000.0);
-  read_ms(failsafe, "pose_recover_ms", s.pose_recover_ns, 0.0, 10000.0);
-  read_ms(failsafe, "vision_stale_ms", s.vision_stale_ns, 10.0, 10000.0);
-  failsafe.integer("lost_inliers", s.lost_inliers, 0, 10000);
-  failsafe.integer("recover_inliers", s.recover_inliers, 0, 10000);
-  read_ms(failsafe, "vision_lost_ms", s.vision_lost_ns, 0.0, 10000.0);
-  read_ms(failsafe, "vision_recover_ms", s.vision_recover_ns, 0.0, 10000.0);
+  read_ms(failsafe, "pose_stale_ms", s.pose_stale_ns);
+  read_ms(failsafe, "pose_recover_ms", s.pose_recover_ns);
+  read_ms(failsafe, "vision_stale_ms", s.vision_stale_ns);
+  failsafe.integer("lost_inliers", s.lost_inliers);
+  failsafe.integer("recover_inliers", s.recover_inliers);
+  read_ms(failsafe, "vision_lost_ms", s.vision_lost_ns);
+  read_ms(failsafe, "vision_recover_ms", s.vision_recover_ns);
   std::string action = s.vision_action == VisionLossAction::kGoalOnly ? "goal_only" : "hold";
   failsafe.choice("vision_action", action, {"goal_only", "hold"});
   s.vision_action = action == "hold" ? VisionLossAction::kHold : VisionLossAction::kGoalOnly;
-  read_ms(failsafe, "vision_hold_timeout_ms", s.vision_hold_timeout_ns, 0.0, 3600000.0);
-  failsafe.number("blind_descent_speed_mps", s.blind_descent_speed_mps, positive);
-  failsafe.number("blind_descent_accel_mps2", s.blind_descent_accel_mps2, positive);
-  read_ms(failsafe, "max_step_gap_ms", s.max_step_gap_ns, 1.0, 250.0);
+  read_ms(failsafe, "vision_hold_timeout_ms", s.vision_hold_timeout_ns);
+  failsafe.number("blind_descent_speed_mps", s.blind_descent_speed_mps);
+  failsafe.number("blind_descent_accel_mps2", s.blind_descent_accel_mps2);
+  read_ms(failsafe, "max_step_gap_ms", s.max_step_gap_ns);
 
   TableReader geofence = t.table("geofence");
   GeofenceParams& g = p.geofence;
@@ -342,9 +321,9 @@ void read_control(TableReader& t, core::control::ControlParams& p) {
   geofence.number("x_max_m", g.x_max_m);
   geofence.number("y_min_m", g.y_min_m);
   geofence.number("y_max_m", g.y_max_m);
-  geofence.number("z_max_m", g.z_max_m, positive);
-  geofence.number("margin_m", g.margin_m, non_negative);
-  read_ms(geofence, "hover_ms", g.hover_ns, 0.0, 600000.0);
+  geofence.number("z_max_m", g.z_max_m);
+  geofence.number("margin_m", g.margin_m);
+  read_ms(geofence, "hover_ms", g.hover_ns);
 
   // Cross-field rules: validate() names "sub_table.key"; the error goes to that table's key.
   struct Sub {
@@ -363,17 +342,21 @@ void read_control(TableReader& t, core::control::ControlParams& p) {
                       {"failsafe", &failsafe},
                       {"geofence", &geofence}};
   if (const auto ok = validate(p); !ok) {
-    const std::string& field = ok.error().field;
-    const auto dot = field.find('.');
+    const Error& e = ok.error();
+    const auto dot = e.field.find('.');
     bool routed = false;
     for (const Sub& sub : subs) {
-      if (dot != std::string::npos && field.compare(0, dot, sub.name) == 0) {
-        sub.reader->fail(field.substr(dot + 1), ok.error().message);
+      if (dot != std::string::npos && e.field.compare(0, dot, sub.name) == 0) {
+        // "sub.key: ..." → the sub-table's "key: ...".
+        const std::string key = e.field.substr(dot + 1);
+        const std::string message =
+            e.message.starts_with(e.field) ? key + e.message.substr(e.field.size()) : e.message;
+        sub.reader->check(make_error(message, key));
         routed = true;
       }
     }
     if (!routed) {
-      t.fail(field, ok.error().message);
+      t.check(ok);
     }
   }
   for (const Sub& sub : subs) {

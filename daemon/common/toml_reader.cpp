@@ -7,23 +7,10 @@ namespace fbpf::config {
 
 namespace {
 
-std::string range_text(const Range& range) {
-  if (!range.text.empty()) {
-    return std::string(range.text);
-  }
-  std::ostringstream text;
-  text << "in " << (range.min_open ? '(' : '[') << range.min << ", " << range.max
-       << (range.max_open ? ')' : ']');
-  return text.str();
-}
-
-bool in_range(double value, const Range& range) {
-  if (!std::isfinite(value)) {
-    return false;
-  }
-  const bool above = range.min_open ? value > range.min : value >= range.min;
-  const bool below = range.max_open ? value < range.max : value <= range.max;
-  return above && below;
+// The message of a range_error without its "<field>: " prefix.
+std::string without_field(const Error& e) {
+  const std::string prefix = e.field + ": ";
+  return e.message.starts_with(prefix) ? e.message.substr(prefix.size()) : e.message;
 }
 
 std::optional<double> as_number(const toml::node& node) {
@@ -95,7 +82,7 @@ void TableReader::check(const Expected<void>& validated) {
   if (validated) {
     return;
   }
-  record(validated.error().field, validated.error().message);
+  record(validated.error().field, without_field(validated.error()));
 }
 
 void TableReader::adopt(const Expected<void>& child_finished) {
@@ -114,10 +101,12 @@ void TableReader::number(std::string_view key, double& out, const Range& range) 
     record(key, std::string("expected a number, found ") + type_name(*node));
     return;
   }
-  if (!in_range(*value, range)) {
-    std::ostringstream text;
-    text << *value << " is out of range: must be " << range_text(range);
-    record(key, text.str());
+  if (!std::isfinite(*value)) {
+    record(key, "expected a finite number, found " + number_text(*value));
+    return;
+  }
+  if (auto ok = check_range(key, *value, range); !ok) {
+    record(key, without_field(ok.error()));
     return;
   }
   out = *value;
@@ -135,9 +124,8 @@ void TableReader::integer(std::string_view key, std::int64_t& out, std::int64_t 
     return;
   }
   if (value->get() < min || value->get() > max) {
-    std::ostringstream text;
-    text << value->get() << " is out of range: must be in [" << min << ", " << max << ']';
-    record(key, text.str());
+    const Interval range{.min = static_cast<double>(min), .max = static_cast<double>(max)};
+    record(key, without_field(range_error(key, static_cast<double>(value->get()), range).error()));
     return;
   }
   out = value->get();
@@ -201,8 +189,8 @@ void TableReader::numbers(std::string_view key, std::vector<double>& out, std::s
   values.reserve(size);
   for (const toml::node& element : *array) {
     const auto value = as_number(element);
-    if (!value || !in_range(*value, range)) {
-      record(key, "every element must be a number " + range_text(range));
+    if (!value || !range.contains(*value)) {
+      record(key, "every element must be a finite number " + to_string(range));
       return;
     }
     values.push_back(*value);

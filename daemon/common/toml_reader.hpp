@@ -14,18 +14,13 @@
 #include <toml++/toml.h>
 
 #include "core/common/expected.hpp"
+#include "core/common/range_error.hpp"
 
 namespace fbpf::config {
 
-// A closed or open interval for a number; the default accepts every finite number.
-struct Range {
-  double min = -std::numeric_limits<double>::infinity();
-  double max = std::numeric_limits<double>::infinity();
-  bool min_open = false;
-  bool max_open = false;
-  // How the range reads in an error, e.g. "in [0, 1]"; derived from the bounds when empty.
-  std::string_view text;
-};
+// A number's range, for the tables whose component has no validate() of its own (a component
+// with one checks its ranges there, once: the reader then checks types only).
+using Range = Interval;
 
 class TableReader {
  public:
@@ -36,9 +31,12 @@ class TableReader {
   [[nodiscard]] bool present() const { return table_ != nullptr; }
 
   // Each reader leaves `out` untouched when the key is absent, and records the first error
-  // (wrong type, out of range) otherwise. Integers are accepted where a float is asked.
+  // (wrong type, not finite, out of range) otherwise. Integers are accepted where a float is
+  // asked.
   void number(std::string_view key, double& out, const Range& range = {});
-  void integer(std::string_view key, std::int64_t& out, std::int64_t min, std::int64_t max);
+  void integer(std::string_view key, std::int64_t& out,
+               std::int64_t min = std::numeric_limits<std::int64_t>::min(),
+               std::int64_t max = std::numeric_limits<std::int64_t>::max());
   void boolean(std::string_view key, bool& out);
   void string(std::string_view key, std::string& out);
   // One of `choices`, e.g. "homography".
@@ -51,7 +49,9 @@ class TableReader {
 
   // Records an error against `key` (for checks across fields), with that key's line.
   void fail(std::string_view key, std::string_view message);
-  // Records the error of a component's own validate(): Error::field names the key.
+  // Records the error of a component's own validate(): Error::field names the key (relative to
+  // this table); a message that starts with "<field>: " loses that prefix (the reader prints
+  // the file, the line and the dotted key instead).
   void check(const Expected<void>& validated);
   // Records a finished child table's error as it is (it already names file, line and key).
   void adopt(const Expected<void>& child_finished);

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <system_error>
 
+#include "core/common/range_error.hpp"
+
 namespace fbpf::drivers::camera {
 
 const char* to_string(FormatChoice choice) {
@@ -179,33 +181,27 @@ Expected<void> apply_query(std::string_view query, Options& options) {
 }
 
 Expected<void> validate(const Options& o) {
-  constexpr int kMinSizePx = 16;
-  constexpr int kMaxSizePx = 4096;
-  if (o.width_px < kMinSizePx || o.width_px > kMaxSizePx) {
-    return make_error("width_px: must be in [16, 4096]", "width_px");
-  }
-  if (o.height_px < kMinSizePx || o.height_px > kMaxSizePx) {
-    return make_error("height_px: must be in [16, 4096]", "height_px");
-  }
-  if (o.buffers < 2 || o.buffers > 32) {
-    return make_error("buffers: must be in [2, 32]", "buffers");
-  }
-  if (o.pool_slots < 2 || o.pool_slots > 64) {
-    return make_error("pool_slots: must be in [2, 64]", "pool_slots");
+  const Interval side{.min = 16.0, .max = 4096.0};
+  for (auto ok :
+       {check_range("width_px", o.width_px, side), check_range("height_px", o.height_px, side),
+        check_range("buffers", o.buffers, {.min = 2.0, .max = 32.0}),
+        check_range("pool_slots", o.pool_slots, {.min = 2.0, .max = 64.0})}) {
+    if (!ok) return ok;
   }
   if (o.input < -1 || o.input > 255) {
-    return make_error("input: must be -1 (keep) or in [0, 255]", "input");
+    return range_error("input", o.input, "-1 (keep) or in [0, 255]");
   }
   if (o.reopen_min_ms < 1 || o.reopen_max_ms < o.reopen_min_ms || o.reopen_max_ms > 600000) {
     return make_error("reopen_min_ms, reopen_max_ms: need 1 <= min <= max <= 600000",
                       "reopen_max_ms");
   }
-  if (o.timeout_ms < 1 || o.timeout_ms > 60000) {
-    return make_error("timeout_ms: must be in [1, 60000]", "timeout_ms");
+  if (auto ok = check_range("timeout_ms", static_cast<double>(o.timeout_ms),
+                            {.min = 1.0, .max = 60000.0});
+      !ok) {
+    return ok;
   }
   if (!std::isfinite(o.rate_hz) || o.rate_hz > 1000.0) {
-    return make_error("rate_hz: must be < 0 (own rate), 0 (as fast as asked) or up to 1000",
-                      "rate_hz");
+    return range_error("rate_hz", o.rate_hz, "< 0 (own rate), 0 (as fast as asked) or up to 1000");
   }
   return {};
 }

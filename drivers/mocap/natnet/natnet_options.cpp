@@ -3,6 +3,8 @@
 #include <charconv>
 #include <string>
 
+#include "core/common/range_error.hpp"
+
 namespace fbpf::drivers::mocap::natnet {
 
 namespace {
@@ -136,18 +138,24 @@ Expected<void> validate(const NatNetOptions& o) {
   if (o.forced_version.known() && !o.forced_version.at_least(2, 0)) {
     return make_error("natnet_version: fbpf parses NatNet 2.0 and later", "natnet_version");
   }
-  if (o.server_info_timeout_ns <= 0 || o.server_info_attempts < 1) {
-    return make_error("server_info_timeout_ms and attempts must be positive",
-                      "server_info_timeout_ms");
-  }
-  if (o.keepalive_period_ns <= 0) {
-    return make_error("keepalive_period_ms must be positive", "keepalive_period_ms");
-  }
-  if (o.echo_period_ns < 0) {
-    return make_error("echo_period_ms must be >= 0", "echo_period_ms");
-  }
-  if (o.capacity.rigid_bodies == 0) {
-    return make_error("max_rigid_bodies must be positive", "max_rigid_bodies");
+  // Durations are checked in the configuration's milliseconds.
+  const auto ms = [](std::int64_t ns) { return static_cast<double>(ns) / 1e6; };
+  const auto in = [](double min, double max) { return Interval{.min = min, .max = max}; };
+  for (auto ok : {
+           check_range("server_info_timeout_ms", ms(o.server_info_timeout_ns), in(1, 60'000)),
+           check_range("server_info_attempts", o.server_info_attempts, in(1, 100)),
+           check_range("keepalive_period_ms", ms(o.keepalive_period_ns), in(10, 60'000)),
+           check_range("echo_period_ms", ms(o.echo_period_ns), in(0, 60'000)),
+           check_range("malformed_log_interval_ms", ms(o.malformed_log_interval_ns),
+                       in(0, 3'600'000)),
+           check_range("receive_buffer_bytes", o.receive_buffer_bytes, in(65'536, 64 << 20)),
+           check_range("max_rigid_bodies", static_cast<double>(o.capacity.rigid_bodies),
+                       in(1, 1024)),
+           check_range("max_markers", static_cast<double>(o.capacity.markers), in(0, 65'536)),
+           check_range("max_model_rigid_bodies", static_cast<double>(o.model_capacity.rigid_bodies),
+                       in(1, 4096)),
+       }) {
+    if (!ok) return ok;
   }
   return {};
 }

@@ -227,7 +227,7 @@ TEST(FieldCli, BadInputGetsAClearError) {
   expect_error("field --synthetic --json --goal-deg 0 --features " + csv.string(),
                csv.string() + ":2: expected u,v");
   expect_error("field --synthetic --json --goal-deg 0 --lambda 1.5",
-               "lambda = 1.5 is out of range");
+               "lambda: 1.5 is out of range");
   expect_error("field --synthetic --json --goal-deg 0 --theta-cs-deg 0", "theta_cs_deg");
   expect_error("field --synthetic --json --goal-deg 0 --s 0", "s_px");
   expect_error("field --synthetic --json --goal-deg 0 --pc 1", "--pc");

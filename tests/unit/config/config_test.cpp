@@ -1,9 +1,12 @@
 #include "daemon/common/config.hpp"
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
 #include <gtest/gtest.h>
+
+#include "core/common/range_error.hpp"
 
 namespace fbpf::config {
 namespace {
@@ -55,6 +58,21 @@ TEST(Config, ErrorsNameFileLineAndKey) {
   expect_error("[fbpf]\npc_px = [1]\n", "cfg.toml:2: fbpf.pc_px: expected an array of 2 numbers");
   expect_error("[fbfp]\nlambda = 0.5\n", "cfg.toml:1: fbfp: unknown table");
   expect_error("fbpf = 3\n", "cfg.toml:1: fbpf: expected a table");
+}
+
+TEST(RangeError, OneShapeForEveryRange) {
+  const auto e = range_error("lambda", 1.5, Interval{.min = 0.0, .max = 1.0});
+  EXPECT_EQ(e.error().message, "lambda: 1.5 is out of range: must be in [0, 1]");
+  EXPECT_EQ(e.error().field, "lambda");
+  EXPECT_EQ(to_string(Interval{.min = 0.0, .min_open = true}), "in (0, inf]");
+  EXPECT_EQ(range_error("k", 0.1, "> 0").error().message, "k: 0.1 is out of range: must be > 0");
+  EXPECT_TRUE(check_range("x", 1.0, {.min = 1.0, .max = 2.0}));
+  EXPECT_FALSE(check_range("x", 1.0, {.min = 1.0, .max = 2.0, .min_open = true}));
+  EXPECT_FALSE(check_range("x", std::nan(""), {}));
+  // The same words from a component's validate() and from the reader's own ranges.
+  core::pf::FieldParams p;
+  p.lambda = 1.5;
+  EXPECT_EQ(core::pf::validate(p).error().message, e.error().message);
 }
 
 TEST(Config, SyntaxErrorsNameLineAndColumn) {

@@ -211,6 +211,25 @@ TEST(ControlConfig, ErrorsNameFileLineAndKey) {
                "cfg.toml:2: control.goal.min_speed_mps");
 }
 
+// The file's ranges are validate()'s: the reader reports validate()'s own message at the key.
+TEST(ControlConfig, ValidateIsTheOneRangeCheck) {
+  const auto c = parse_config("[control.flight]\n\ntakeoff_timeout_ms = 50\n", "cfg.toml");
+  ASSERT_FALSE(c.has_value());
+  core::control::ControlParams p;
+  p.flight.takeoff_timeout_ns = 50 * kNsPerMs;
+  const auto v = core::control::validate(p);
+  ASSERT_FALSE(v.has_value());
+  EXPECT_EQ(v.error().field, "flight.takeoff_timeout_ms");
+  EXPECT_EQ(v.error().message,
+            "flight.takeoff_timeout_ms: 50 is out of range: must be in [100, 600000] ms");
+  EXPECT_EQ(c.error().message,
+            "cfg.toml:3: control.flight.takeoff_timeout_ms: 50 is out of range: must be in "
+            "[100, 600000] ms");
+  // Types stay the reader's: a value the field cannot hold never reaches validate().
+  expect_error("[control.flight]\nunlock_ms = inf\n",
+               "cfg.toml:2: control.flight.unlock_ms: expected a finite number");
+}
+
 TEST(ControlConfig, ShippedFileDocumentsTheDefaults) {
   const auto c = load_config(std::filesystem::path(FBPF_SOURCE_DIR) / "config" / "fbpf.toml");
   ASSERT_TRUE(c.has_value()) << c.error().message;
