@@ -41,8 +41,9 @@ FailsafeMonitors::FailsafeMonitors(const FailsafeParams& failsafe, const Geofenc
     : failsafe_(failsafe),
       geofence_(geofence),
       pose_(0, failsafe.pose_recover_ns),
-      vision_(failsafe.vision_lost_ns, failsafe.vision_recover_ns),
-      fence_(0, 0) {}
+      vision_(0, failsafe.vision_recover_ns),
+      fence_(0, 0),
+      low_run_(failsafe.localization) {}
 
 void FailsafeMonitors::update(std::int64_t t_ns, const MonitorInputs& in, EventList& events) {
   const FailsafeParams& f = failsafe_;
@@ -52,9 +53,12 @@ void FailsafeMonitors::update(std::int64_t t_ns, const MonitorInputs& in, EventL
 
   vision_fresh_ = in.has_vision && t_ns - in.vision_stamp_ns <= f.vision_stale_ns;
   const auto inliers = static_cast<std::int64_t>(in.inlier_count);
-  const bool low = vision_fresh_ && inliers < f.lost_inliers;
+  if (in.new_vision_frame) {
+    low_run_.add(inliers);
+  }
+  const bool lost = vision_fresh_ && low_run_.lost();
   const bool good = vision_fresh_ && inliers >= f.recover_inliers;
-  report(vision_.update(t_ns, !vision_fresh_ || low, good, !vision_fresh_), Failsafe::kVisionLost,
+  report(vision_.update(t_ns, !vision_fresh_ || lost, good), Failsafe::kVisionLost,
          vision_fresh_ ? Reason::kVisionInliersLow : Reason::kVisionStale, Reason::kNone, t_ns,
          events);
 

@@ -13,6 +13,7 @@
 #include "core/control/flight_state.hpp"
 #include "core/control/hysteresis.hpp"
 #include "core/control/params.hpp"
+#include "core/vision/localization.hpp"
 
 namespace fbpf::core::control {
 
@@ -30,6 +31,7 @@ struct MonitorInputs {
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
   bool has_vision = false;
   std::int64_t vision_stamp_ns = 0;
+  bool new_vision_frame = false;  // a result was accepted this step: the loss rule counts it
   std::size_t inlier_count = 0;
 };
 
@@ -53,6 +55,7 @@ class FailsafeMonitors {
   Hysteresis pose_;
   Hysteresis vision_;
   Hysteresis fence_;
+  vision::LowInlierRun low_run_;
   bool pose_fresh_ = false;
   bool vision_fresh_ = false;
 };

@@ -99,16 +99,18 @@ struct FlightController::Impl {
     yaw_rad = yaw_of(q_world_body);
   }
 
-  void ingest_vision(const VisionInput& vision) {
+  // True when `vision` is a new result.
+  bool ingest_vision(const VisionInput& vision) {
     if (!vision.valid || (has_vision && vision.stamp_ns == vision_stamp_ns)) {
-      return;
+      return false;
     }
     if (has_vision && vision.stamp_ns < vision_stamp_ns) {
       push({.kind = EventKind::kInputRejected, .reason = Reason::kTimeWentBack});
-      return;
+      return false;
     }
     has_vision = true;
     vision_stamp_ns = vision.stamp_ns;
+    return true;
   }
 
   // ---- one step ---------------------------------------------------------------------------
@@ -138,13 +140,14 @@ struct FlightController::Impl {
     out.telemetry = Telemetry{};
     advance_clock(now_ns);
     ingest_pose(pose);
-    ingest_vision(vision);
+    const bool new_vision_frame = ingest_vision(vision);
     monitors.update(t_ns,
                     {.has_pose = has_pose,
                      .pose_stamp_ns = pose_stamp_ns,
                      .position_m = position_m,
                      .has_vision = has_vision,
                      .vision_stamp_ns = vision_stamp_ns,
+                     .new_vision_frame = new_vision_frame,
                      .inlier_count = vision.inlier_count},
                     out.events);
     const Situation now{.t_ns = t_ns,

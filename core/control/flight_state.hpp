@@ -50,7 +50,7 @@ constexpr std::size_t kCommandKindCount = 9;
 // Active failsafes, a bit each in StepOutput::failsafes.
 enum class Failsafe : std::uint8_t {
   kPoseStale,   // no fresh pose: controlled descent when airborne, no take-off
-  kVisionLost,  // vision stale or inliers below threshold: goal-only or hold
+  kVisionLost,  // vision stale or localization lost (the rule): goal-only or hold
   kGeofence,    // outside the fence: hover, then land
 };
 constexpr std::size_t kFailsafeCount = 3;
@@ -88,7 +88,7 @@ enum class Reason : std::uint8_t {
   kPoseRecovered,      // pose back during the descent: hover
   kBlindDescentDone,   // controlled descent without pose finished: motors off
   kVisionStale,        // no vision result for vision_stale
-  kVisionInliersLow,   // inliers below lost_inliers for vision_lost
+  kVisionInliersLow,   // the localization rule: too few inliers for too many frames
   kVisionHoldTimeout,  // held for vision too long: land
   kGeofenceBreach,
   kGeofenceLand,  // the hover after a breach is over: land

@@ -143,13 +143,14 @@ Expected<void> validate(const ControlParams& p) {
   c.in("failsafe.pose_stale_ms", ms(s2.pose_stale_ns), 10.0, 1000.0, "in [10, 1000] ms");
   c.in("failsafe.pose_recover_ms", ms(s2.pose_recover_ns), 0.0, 10000.0, "in [0, 10000] ms");
   c.in("failsafe.vision_stale_ms", ms(s2.vision_stale_ns), 10.0, 10000.0, "in [10, 10000] ms");
-  c.in("failsafe.lost_inliers", static_cast<double>(s2.lost_inliers), 0.0, 10000.0,
-       "in [0, 10000]");
+  if (auto ok = vision::validate(s2.localization); !ok) {
+    c.rule(false, ("failsafe.localization." + ok.error().field).c_str(),
+           ok.error().message.substr(ok.error().field.size() + 2).c_str());
+  }
   c.in("failsafe.recover_inliers", static_cast<double>(s2.recover_inliers), 0.0, 10000.0,
        "in [0, 10000]");
-  c.rule(s2.recover_inliers >= s2.lost_inliers, "failsafe.recover_inliers",
-         "must be at least lost_inliers (hysteresis)");
-  c.in("failsafe.vision_lost_ms", ms(s2.vision_lost_ns), 0.0, 10000.0, "in [0, 10000] ms");
+  c.rule(s2.recover_inliers >= s2.localization.min_inliers, "failsafe.recover_inliers",
+         "must be at least the localization rule's min_inliers (hysteresis)");
   c.in("failsafe.vision_recover_ms", ms(s2.vision_recover_ns), 0.0, 10000.0, "in [0, 10000] ms");
   c.in("failsafe.vision_hold_timeout_ms", ms(s2.vision_hold_timeout_ns), 0.0, 3600000.0,
        "in [0, 3600000] ms");

@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "core/common/expected.hpp"
+#include "core/vision/localization.hpp"
 
 namespace fbpf::core::control {
 
@@ -163,10 +164,11 @@ struct FlightParams {
 struct FailsafeParams {
   std::int64_t pose_stale_ns = 100 * kNsPerMs;    // pose older than this → stale
   std::int64_t pose_recover_ns = 200 * kNsPerMs;  // fresh this long → recovered
-  std::int64_t vision_stale_ns = 300 * kNsPerMs;
-  std::int64_t lost_inliers = 30;                   // below: lost (ORB-SLAM gives up near 30)
+  std::int64_t vision_stale_ns = 300 * kNsPerMs;  // no new result this long → lost at once
+  // Vision lost: the one localization rule (core/vision/localization.hpp), counted over the
+  // frames step() receives. The configuration's [localization] table sets it.
+  vision::LocalizationRule localization;
   std::int64_t recover_inliers = 40;                // at or above, for vision_recover_ns: recovered
-  std::int64_t vision_lost_ns = 100 * kNsPerMs;     // under lost_inliers this long → lost
   std::int64_t vision_recover_ns = 300 * kNsPerMs;  // recovered this long → cleared
   VisionLossAction vision_action = VisionLossAction::kGoalOnly;
   std::int64_t vision_hold_timeout_ns = 10 * kNsPerS;  // kHold: then land; 0 = hold forever

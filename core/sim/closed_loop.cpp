@@ -58,8 +58,8 @@ Expected<void> check(const TrialSetup& s) {
   if (s.vision_latency_ns < 0 || s.vision_latency_ns >= period_ns(s.camera_rate_hz) * 3) {
     return make_error("vision latency must be in [0, 3 camera periods)");
   }
-  if (s.loss.inliers < 0 || s.loss.frames < 1) {
-    return make_error("loss rule needs inliers >= 0 and frames >= 1");
+  if (auto ok = vision::validate(s.localization); !ok) {
+    return make_error("localization." + ok.error().message, "localization." + ok.error().field);
   }
   return validate(s.mocap);
 }
@@ -110,7 +110,9 @@ Expected<TrialResult> run_trial(const TrialSetup& setup, const TrialInput& input
   MocapModel mocap(setup.mocap, sub_seed(input.seed, 2));
 
   // --- the real modules ---
-  auto tracker = vision::Tracker::create(setup.tracker, *camera);
+  vision::TrackerConfig tracker_config = setup.tracker;
+  tracker_config.localization = setup.localization;
+  auto tracker = vision::Tracker::create(tracker_config, *camera);
   if (!tracker) {
     return Unexpected(tracker.error());
   }
@@ -124,6 +126,7 @@ Expected<TrialResult> run_trial(const TrialSetup& setup, const TrialInput& input
   }
   control::ControlParams control_params = setup.control;
   control_params.goal.goal_radius_m = arena.goal_radius_m;
+  control_params.failsafe.localization = setup.localization;
   auto controller = control::FlightController::create(control_params, setup.field, *image_body);
   if (!controller) {
     return Unexpected(controller.error());
@@ -156,7 +159,7 @@ Expected<TrialResult> run_trial(const TrialSetup& setup, const TrialInput& input
   std::uint32_t command_id = 0;
   AttitudeSetpoint setpoint;
   cv::Mat frame;
-  int low_run = 0;
+  vision::LowInlierRun low_run(setup.localization);
   long inlier_sum = 0;
   int nav_frames = 0;
   int reversal_sign = 0;
@@ -215,15 +218,10 @@ Expected<TrialResult> run_trial(const TrialSetup& setup, const TrialInput& input
         ++nav_frames;
         inlier_sum += inliers;
         m.min_inliers = std::min(m.min_inliers, inliers);
-        if (inliers < setup.loss.inliers) {
-          ++m.lost_frames;
-          ++low_run;
-        } else {
-          low_run = 0;
-        }
-        if (low_run >= setup.loss.frames) {
+        if (low_run.add(inliers)) {
           m.localized = false;
         }
+        m.lost_frames += low_run.frames() > 0 ? 1 : 0;
         if (setup.record_frames) {
           result.samples.push_back({.t_s = static_cast<double>(t - nav_start) / 1e9,
                                     .position_m = s.position_m,

@@ -27,16 +27,10 @@
 #include "core/sim/mocap.hpp"
 #include "core/sim/quadrotor.hpp"
 #include "core/vision/camera_model.hpp"
+#include "core/vision/localization.hpp"
 #include "core/vision/tracker.hpp"
 
 namespace fbpf::core::sim {
-
-// "Localization kept", as ORB-SLAM declares a loss: the trial loses localization when, while
-// navigating, `frames` or more consecutive camera frames have fewer than `inliers` inliers.
-struct LossRule {
-  int inliers = 30;
-  int frames = 3;
-};
 
 struct TrialSetup {
   const Arena* arena = nullptr;     // required
@@ -56,7 +50,10 @@ struct TrialSetup {
   double hover_before_goal_s = 0.5;
   double takeoff_timeout_s = 15.0;
   double timeout_s = 60.0;  // navigation time limit
-  LossRule loss;
+  // The one "localization lost" rule of the trial: run_trial gives it to the tracker and the
+  // controller (it replaces tracker.localization and control.failsafe.localization), and the
+  // metrics judge `localized` by it over the navigation frames.
+  vision::LocalizationRule localization;
   double stall_vbar = 0.15;          // |v̄| below this while navigating counts as stalled
   double reversal_speed_mps = 0.02;  // hysteresis of the reversal count
   bool record_frames = true;         // keep a TrialSample per navigation frame
@@ -79,7 +76,7 @@ struct TrialSample {
 
 struct TrialMetrics {
   bool reached = false;    // inside the goal radius before the timeout
-  bool localized = false;  // no loss by the LossRule while navigating
+  bool localized = false;  // no loss by the localization rule while navigating
   int min_inliers = 0;     // over navigation frames
   double mean_inliers = 0.0;
   double time_s = 0.0;            // navigation time (to the goal, or until the trial ended)

@@ -122,10 +122,11 @@ Expected<void> validate(const TrackerConfig& c) {
                        {.min = 0.0, .max = 1.0, .min_open = true, .max_open = true}),
            check_range("ransac_max_iterations", c.ransac_max_iterations, in(1, 100000)),
            check_range("auto_homography_ratio", c.auto_homography_ratio, in(0.0, 1.0)),
-           check_range("lost_below_inliers", c.lost_below_inliers, in(0, kMaxFeatures)),
-           check_range("lost_after_frames", c.lost_after_frames, in(1, 1000)),
        }) {
     if (!ok) return ok;
+  }
+  if (auto ok = validate(c.localization); !ok) {
+    return make_error("localization." + ok.error().message, "localization." + ok.error().field);
   }
   if (c.lk_window_px % 2 == 0) {
     return make_error("lk_window_px: " + std::to_string(c.lk_window_px) + " must be odd",
@@ -171,7 +172,7 @@ struct Tracker::Impl {
   std::uint64_t next_id = 1;
   std::uint64_t frame_index = 0;
   std::uint64_t rejected = 0;
-  int low_streak = 0;
+  LowInlierRun low_run;
 
   explicit Impl(const CameraModel& model) : camera(model) {}
 
@@ -370,10 +371,10 @@ const TrackResult& Tracker::Impl::process(const cv::Mat& frame, std::int64_t sta
   r.times.total_ns = t_end - t0;
 
   if (tested) {
-    low_streak = r.inlier_count < config.lost_below_inliers ? low_streak + 1 : 0;
+    low_run.add(r.inlier_count);
   }
-  r.low_inlier_frames = low_streak;
-  r.lost = low_streak >= config.lost_after_frames;
+  r.low_inlier_frames = low_run.frames();
+  r.lost = low_run.lost();
 
   std::swap(active, next_active);
   current ^= 1;
@@ -390,6 +391,7 @@ Expected<Tracker> Tracker::create(const TrackerConfig& config, const CameraModel
   auto impl = std::make_unique<Impl>(camera);
   Impl& s = *impl;
   s.config = config;
+  s.low_run = LowInlierRun(config.localization);
   s.clock = clock;
   s.track_size =
       cv::Size(camera.width_px(),
@@ -456,7 +458,7 @@ void Tracker::reset() {
   impl_->active.clear();
   impl_->have_previous = false;
   impl_->frame_index = 0;
-  impl_->low_streak = 0;
+  impl_->low_run.reset();
 }
 
 const TrackResult& Tracker::result() const {

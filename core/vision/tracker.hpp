@@ -24,6 +24,7 @@
 
 #include "core/common/expected.hpp"
 #include "core/vision/camera_model.hpp"
+#include "core/vision/localization.hpp"
 
 namespace fbpf::core::vision {
 
@@ -108,9 +109,8 @@ struct TrackerConfig {
   // and reads that field's rows, or the field itself (camera height / 2). Positions in the
   // result are frame pixels either way.
   FieldParity field = FieldParity::kNone;
-  // --- loss signal ---
-  int lost_below_inliers = 30;  // a frame with fewer inliers is "low" (ORB-SLAM's 30)
-  int lost_after_frames = 3;    // this many low frames in a row: lost, [1, 1000]
+  // --- loss signal (TrackResult::lost): the one localization rule ---
+  LocalizationRule localization;
 };
 
 // Checks every knob's range and the combinations (refresh/persistent counts); the error's
@@ -168,8 +168,8 @@ struct TrackResult {
   FittedModel model = FittedModel::kNone;  // kNone when too few tracks for any model
   // kAuto: S_H / (S_H + S_F) of this frame; otherwise NaN.
   double homography_score_ratio = 0.0;
-  // Consecutive frames (this one included) with inlier_count < lost_below_inliers, and whether
-  // that reached lost_after_frames. The first frame has no tracks and does not count.
+  // Consecutive frames (this one included) with inlier_count < localization.min_inliers, and
+  // whether that reached localization.frames. The first frame has no tracks and does not count.
   int low_inlier_frames = 0;
   bool lost = false;
   StageTimes times;

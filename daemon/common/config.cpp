@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <fstream>
 #include <functional>
+#include <initializer_list>
 #include <limits>
 #include <sstream>
 #include <utility>
@@ -28,6 +29,14 @@ void read_int(TableReader& t, std::string_view key, Int& out) {
                 ? std::numeric_limits<std::int64_t>::max()
                 : static_cast<std::int64_t>(std::numeric_limits<Int>::max()));
   out = static_cast<Int>(value);
+}
+
+// Reads each (key, field) pair as a number (absent keys keep the field's value).
+void read_numbers(TableReader& t,
+                  std::initializer_list<std::pair<std::string_view, double*>> fields) {
+  for (const auto& [key, out] : fields) {
+    t.number(key, *out);
+  }
 }
 
 // The tables of components with a validate() of their own read types only: validate() is the
@@ -142,9 +151,9 @@ void read_vision(TableReader& t, VisionConfig& v) {
   using namespace core::vision;
   TrackerConfig& c = v.tracker;
   read_int(t, "max_features", c.max_features);
-  t.number("quality_level", c.quality_level);
-  t.number("min_eigen_floor", c.min_eigen_floor);
-  t.number("min_distance_px", c.min_distance_px);
+  read_numbers(t, {{"quality_level", &c.quality_level},
+                   {"min_eigen_floor", &c.min_eigen_floor},
+                   {"min_distance_px", &c.min_distance_px}});
   read_enum(t, "selection", c.selection, {"strongest", "grid"});
   read_int(t, "grid_cols", c.grid_cols);
   read_int(t, "grid_rows", c.grid_rows);
@@ -154,14 +163,14 @@ void read_vision(TableReader& t, VisionConfig& v) {
   read_int(t, "lk_window_px", c.lk_window_px);
   read_int(t, "lk_levels", c.lk_levels);
   read_int(t, "lk_max_iterations", c.lk_max_iterations);
-  t.number("lk_epsilon_px", c.lk_epsilon_px);
-  t.number("lk_min_eigen", c.lk_min_eigen);
-  t.number("fb_max_error_px", c.fb_max_error_px);
+  read_numbers(t, {{"lk_epsilon_px", &c.lk_epsilon_px},
+                   {"lk_min_eigen", &c.lk_min_eigen},
+                   {"fb_max_error_px", &c.fb_max_error_px}});
   read_enum(t, "model", c.model, {"fundamental", "homography", "auto"});
   read_enum(t, "homography_solver", c.homography_solver, {"fbpf", "opencv_magsac"});
-  t.number("homography_threshold_px", c.homography_threshold_px);
-  t.number("fundamental_threshold_px", c.fundamental_threshold_px);
-  t.number("ransac_confidence", c.ransac_confidence);
+  read_numbers(t, {{"homography_threshold_px", &c.homography_threshold_px},
+                   {"fundamental_threshold_px", &c.fundamental_threshold_px},
+                   {"ransac_confidence", &c.ransac_confidence}});
   read_int(t, "ransac_max_iterations", c.ransac_max_iterations);
   t.number("auto_homography_ratio", c.auto_homography_ratio);
   // The seed is any non-negative TOML integer (TOML has no unsigned type).
@@ -169,10 +178,19 @@ void read_vision(TableReader& t, VisionConfig& v) {
   t.integer("ransac_seed", seed, 0);
   c.ransac_seed = static_cast<std::uint64_t>(seed);
   read_enum(t, "field", c.field, {"none", "even", "odd"});
-  read_int(t, "lost_below_inliers", c.lost_below_inliers);
-  read_int(t, "lost_after_frames", c.lost_after_frames);
   t.string("calibration", v.calibration_file);
   t.check(validate(c));
+}
+
+// [localization]: the one "localization lost" rule; the tracker and the controller's vision
+// failsafe get it from here (their tables do not set it).
+void read_localization(TableReader& t, Config& c) {
+  core::vision::LocalizationRule& r = c.localization;
+  read_int(t, "min_inliers", r.min_inliers);
+  read_int(t, "frames", r.frames);
+  t.check(validate(r));
+  c.vision.tracker.localization = r;
+  c.control.failsafe.localization = r;
 }
 
 void read_camera_model(TableReader& t, VisionConfig& v) {
@@ -221,13 +239,13 @@ void read_ms(TableReader& t, std::string_view key, std::int64_t& out_ns) {
 }
 
 void read_pid(TableReader& t, core::control::PidParams& p) {
-  t.number("kp", p.kp);
-  t.number("ki", p.ki);
-  t.number("kd", p.kd);
-  t.number("integral_limit", p.integral_limit);
-  t.number("output_limit", p.output_limit);
-  t.number("integral_band", p.integral_band);
-  t.number("derivative_cutoff_hz", p.derivative_cutoff_hz);
+  read_numbers(t, {{"kp", &p.kp},
+                   {"ki", &p.ki},
+                   {"kd", &p.kd},
+                   {"integral_limit", &p.integral_limit},
+                   {"output_limit", &p.output_limit},
+                   {"integral_band", &p.integral_band},
+                   {"derivative_cutoff_hz", &p.derivative_cutoff_hz}});
 }
 
 void read_control(TableReader& t, core::control::ControlParams& p) {
@@ -238,11 +256,11 @@ void read_control(TableReader& t, core::control::ControlParams& p) {
 
   TableReader vehicle = t.table("vehicle");
   VehicleParams& v = p.vehicle;
-  vehicle.number("mass_kg", v.mass_kg);
-  vehicle.number("max_thrust_n", v.max_thrust_n);
-  vehicle.number("hover_thrust", v.hover_thrust);
-  vehicle.number("thrust_min", v.thrust_min);
-  vehicle.number("thrust_max", v.thrust_max);
+  read_numbers(vehicle, {{"mass_kg", &v.mass_kg},
+                         {"max_thrust_n", &v.max_thrust_n},
+                         {"hover_thrust", &v.hover_thrust},
+                         {"thrust_min", &v.thrust_min},
+                         {"thrust_max", &v.thrust_max}});
   double tilt_deg = v.max_tilt_rad / kDegToRad;
   vehicle.number("max_tilt_deg", tilt_deg);
   v.max_tilt_rad = tilt_deg * kDegToRad;
@@ -264,10 +282,10 @@ void read_control(TableReader& t, core::control::ControlParams& p) {
   position.number("max_speed_mps", p.position.max_speed_mps);
 
   TableReader goal = t.table("goal");
-  goal.number("cruise_speed_mps", p.goal.cruise_speed_mps);
-  goal.number("slowdown_radius_m", p.goal.slowdown_radius_m);
-  goal.number("min_speed_mps", p.goal.min_speed_mps);
-  goal.number("goal_radius_m", p.goal.goal_radius_m);
+  read_numbers(goal, {{"cruise_speed_mps", &p.goal.cruise_speed_mps},
+                      {"slowdown_radius_m", &p.goal.slowdown_radius_m},
+                      {"min_speed_mps", &p.goal.min_speed_mps},
+                      {"goal_radius_m", &p.goal.goal_radius_m}});
 
   TableReader shaping = t.table("shaping");
   shaping.number("feature_cutoff_hz", p.shaping.feature_cutoff_hz);
@@ -276,22 +294,22 @@ void read_control(TableReader& t, core::control::ControlParams& p) {
   TableReader adapt = t.table("lambda_adapt");
   LambdaAdaptParams& a = p.shaping.lambda_adapt;
   adapt.boolean("enabled", a.enabled);
-  adapt.number("lambda_min", a.lambda_min);
-  adapt.number("lambda_max", a.lambda_max);
-  adapt.number("raise_rate_per_s", a.raise_rate_per_s);
-  adapt.number("lower_rate_per_s", a.lower_rate_per_s);
-  adapt.number("relax_rate_per_s", a.relax_rate_per_s);
-  adapt.number("stall_ratio", a.stall_ratio);
-  adapt.number("progress_cutoff_hz", a.progress_cutoff_hz);
+  read_numbers(adapt, {{"lambda_min", &a.lambda_min},
+                       {"lambda_max", &a.lambda_max},
+                       {"raise_rate_per_s", &a.raise_rate_per_s},
+                       {"lower_rate_per_s", &a.lower_rate_per_s},
+                       {"relax_rate_per_s", &a.relax_rate_per_s},
+                       {"stall_ratio", &a.stall_ratio},
+                       {"progress_cutoff_hz", &a.progress_cutoff_hz}});
   adapt.integer("thin_inliers", a.thin_inliers);
 
   TableReader flight = t.table("flight");
   FlightParams& f = p.flight;
-  flight.number("takeoff_height_m", f.takeoff_height_m);
-  flight.number("min_height_m", f.min_height_m);
-  flight.number("climb_speed_mps", f.climb_speed_mps);
-  flight.number("descent_speed_mps", f.descent_speed_mps);
-  flight.number("takeoff_tolerance_m", f.takeoff_tolerance_m);
+  read_numbers(flight, {{"takeoff_height_m", &f.takeoff_height_m},
+                        {"min_height_m", &f.min_height_m},
+                        {"climb_speed_mps", &f.climb_speed_mps},
+                        {"descent_speed_mps", &f.descent_speed_mps},
+                        {"takeoff_tolerance_m", &f.takeoff_tolerance_m}});
   read_ms(flight, "takeoff_timeout_ms", f.takeoff_timeout_ns);
   flight.number("touchdown_height_m", f.touchdown_height_m);
   read_ms(flight, "unlock_ms", f.unlock_ns);
@@ -302,9 +320,7 @@ void read_control(TableReader& t, core::control::ControlParams& p) {
   read_ms(failsafe, "pose_stale_ms", s.pose_stale_ns);
   read_ms(failsafe, "pose_recover_ms", s.pose_recover_ns);
   read_ms(failsafe, "vision_stale_ms", s.vision_stale_ns);
-  failsafe.integer("lost_inliers", s.lost_inliers);
   failsafe.integer("recover_inliers", s.recover_inliers);
-  read_ms(failsafe, "vision_lost_ms", s.vision_lost_ns);
   read_ms(failsafe, "vision_recover_ms", s.vision_recover_ns);
   std::string action = s.vision_action == VisionLossAction::kGoalOnly ? "goal_only" : "hold";
   failsafe.choice("vision_action", action, {"goal_only", "hold"});
@@ -317,12 +333,12 @@ void read_control(TableReader& t, core::control::ControlParams& p) {
   TableReader geofence = t.table("geofence");
   GeofenceParams& g = p.geofence;
   geofence.boolean("enabled", g.enabled);
-  geofence.number("x_min_m", g.x_min_m);
-  geofence.number("x_max_m", g.x_max_m);
-  geofence.number("y_min_m", g.y_min_m);
-  geofence.number("y_max_m", g.y_max_m);
-  geofence.number("z_max_m", g.z_max_m);
-  geofence.number("margin_m", g.margin_m);
+  read_numbers(geofence, {{"x_min_m", &g.x_min_m},
+                          {"x_max_m", &g.x_max_m},
+                          {"y_min_m", &g.y_min_m},
+                          {"y_max_m", &g.y_max_m},
+                          {"z_max_m", &g.z_max_m},
+                          {"margin_m", &g.margin_m}});
   read_ms(geofence, "hover_ms", g.hover_ns);
 
   // Cross-field rules: validate() names "sub_table.key"; the error goes to that table's key.
@@ -372,6 +388,7 @@ struct Component {
 
 const std::vector<Component>& components() {
   static const std::vector<Component> list = {
+      {"localization", read_localization},  // first: [vision] and [control] check against it
       {"fbpf", [](TableReader& t, Config& c) { read_fbpf(t, c.fbpf); }},
       {"mocap", [](TableReader& t, Config& c) { read_mocap(t, c.mocap); }},
       {"radio", [](TableReader& t, Config& c) { read_radio(t, c.radio); }},

@@ -13,6 +13,7 @@
 #include "core/control/params.hpp"
 #include "core/fbpf/params.hpp"
 #include "core/vision/camera_model.hpp"
+#include "core/vision/localization.hpp"
 #include "core/vision/tracker.hpp"
 #include "drivers/camera/options.hpp"
 #include "drivers/mocap/natnet/natnet_options.hpp"
@@ -30,6 +31,9 @@ struct VisionConfig {
 };
 
 struct Config {
+  // [localization]: set once here; vision.tracker.localization and
+  // control.failsafe.localization are copies of it.
+  core::vision::LocalizationRule localization;
   core::pf::FieldParams fbpf;                   // [fbpf]
   drivers::mocap::natnet::NatNetOptions mocap;  // [mocap]
   drivers::radio::RadioConfig radio;            // [radio]

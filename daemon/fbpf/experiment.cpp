@@ -130,9 +130,6 @@ Expected<TrialSetup> paper_setup(const ArenaFile& arena, const core::sim::FloorM
   s.camera = camera;
   s.photometric = arena.photometric;
   s.timeout_s = timeout_s;
-  // The loss rule is the tracker's and the controller's too.
-  s.tracker.lost_below_inliers = s.loss.inliers;
-  s.tracker.lost_after_frames = s.loss.frames;
   // The fence around the arena (the controller's default is sized for the paper's 4 m × 3 m).
   s.control.geofence.x_min_m = -0.3;
   s.control.geofence.y_min_m = -0.3;

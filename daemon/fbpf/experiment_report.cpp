@@ -114,7 +114,7 @@ cv::Mat mode_top_view(const ExperimentResult& result, const FloorMap& floor,
                       const std::string& mode, const ModeSummary& summary) {
   const core::sim::Arena& arena = result.arena->arena;
   TopView view = top_view(floor, 0.15);
-  const int threshold = result.base.loss.inliers;
+  const int threshold = result.base.localization.min_inliers;
   for (const TrialRecord& r : result.trials) {
     if (r.mode != mode) continue;
     const auto& samples = r.result.samples;
@@ -174,7 +174,7 @@ cv::Mat inlier_panel(const ExperimentResult& result, const std::string& mode, do
     put_text(panel, fixed(t, 0), px(t, 0) + cv::Point(-6, 18), 0.4);
   }
   put_text(panel, "time since the goal was given (s)", {left + pw / 2 - 130, h - 5}, 0.45);
-  const int threshold = result.base.loss.inliers;
+  const int threshold = result.base.localization.min_inliers;
   for (double t = 0; t < t_max_s; t += t_max_s / 60.0) {
     cv::line(panel, px(t, threshold), px(std::min(t + t_max_s / 120.0, t_max_s), threshold),
              {40, 40, 220}, 1);
@@ -347,8 +347,8 @@ std::string summary_markdown(const ExperimentResult& result, const FloorMap& flo
   md << "- **reached**: inside the goal radius within " << fixed(base.timeout_s, 0)
      << " s of navigation.\n"
      << "- **localized**: localization kept, judged as ORB-SLAM declares a loss: no run of "
-     << base.loss.frames << " or more consecutive camera frames with fewer than "
-     << base.loss.inliers << " inliers while navigating.\n"
+     << base.localization.frames << " or more consecutive camera frames with fewer than "
+     << base.localization.min_inliers << " inliers while navigating.\n"
      << "- **stall**: time with |v̄| < " << fixed(base.stall_vbar, 2)
      << "; **reversals**: sign changes of the commanded velocity along the goal direction "
         "(hysteresis ±"

@@ -88,9 +88,7 @@ arm_timeout_ms = 20000
 pose_stale_ms = 80
 pose_recover_ms = 150
 vision_stale_ms = 250
-lost_inliers = 25
 recover_inliers = 35
-vision_lost_ms = 120
 vision_recover_ms = 400
 vision_action = "hold"
 vision_hold_timeout_ms = 5000
@@ -166,9 +164,7 @@ hover_ms = 1500
   EXPECT_EQ(f.pose_stale_ns, 80 * kNsPerMs);
   EXPECT_EQ(f.pose_recover_ns, 150 * kNsPerMs);
   EXPECT_EQ(f.vision_stale_ns, 250 * kNsPerMs);
-  EXPECT_EQ(f.lost_inliers, 25);
   EXPECT_EQ(f.recover_inliers, 35);
-  EXPECT_EQ(f.vision_lost_ns, 120 * kNsPerMs);
   EXPECT_EQ(f.vision_recover_ns, 400 * kNsPerMs);
   EXPECT_EQ(f.vision_action, core::control::VisionLossAction::kHold);
   EXPECT_EQ(f.vision_hold_timeout_ns, 5000 * kNsPerMs);
@@ -203,8 +199,8 @@ TEST(ControlConfig, ErrorsNameFileLineAndKey) {
   expect_error("[control.geofence]\nenabled = 1\n", "control.geofence.enabled");
   expect_error("[control]\nvehicle = 3\n", "control.vehicle");
   // Cross-field rules land on the key they name, with its line.
-  expect_error("[control.failsafe]\nlost_inliers = 50\nrecover_inliers = 40\n",
-               "cfg.toml:3: control.failsafe.recover_inliers");
+  expect_error("[localization]\nmin_inliers = 50\n[control.failsafe]\nrecover_inliers = 40\n",
+               "cfg.toml:4: control.failsafe.recover_inliers");
   expect_error("[control.vehicle]\nmax_thrust_n = 0.2\n",
                "cfg.toml:2: control.vehicle.max_thrust_n");
   expect_error("[control.goal]\nmin_speed_mps = 2\ncruise_speed_mps = 1\n",
@@ -228,6 +224,24 @@ TEST(ControlConfig, ValidateIsTheOneRangeCheck) {
   // Types stay the reader's: a value the field cannot hold never reaches validate().
   expect_error("[control.flight]\nunlock_ms = inf\n",
                "cfg.toml:2: control.flight.unlock_ms: expected a finite number");
+}
+
+// One table sets the "localization lost" rule for the tracker and the vision failsafe; the old
+// per-component keys are gone.
+TEST(ControlConfig, OneLocalizationRule) {
+  const auto c = parse_config("[localization]\nmin_inliers = 25\nframes = 5\n", "cfg.toml");
+  ASSERT_TRUE(c.has_value()) << c.error().message;
+  EXPECT_EQ(c->localization.min_inliers, 25);
+  EXPECT_EQ(c->localization.frames, 5);
+  EXPECT_EQ(c->vision.tracker.localization.min_inliers, 25);
+  EXPECT_EQ(c->vision.tracker.localization.frames, 5);
+  EXPECT_EQ(c->control.failsafe.localization.min_inliers, 25);
+  EXPECT_EQ(c->control.failsafe.localization.frames, 5);
+  expect_error("[localization]\nframes = 0\n",
+               "cfg.toml:2: localization.frames: 0 is out of range: must be in [1, 1000]");
+  expect_error("[vision]\nlost_below_inliers = 30\n", "cfg.toml:2: vision.lost_below_inliers");
+  expect_error("[control.failsafe]\nlost_inliers = 30\n",
+               "cfg.toml:2: control.failsafe.lost_inliers: unknown key");
 }
 
 TEST(ControlConfig, ShippedFileDocumentsTheDefaults) {

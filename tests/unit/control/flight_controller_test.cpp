@@ -172,6 +172,22 @@ void see_patch(Rig& rig, const Vec2& centre, const std::size_t& inliers) {
   rig.see([centre](const Rig& r) { return floor_patch(r, centre, 0.4); }, inliers);
 }
 
+// Takes off, navigates towards (3.5, 1.5) for `cruise_s` (then on to a step that is a multiple
+// of `align_ns` from the origin), clears the events and drops the inliers to `low`; returns
+// that time.
+std::int64_t lose_vision_while_navigating(Rig& rig, std::size_t& inliers, double cruise_s,
+                                          std::size_t low, std::int64_t align_ns = kMs) {
+  EXPECT_TRUE(rig.take_off());
+  rig.go_to(3.5, 1.5);
+  rig.run_for(cruise_s);
+  while ((rig.t_ns - Rig::kOriginNs) % align_ns != 0) {
+    rig.tick();
+  }
+  rig.events.clear();
+  inliers = low;
+  return rig.t_ns;
+}
+
 struct RouteRun {
   double max_y_m = 0.0;
   double max_lambda = 0.0;
@@ -230,14 +246,10 @@ TEST(Scenario, VisionLostGoalOnlyAndRecovery) {
   Rig rig;
   std::size_t inliers = 100;
   see_patch(rig, Vec2(2.0, 2.2), inliers);
-  ASSERT_TRUE(rig.take_off());
-  rig.go_to(3.5, 1.5);
-  rig.run_for(1.0);
-  rig.events.clear();
-  const std::int64_t t_low = rig.t_ns;
-  inliers = 10;
+  const std::int64_t t_low = lose_vision_while_navigating(rig, inliers, 1.0, 10);
   rig.run_for(0.5);
-  EXPECT_EQ(event_ms(rig, EventKind::kFailsafeRaised, Reason::kVisionInliersLow, t_low), 100);
+  // The localization rule: the third low frame in a row (a frame per step here) is lost.
+  EXPECT_EQ(event_ms(rig, EventKind::kFailsafeRaised, Reason::kVisionInliersLow, t_low), 20);
   EXPECT_EQ(rig.last.state, S::kNavigating);
   EXPECT_DOUBLE_EQ(rig.last.telemetry.lambda, 1.0);  // goal only
   EXPECT_FALSE(rig.last.telemetry.feature_present);
@@ -263,6 +275,22 @@ TEST(Scenario, VisionLostGoalOnlyAndRecovery) {
   EXPECT_EQ(rig.last.state, S::kNavigating);
 }
 
+// The rule counts the tracker's frames, not the steps that repeat the latest one.
+TEST(Scenario, VisionLostCountsFramesNotSteps) {
+  Rig rig;
+  std::size_t inliers = 100;
+  see_patch(rig, Vec2(2.0, 2.2), inliers);
+  const auto every_step = rig.vision_source;
+  rig.vision_source = [&](const Rig& r) {
+    // A new frame every 40 ms (25 Hz); the steps in between repeat it.
+    return (r.t_ns - Rig::kOriginNs) % (40 * kMs) == 0 ? every_step(r) : r.vision;
+  };
+  // A frame is due at t_low.
+  const std::int64_t t_low = lose_vision_while_navigating(rig, inliers, 1.0, 10, 40 * kMs);
+  rig.run_for(0.5);
+  EXPECT_EQ(event_ms(rig, EventKind::kFailsafeRaised, Reason::kVisionInliersLow, t_low), 80);
+}
+
 TEST(Scenario, VisionLostHoldThenLand) {
   ControlParams params = testing::test_params();
   params.failsafe.vision_action = VisionLossAction::kHold;
@@ -270,20 +298,15 @@ TEST(Scenario, VisionLostHoldThenLand) {
   Rig rig(params);
   std::size_t inliers = 100;
   see_patch(rig, Vec2(2.0, 1.5), inliers);
-  ASSERT_TRUE(rig.take_off());
-  rig.go_to(3.5, 1.5);
-  rig.run_for(2.0);
-  rig.events.clear();
-  const std::int64_t t_low = rig.t_ns;
-  inliers = 0;
+  const std::int64_t t_low = lose_vision_while_navigating(rig, inliers, 2.0, 0);
   rig.run_for(1.0);
   const double x_hold = rig.plant.position_m.x();
   rig.run_for(0.5);
   EXPECT_NEAR(rig.plant.position_m.x(), x_hold, 0.03);  // holding, not flying on
   ASSERT_TRUE(rig.run_until_state(S::kLanding, 3.0));
-  // Raised at +100 ms, held for 2 s, then landing.
-  EXPECT_EQ(sub_state_ms(rig, FlightSubState::kVisionHold, t_low), 100);
-  EXPECT_EQ(state_ms(rig, S::kLanding, t_low), 2100);
+  // Raised at the third low frame (+20 ms), held for 2 s, then landing.
+  EXPECT_EQ(sub_state_ms(rig, FlightSubState::kVisionHold, t_low), 20);
+  EXPECT_EQ(state_ms(rig, S::kLanding, t_low), 2020);
   EXPECT_EQ(rig.last.sub_state, FlightSubState::kNone);
   EXPECT_NE(rig.find(EventKind::kStateChanged, Reason::kVisionHoldTimeout), nullptr);
   ASSERT_TRUE(rig.run_until_state(S::kIdle, 10.0));

@@ -86,6 +86,38 @@ TEST(Tracker, BlankNoisyFloorReportsFewInliers) {
   EXPECT_TRUE(tracker.result().lost);
 }
 
+// The one localization rule: `frames` low frames in a row, reset by one good frame.
+TEST(LocalizationRule, CountsConsecutiveLowFrames) {
+  LowInlierRun run(LocalizationRule{.min_inliers = 30, .frames = 3});
+  EXPECT_FALSE(run.add(29));
+  EXPECT_FALSE(run.add(0));
+  EXPECT_FALSE(run.add(30));  // at the threshold: not low, the run restarts
+  EXPECT_EQ(run.frames(), 0);
+  EXPECT_FALSE(run.add(10));
+  EXPECT_FALSE(run.add(10));
+  EXPECT_TRUE(run.add(10));
+  EXPECT_EQ(run.frames(), 3);
+  EXPECT_TRUE(run.add(5));
+  run.reset();
+  EXPECT_FALSE(run.lost());
+  EXPECT_FALSE(validate(LocalizationRule{.min_inliers = 30, .frames = 0}));
+  EXPECT_FALSE(validate(LocalizationRule{.min_inliers = -1, .frames = 3}));
+  EXPECT_TRUE(validate(LocalizationRule{}));
+}
+
+TEST(Tracker, BlankFloorIsLostByTheRule) {
+  std::vector<cv::Matx33d> h;
+  const auto frames = test::render_sequence(test::make_blank(kTexturePx), {}, 8, kImage, 3.0, &h);
+  TrackerConfig config;
+  config.localization.frames = 100;  // longer than the sequence: never lost
+  Tracker tracker = make_tracker(config);
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    tracker.process(frames[i], static_cast<std::int64_t>(i));
+  }
+  EXPECT_FALSE(tracker.result().lost);
+  EXPECT_EQ(tracker.result().low_inlier_frames, static_cast<int>(frames.size()) - 1);
+}
+
 TEST(Tracker, CornerStrengthIsOpenCvsMinEigenvalue) {
   const cv::Mat image =
       test::render(texture(), test::frame_homography(0, {}, kImage, kTexturePx), kImage, 2.0, 5);

@@ -30,7 +30,8 @@ TEST(VisionConfig, ShippedFileParsesToTheDefaults) {
   EXPECT_DOUBLE_EQ(t.ransac_confidence, d.ransac_confidence);
   EXPECT_EQ(t.ransac_seed, d.ransac_seed);
   EXPECT_EQ(t.field, d.field);
-  EXPECT_EQ(t.lost_below_inliers, d.lost_below_inliers);
+  EXPECT_EQ(t.localization.min_inliers, d.localization.min_inliers);
+  EXPECT_EQ(t.localization.frames, d.localization.frames);
   EXPECT_TRUE(c->vision.calibration_file.empty());
   EXPECT_FALSE(c->vision.camera.has_value());
 }
