@@ -107,7 +107,7 @@ void BM_dynamics_second(benchmark::State& state) {
   const std::uint16_t hover = q->hover_command();
   for (auto _ : state) {
     for (int i = 0; i < 100; ++i) {
-      q->advance({.roll_deg = 1.0, .pitch_deg = -1.0, .thrust = hover}, 0.01);
+      q->advance({.roll_rad = 0.0175, .pitch_rad = 0.0175, .thrust = hover}, 0.01);
     }
     benchmark::DoNotOptimize(q->state().position_m.data());
   }

@@ -1,4 +1,4 @@
 fbpf_library(NAME core_control
-  SOURCES params.cpp setpoint.cpp flight_state.cpp pid.cpp goal_controller.cpp
+  SOURCES params.cpp flight_state.cpp pid.cpp goal_controller.cpp
           command_shaper.cpp inner_loops.cpp flight_controller.cpp
   PUBLIC fbpf::core_common fbpf::core_fbpf Eigen3::Eigen)

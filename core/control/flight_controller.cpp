@@ -534,18 +534,15 @@ struct FlightController::Impl {
 
   void fill_pose(Setpoint& sp) const {
     sp.pose.valid = pose_fresh;
-    sp.pose.x_m = static_cast<float>(position_m.x());
-    sp.pose.y_m = static_cast<float>(position_m.y());
-    sp.pose.z_m = static_cast<float>(position_m.z());
-    sp.pose.qx = static_cast<float>(q_world_body.x());
-    sp.pose.qy = static_cast<float>(q_world_body.y());
-    sp.pose.qz = static_cast<float>(q_world_body.z());
-    sp.pose.qw = static_cast<float>(q_world_body.w());
+    sp.pose.stamp_ns = pose_stamp_ns;
+    sp.pose.position_m = position_m;
+    sp.pose.q_world_body = q_world_body;
   }
 
   void motors_off(Setpoint& sp) const {
     sp.kind = params.output_mode == OutputMode::kRpyt ? SetpointKind::kRpyt : SetpointKind::kStop;
-    sp.rpyt = RpytSetpoint{};
+    sp.attitude = AttitudeCommand{};
+    sp.thrust = 0;
   }
 
   void blind_output(Setpoint& sp, Telemetry& tm) const {
@@ -553,10 +550,10 @@ struct FlightController::Impl {
     const FailsafeParams& f = params.failsafe;
     if (params.output_mode == OutputMode::kVelocityWorld) {
       sp.kind = SetpointKind::kVelocityWorld;
-      sp.velocity = VelocityWorldSetpoint{};
+      sp.velocity = VelocityCommand{};
       const double v =
           since < blind_accel_s ? f.blind_descent_accel_mps2 * since : f.blind_descent_speed_mps;
-      sp.velocity.vz_mps = static_cast<float>(-v);
+      sp.velocity.vz_mps = -v;
       tm.velocity_sp_mps = Vec3(0.0, 0.0, -v);
       return;
     }
@@ -566,7 +563,8 @@ struct FlightController::Impl {
     const double thrust = std::clamp(blind_hover_thrust * (1.0 + az / kGravityMps2),
                                      params.vehicle.thrust_min, params.vehicle.thrust_max);
     sp.kind = SetpointKind::kRpyt;
-    sp.rpyt = to_rpyt(AttitudeCommand{}, static_cast<std::uint16_t>(std::lround(thrust)));
+    sp.attitude = AttitudeCommand{};
+    sp.thrust = static_cast<std::uint16_t>(std::lround(thrust));
     tm.acceleration_sp_mps2 = Vec3(0.0, 0.0, az);
   }
 
@@ -601,11 +599,10 @@ struct FlightController::Impl {
       const double vz = std::clamp(vz_sp_mps + params.altitude.kp_per_s * (z_sp_m - position_m.z()),
                                    -params.altitude.max_speed_mps, params.altitude.max_speed_mps);
       sp.kind = SetpointKind::kVelocityWorld;
-      sp.velocity.vx_mps = static_cast<float>(v_sp.x());
-      sp.velocity.vy_mps = static_cast<float>(v_sp.y());
-      sp.velocity.vz_mps = static_cast<float>(vz);
-      sp.velocity.yaw_rate_dps =
-          static_cast<float>(yaw_hold_rate(params.vehicle, yaw_sp_rad, yaw_rad) / kDegToRad);
+      sp.velocity.vx_mps = v_sp.x();
+      sp.velocity.vy_mps = v_sp.y();
+      sp.velocity.vz_mps = vz;
+      sp.velocity.yaw_rate_rad_s = yaw_hold_rate(params.vehicle, yaw_sp_rad, yaw_rad);
       tm.velocity_sp_mps = Vec3(v_sp.x(), v_sp.y(), vz);
       return;
     }
@@ -618,7 +615,8 @@ struct FlightController::Impl {
                                                .yaw_sp_rad = yaw_sp_rad,
                                                .dt_s = dt_s});
     sp.kind = SetpointKind::kRpyt;
-    sp.rpyt = to_rpyt(loop.attitude, loop.thrust);
+    sp.attitude = loop.attitude;
+    sp.thrust = loop.thrust;
     tm.velocity_sp_mps = Vec3(v_sp.x(), v_sp.y(), vz_sp_mps);
     tm.acceleration_sp_mps2 = loop.acceleration_sp_mps2;
   }

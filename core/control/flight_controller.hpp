@@ -7,8 +7,8 @@
 // replays exactly. Nothing in step() allocates, locks, throws or logs.
 //
 // Frames and units: world x, y, z in metres with z up; yaw in rad counter-clockwise from +x;
-// velocities m/s. Image features in undistorted pixels (u right, v down). The RPYT fields and
-// their signs are documented in core/control/setpoint.hpp.
+// velocities m/s. Image features in undistorted pixels (u right, v down). The pose input and the
+// setpoint, with their units and signs, are in core/control/setpoint.hpp.
 //
 // Thread context: a FlightController is thread-bound (the control thread); create() is for
 // start-up (it may allocate).
@@ -35,17 +35,6 @@ namespace fbpf::core::control {
 
 using Vec2 = Eigen::Vector2d;
 using Vec3 = Eigen::Vector3d;
-
-// The vehicle's pose from motion capture (or the simulator), world frame.
-struct PoseInput {
-  bool valid = false;         // false: no pose has arrived yet
-  std::int64_t stamp_ns = 0;  // when the pose was measured, same clock as t_ns
-  Vec3 position_m = Vec3::Zero();
-  Eigen::Quaterniond q_world_body = Eigen::Quaterniond::Identity();
-  // Optional velocity (world, m/s); otherwise the controller differentiates positions.
-  bool has_velocity = false;
-  Vec3 velocity_mps = Vec3::Zero();
-};
 
 // The tracker's latest result. `features` is read during step() only.
 struct VisionInput {

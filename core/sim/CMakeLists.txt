@@ -1,8 +1,8 @@
 fbpf_library(NAME core_sim
-  SOURCES floor_map.cpp camera_renderer.cpp quadrotor.cpp mocap.cpp
-  PUBLIC fbpf::core_common fbpf::opencv Eigen3::Eigen)
+  SOURCES floor_map.cpp camera_renderer.cpp quadrotor.cpp mocap.cpp crazyflie_firmware.cpp
+  PUBLIC fbpf::core_common fbpf::core_proto_crtp fbpf::opencv Eigen3::Eigen)
 
 # The closed loop flies the real tracker, potential field and controller in the world above.
 fbpf_library(NAME core_sim_loop
   SOURCES closed_loop.cpp
-  PUBLIC fbpf::core_sim fbpf::core_vision fbpf::core_control fbpf::core_fbpf)
+  PUBLIC fbpf::core_sim fbpf::core_adapters fbpf::core_vision fbpf::core_control fbpf::core_fbpf)

@@ -8,8 +8,12 @@
 
 #include <Eigen/Geometry>
 
+#include "core/adapters/pose_input.hpp"
+#include "core/adapters/setpoint_packets.hpp"
+#include "core/adapters/vision_input.hpp"
 #include "core/control/flight_controller.hpp"
 #include "core/fbpf/image_body_map.hpp"
+#include "core/sim/crazyflie_firmware.hpp"
 
 namespace fbpf::core::sim {
 
@@ -35,14 +39,17 @@ std::int64_t period_ns(double rate_hz) {
   return static_cast<std::int64_t>(std::llround(1e9 / rate_hz));
 }
 
-// The tracker's result as the controller reads it: the features tracked into the frame (the
-// paper's set, age ≥ 1) in undistorted pixels, with their inlier flags.
+// A tracker result held back until its latency has passed.
 struct VisionSlot {
-  std::int64_t stamp_ns = 0;
   std::int64_t publish_ns = 0;
-  std::size_t inliers = 0;
-  std::vector<pf::Feature> features;
+  adapters::VisionFrame frame;
 };
+
+// The attitude the simulated vehicle's stabilizer runs: the firmware's setpoint (check() keeps
+// velocity mode out: no onboard velocity controller is modelled).
+AttitudeTarget stabilizer_target(const FirmwareSetpoint& sp) {
+  return sp.mode == FirmwareMode::kAttitude ? sp.attitude : AttitudeTarget{};
+}
 
 Expected<void> check(const TrialSetup& s) {
   if (s.arena == nullptr || s.floor == nullptr) {
@@ -60,6 +67,12 @@ Expected<void> check(const TrialSetup& s) {
   }
   if (s.loss.inliers < 0 || s.loss.frames < 1) {
     return make_error("loss rule needs inliers >= 0 and frames >= 1");
+  }
+  if (s.control.output_mode != control::OutputMode::kRpyt) {
+    return make_error(
+        "the simulated vehicle flies legacy RPYT setpoints only (no onboard velocity controller "
+        "is modelled)",
+        "output_mode");
   }
   return validate(s.mocap);
 }
@@ -108,6 +121,8 @@ Expected<TrialResult> run_trial(const TrialSetup& setup, const TrialInput& input
     return Unexpected(vehicle.error());
   }
   MocapModel mocap(setup.mocap, sub_seed(input.seed, 2));
+  // Every setpoint goes to the vehicle as CRTP bytes, read the way the firmware reads them.
+  CrazyflieFirmware firmware(setup.firmware);
 
   // --- the real modules ---
   auto tracker = vision::Tracker::create(setup.tracker, *camera);
@@ -132,7 +147,7 @@ Expected<TrialResult> run_trial(const TrialSetup& setup, const TrialInput& input
   const std::size_t capacity = static_cast<std::size_t>(setup.tracker.max_features) * 2 + 16;
   std::array<VisionSlot, 4> slots;
   for (auto& slot : slots) {
-    slot.features.reserve(capacity);
+    slot.frame.reserve(capacity);
   }
   std::size_t slots_written = 0;
   std::optional<std::size_t> published;  // index of the newest result the controller may see
@@ -154,7 +169,6 @@ Expected<TrialResult> run_trial(const TrialSetup& setup, const TrialInput& input
   std::int64_t hover_since = -1;
   std::int64_t nav_start = -1;
   std::uint32_t command_id = 0;
-  AttitudeSetpoint setpoint;
   cv::Mat frame;
   int low_run = 0;
   long inlier_sum = 0;
@@ -200,15 +214,8 @@ Expected<TrialResult> run_trial(const TrialSetup& setup, const TrialInput& input
       result.timing.track_ns += t2 - t1;
       ++result.timing.frames;
       VisionSlot& slot = slots[slots_written % slots.size()];
-      slot.stamp_ns = t;
       slot.publish_ns = t + setup.vision_latency_ns;
-      slot.inliers = static_cast<std::size_t>(r.inlier_count);
-      slot.features.clear();
-      for (const vision::TrackedFeature& f : r.features) {
-        if (f.age_frames >= 1 && slot.features.size() < slot.features.capacity()) {
-          slot.features.push_back({pf::Vec2(f.undistorted_px.x, f.undistorted_px.y), f.inlier});
-        }
-      }
+      slot.frame.assign(r);
       ++slots_written;
       if (nav_start >= 0 && r.frame_index > 0) {
         const int inliers = r.inlier_count;
@@ -245,21 +252,13 @@ Expected<TrialResult> run_trial(const TrialSetup& setup, const TrialInput& input
     if (t >= next_control) {
       next_control += control_period;
       control::PoseInput pose;
-      MocapSample sample;
+      MocapPose sample;
       if (mocap.latest(t, sample)) {
-        pose.valid = true;
-        pose.stamp_ns = sample.capture_t_ns;
-        pose.position_m = sample.position_m;
-        pose.q_world_body = Eigen::Quaterniond(
-            rotation_from_euler(sample.roll_rad, sample.pitch_rad, sample.yaw_rad));
+        pose = adapters::pose_input(sample);
       }
       control::VisionInput vision;
       if (published) {
-        const VisionSlot& slot = slots[*published];
-        vision.valid = true;
-        vision.stamp_ns = slot.stamp_ns;
-        vision.features = slot.features;
-        vision.inlier_count = slot.inliers;
+        vision = slots[*published].frame.input();
       }
       control::Command command;
       const control::FlightState state = controller->state();
@@ -304,17 +303,13 @@ Expected<TrialResult> run_trial(const TrialSetup& setup, const TrialInput& input
           done = true;
         }
       }
-      switch (out.setpoint.kind) {
-        case control::SetpointKind::kRpyt:
-          setpoint = {.roll_deg = out.setpoint.rpyt.roll_deg,
-                      .pitch_deg = out.setpoint.rpyt.pitch_deg,
-                      .yaw_rate_dps = out.setpoint.rpyt.yaw_rate_dps,
-                      .thrust = out.setpoint.rpyt.thrust};
-          break;
-        case control::SetpointKind::kStop:
-        case control::SetpointKind::kVelocityWorld:  // not flown here: RPYT mode only
-          setpoint = {};
-          break;
+      adapters::TickPackets packets =
+          adapters::setpoint_packets(out.setpoint, setup.firmware.protocol_version);
+      for (std::size_t i = 0; i < packets.count; ++i) {
+        if (setup.uplink.on_packet != nullptr) {
+          setup.uplink.on_packet(setup.uplink.context, packets.packets[i]);
+        }
+        firmware.receive(packets.packets[i], t);
       }
       if (nav_start >= 0) {
         const control::Telemetry& tel = out.telemetry;
@@ -337,7 +332,7 @@ Expected<TrialResult> run_trial(const TrialSetup& setup, const TrialInput& input
         }
       }
     }
-    vehicle->advance(setpoint, static_cast<double>(kTickNs) / 1e9);
+    vehicle->advance(stabilizer_target(firmware.setpoint(t)), static_cast<double>(kTickNs) / 1e9);
     if (nav_start >= 0) {
       const Vec2 xy = vehicle->state().position_m.head<2>();
       m.path_m += (xy - last_xy).norm();
@@ -352,6 +347,7 @@ Expected<TrialResult> run_trial(const TrialSetup& setup, const TrialInput& input
   m.min_inliers = nav_frames > 0 ? m.min_inliers : 0;
   m.mean_inliers = nav_frames > 0 ? static_cast<double>(inlier_sum) / nav_frames : 0.0;
   m.final_distance_m = (vehicle->state().position_m.head<2>() - arena.goal_m).norm();
+  result.link = firmware.counts();
   result.timing.total_ns = now(clock) - t_start_ns;
   return result;
 }

@@ -2,6 +2,11 @@
 // simulated time: the quadrotor's dynamics at 1 kHz, motion capture at 120 Hz (noise, latency),
 // the camera at 30 Hz (the renderer), the real tracker (core/vision) on every frame, and the
 // real flight controller (core/control, with the potential field of core/fbpf) at 100 Hz.
+// Every setpoint flies through the wire: the controller's setpoint is encoded to CRTP packets by
+// the daemon's adapter (core/adapters/setpoint_packets.hpp), read by the firmware model
+// (core/sim/crazyflie_firmware.hpp) as the Crazyflie reads them, and only the firmware's
+// setpoint drives the vehicle. Motion capture and vision reach the controller through the
+// daemon's adapters too (core/adapters/pose_input.hpp, vision_input.hpp).
 // The vehicle starts on the floor at the start; the controller arms, takes off to the arena's
 // flight height, hovers, then is sent to the goal. The camera is rendered and tracked from the
 // hover on (nothing reads vision before navigation; the take-off frames would only cost time).
@@ -21,8 +26,10 @@
 #include "core/common/expected.hpp"
 #include "core/control/params.hpp"
 #include "core/fbpf/params.hpp"
+#include "core/proto/crtp/packet.hpp"
 #include "core/sim/arena.hpp"
 #include "core/sim/camera_renderer.hpp"
+#include "core/sim/crazyflie_firmware.hpp"
 #include "core/sim/floor_map.hpp"
 #include "core/sim/mocap.hpp"
 #include "core/sim/quadrotor.hpp"
@@ -36,6 +43,13 @@ namespace fbpf::core::sim {
 struct LossRule {
   int inliers = 30;
   int frames = 3;
+};
+
+// Sees every uplink packet before the firmware reads it, and may change it (a test flips a sign
+// on the wire with it; a tool could record the uplink). None by default.
+struct UplinkTap {
+  void (*on_packet)(void* context, proto::crtp::Packet& packet) = nullptr;
+  void* context = nullptr;
 };
 
 struct TrialSetup {
@@ -60,6 +74,8 @@ struct TrialSetup {
   double stall_vbar = 0.15;          // |v̄| below this while navigating counts as stalled
   double reversal_speed_mps = 0.02;  // hysteresis of the reversal count
   bool record_frames = true;         // keep a TrialSample per navigation frame
+  FirmwareOptions firmware;          // the simulated Crazyflie's protocol version
+  UplinkTap uplink;
 };
 
 struct TrialInput {
@@ -103,6 +119,7 @@ struct TrialTiming {
 
 struct TrialResult {
   TrialMetrics metrics;
+  FirmwareCounts link;  // the uplink packets the simulated firmware read, by kind
   std::vector<TrialSample> samples;
   TrialTiming timing;
 };

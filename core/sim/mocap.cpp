@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <Eigen/Geometry>
+
 namespace fbpf::core::sim {
 
 Expected<void> validate(const MocapOptions& o) {
@@ -24,22 +26,31 @@ MocapModel::MocapModel(const MocapOptions& options, std::uint64_t seed)
       rng_(seed) {}
 
 void MocapModel::capture(std::int64_t t_ns, const QuadrotorState& truth) {
-  MocapSample& s = ring_[count_ % kDepth];
-  s.capture_t_ns = t_ns;
+  MocapPose& s = ring_[count_ % kDepth];
+  s.frame_number = static_cast<std::int32_t>(count_);
+  s.tracking_valid = true;
+  s.has_mid_exposure = true;
+  s.t_mid_exposure_ns = t_ns;
+  s.t_receive_ns = t_ns + options_.latency_ns;
   for (int i = 0; i < 3; ++i) {
-    s.position_m[i] = truth.position_m[i] + options_.position_sigma_m * unit_(rng_);
+    s.p_world_m[i] = truth.position_m[i] + options_.position_sigma_m * unit_(rng_);
   }
-  s.yaw_rad = truth.yaw_rad + options_.yaw_sigma_rad * unit_(rng_);
-  s.roll_rad = truth.roll_rad + options_.yaw_sigma_rad * unit_(rng_);
-  s.pitch_rad = truth.pitch_rad + options_.yaw_sigma_rad * unit_(rng_);
+  const double yaw = truth.yaw_rad + options_.yaw_sigma_rad * unit_(rng_);
+  const double roll = truth.roll_rad + options_.yaw_sigma_rad * unit_(rng_);
+  const double pitch = truth.pitch_rad + options_.yaw_sigma_rad * unit_(rng_);
+  const Eigen::Quaterniond q(rotation_from_euler(roll, pitch, yaw));
+  s.q_world_body[0] = q.x();
+  s.q_world_body[1] = q.y();
+  s.q_world_body[2] = q.z();
+  s.q_world_body[3] = q.w();
   ++count_;
 }
 
-bool MocapModel::latest(std::int64_t now_ns, MocapSample& out) const {
+bool MocapModel::latest(std::int64_t now_ns, MocapPose& out) const {
   const std::size_t kept = count_ < kDepth ? count_ : kDepth;
   for (std::size_t back = 1; back <= kept; ++back) {
-    const MocapSample& s = ring_[(count_ - back) % kDepth];
-    if (s.capture_t_ns + options_.latency_ns <= now_ns) {
+    const MocapPose& s = ring_[(count_ - back) % kDepth];
+    if (s.t_receive_ns <= now_ns) {
       out = s;
       return true;
     }

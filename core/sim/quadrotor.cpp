@@ -10,7 +10,6 @@ namespace fbpf::core::sim {
 
 namespace {
 constexpr double kMinIntegrationRateHz = 500.0;
-constexpr double kDegToRad = std::numbers::pi / 180.0;
 
 // First-order approach to `target` with time constant tau and a rate limit.
 double lag(double value, double target, double tau_s, double max_rate, double dt) {
@@ -64,10 +63,7 @@ Eigen::Matrix3d Quadrotor::rotation() const {
 }
 
 double Quadrotor::thrust_of_command(std::uint16_t command) const {
-  if (command < params_.min_thrust_command) {
-    return 0.0;
-  }
-  const double c = static_cast<double>(std::min(command, params_.max_thrust_command)) / 65535.0;
+  const double c = static_cast<double>(command) / 65535.0;
   const double a = params_.thrust_linear_share;
   return params_.max_thrust_n * (a * c + (1.0 - a) * c * c);
 }
@@ -80,33 +76,30 @@ std::uint16_t Quadrotor::hover_command() const {
   return static_cast<std::uint16_t>(std::lround(c * 65535.0));
 }
 
-void Quadrotor::advance(const AttitudeSetpoint& setpoint, double duration_s) {
+void Quadrotor::advance(const AttitudeTarget& target, double duration_s) {
   carry_s_ += duration_s;
   const double dt = params_.step_s;
   while (carry_s_ >= dt * (1.0 - 1e-9)) {
-    step(setpoint, dt);
+    step(target, dt);
     carry_s_ -= dt;
   }
 }
 
-void Quadrotor::step(const AttitudeSetpoint& sp, double dt) {
+void Quadrotor::step(const AttitudeTarget& sp, double dt) {
   const QuadrotorParams& p = params_;
   QuadrotorState& s = state_;
-  const double roll_target = std::clamp(sp.roll_deg * kDegToRad, -p.max_tilt_rad, p.max_tilt_rad);
-  // Wire pitch > 0 is nose up: the right-hand pitch (nose down positive) is its negative.
-  const double pitch_target =
-      std::clamp(-sp.pitch_deg * kDegToRad, -p.max_tilt_rad, p.max_tilt_rad);
+  const double roll_target = std::clamp(sp.roll_rad, -p.max_tilt_rad, p.max_tilt_rad);
+  const double pitch_target = std::clamp(sp.pitch_rad, -p.max_tilt_rad, p.max_tilt_rad);
   s.roll_rad = lag(s.roll_rad, roll_target, p.attitude_time_constant_s, p.max_tilt_rate_radps, dt);
   s.pitch_rad =
       lag(s.pitch_rad, pitch_target, p.attitude_time_constant_s, p.max_tilt_rate_radps, dt);
-  // Legacy yaw rate: positive is clockwise from above, i.e. negative about world z.
-  s.yaw_rad += -sp.yaw_rate_dps * kDegToRad * dt;
+  s.yaw_rad += sp.yaw_rate_rad_s * dt;
   s.yaw_rad = std::remainder(s.yaw_rad, 2.0 * std::numbers::pi);
   const double thrust_target = thrust_of_command(sp.thrust);
   s.thrust_n += (thrust_target - s.thrust_n) * std::min(dt / p.motor_time_constant_s, 1.0);
 
-  // Legacy +roll (right side down) is the positive rotation about body x when y points left:
-  // the thrust axis tilts towards −y. Right-hand pitch (nose down) is positive about body y.
+  // +roll (right side down) is the positive rotation about body x when y points left: the
+  // thrust axis tilts towards −y. +pitch (nose down) is positive about body y: towards +x.
   const Eigen::Matrix3d r = rotation_from_euler(s.roll_rad, s.pitch_rad, s.yaw_rad);
   const Eigen::Vector3d thrust_w = r.col(2) * s.thrust_n;
   const Eigen::Vector3d drag(-p.drag_xy_nspm * s.velocity_mps.x(),

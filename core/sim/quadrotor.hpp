@@ -1,15 +1,14 @@
-// A Crazyflie-like quadrotor (about 32 g with the camera) flown by legacy attitude setpoints:
+// A Crazyflie-like quadrotor (about 32 g with the camera) flown by the attitude setpoint its
+// firmware runs (core/sim/crazyflie_firmware.hpp reads it from the CRTP bytes):
 // thrust from the 16-bit command through a quadratic motor curve and a first-order motor lag;
 // roll and pitch follow their setpoints with a first-order lag and a rate limit (the onboard
 // attitude loop); yaw follows the yaw-rate setpoint with a lag; linear drag; the floor stops it.
 // Integrated with a fixed step (default 1 kHz, at least 500 Hz).
 //
-// The setpoint's fields and signs are the legacy RPYT wire fields as the firmware reads them
-// (docs/crtp.md §3.1, core/control/setpoint.hpp): roll_deg > 0 puts the right side down
-// (accelerates towards −y body); pitch_deg > 0 lifts the nose (the firmware's legacy frame
-// inverts pitch; accelerates towards −x body); yaw_rate_dps > 0 turns clockwise seen from above
-// (the firmware negates it). World frame: x, y on the floor, z up; body frame: x forward, y
-// left, z up.
+// The target's angles have right-hand signs (core/control/setpoint.hpp): roll > 0 puts the right
+// side down (accelerates towards −y body), pitch > 0 the nose (towards +x body), yaw rate > 0
+// turns counter-clockwise seen from above. World frame: x, y on the floor, z up; body frame:
+// x forward, y left, z up.
 // Thread context: thread-bound (one per trial); step() is allocation-free.
 #pragma once
 
@@ -40,27 +39,25 @@ struct QuadrotorParams {
   double drag_xy_nspm = 0.010;
   double drag_z_nspm = 0.012;
   double step_s = 0.001;
-  // Firmware rule: commands below this give no thrust, above 60000 are clamped.
-  std::uint16_t min_thrust_command = 1000;
-  std::uint16_t max_thrust_command = 60000;
 };
 
 [[nodiscard]] Expected<void> validate(const QuadrotorParams& params);
 
-// The legacy RPYT setpoint in wire units and signs (see the top of this file).
-struct AttitudeSetpoint {
-  double roll_deg = 0.0;
-  double pitch_deg = 0.0;
-  double yaw_rate_dps = 0.0;
+// What the onboard attitude loop tracks, right-hand signs (see the top of this file), and the
+// motor command the firmware passes on (its thrust rules already applied).
+struct AttitudeTarget {
+  double roll_rad = 0.0;
+  double pitch_rad = 0.0;
+  double yaw_rate_rad_s = 0.0;
   std::uint16_t thrust = 0;
 };
 
 struct QuadrotorState {
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();
-  // Attitude as Z-Y-X Euler angles in the z-up world (roll about x: right side down positive,
-  // matching the legacy setpoint; pitch about y: nose down positive; yaw about z:
-  // counter-clockwise positive, the usual mathematical sense).
+  // Attitude as Z-Y-X Euler angles in the z-up world (roll about x: right side down positive;
+  // pitch about y: nose down positive; yaw about z: counter-clockwise positive), the signs of
+  // AttitudeTarget. This is the sim's truth state; motion capture measures it (core/sim/mocap.hpp).
   double roll_rad = 0.0;
   double pitch_rad = 0.0;
   double yaw_rad = 0.0;
@@ -72,8 +69,8 @@ class Quadrotor {
   static Expected<Quadrotor> create(const QuadrotorParams& params, const QuadrotorState& initial);
 
   // Advances by `duration_s`, in fixed steps of params.step_s (the remainder carried over), with
-  // the setpoint held.
-  void advance(const AttitudeSetpoint& setpoint, double duration_s);
+  // the target held.
+  void advance(const AttitudeTarget& target, double duration_s);
 
   [[nodiscard]] const QuadrotorState& state() const { return state_; }
   [[nodiscard]] const QuadrotorParams& params() const { return params_; }
@@ -86,7 +83,7 @@ class Quadrotor {
 
  private:
   Quadrotor(const QuadrotorParams& params, const QuadrotorState& initial);
-  void step(const AttitudeSetpoint& setpoint, double dt);
+  void step(const AttitudeTarget& target, double dt);
 
   QuadrotorParams params_;
   QuadrotorState state_;

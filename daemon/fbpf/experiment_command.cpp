@@ -141,6 +141,7 @@ int run(const ExperimentCli& cli) {
             << cost.sim_s << " s simulated in " << result->wall_s << " s on " << result->threads
             << " threads (" << cost.real_time_factor(result->wall_s)
             << "x real time; one trial on one thread: " << cost.trial_real_time_factor() << "x)\n"
+            << wire_sentence(wire_counts(*result)) << '\n'
             << "results: " << (std::filesystem::path(cli.out) / "trials.csv").string() << ", "
             << (std::filesystem::path(cli.out) / "summary.md").string() << '\n'
             << "figures:";

@@ -268,6 +268,24 @@ ExperimentCost experiment_cost(const ExperimentResult& result) {
   return cost;
 }
 
+core::sim::FirmwareCounts wire_counts(const ExperimentResult& result) {
+  core::sim::FirmwareCounts sum;
+  for (const TrialRecord& r : result.trials) {
+    sum += r.result.link;
+  }
+  return sum;
+}
+
+std::string wire_sentence(const core::sim::FirmwareCounts& c) {
+  return "Every setpoint went through CRTP: encoded by the daemon's adapter "
+         "(core/adapters/setpoint_packets) and decoded as the Crazyflie firmware reads it "
+         "(core/sim/crazyflie_firmware) before it drove the vehicle: " +
+         std::to_string(c.packets) + " packets (" + std::to_string(c.rpyt) + " legacy RPYT, " +
+         std::to_string(c.velocity_world) + " velocity-world, " + std::to_string(c.stop) +
+         " stop, " + std::to_string(c.external_pose) + " external pose; " +
+         std::to_string(c.malformed + c.unsupported + c.other) + " not flown).";
+}
+
 std::vector<ModeSummary> summarize(const ExperimentResult& result) {
   std::vector<ModeSummary> out;
   for (const std::string& mode : result.modes) {
@@ -353,6 +371,7 @@ std::string summary_markdown(const ExperimentResult& result, const FloorMap& flo
      << "; **reversals**: sign changes of the commanded velocity along the goal direction "
         "(hysteresis ±"
      << fixed(base.reversal_speed_mps, 2) << " m/s).\n\n";
+  md << "## The wire\n\n" << wire_sentence(wire_counts(result)) << "\n\n";
   md << "## Modes\n\n";
   for (const std::string& name : result.modes) {
     if (const Mode* m = find_mode(name)) {

@@ -49,6 +49,11 @@ struct ExperimentCost {
 
 [[nodiscard]] ExperimentCost experiment_cost(const ExperimentResult& result);
 
+// The uplink packets the simulated firmware read over every trial, and one sentence saying
+// that every setpoint went through the CRTP encoder and the firmware's reading.
+[[nodiscard]] core::sim::FirmwareCounts wire_counts(const ExperimentResult& result);
+[[nodiscard]] std::string wire_sentence(const core::sim::FirmwareCounts& counts);
+
 // The leading columns are fixed: mode,trial,seed,reached,localized,min_inliers,time_s,path_m.
 [[nodiscard]] std::string trials_csv(const ExperimentResult& result);
 // The per-mode table in Markdown.

@@ -2,12 +2,14 @@
 // vehicle. Short flights only (the whole file stays well under a minute).
 #include "core/sim/closed_loop.hpp"
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -95,6 +97,62 @@ TEST(ClosedLoop, PaperArenaFbpfReachesLocalizedStraightLosesLocalization) {
   EXPECT_GT(farthest, 0.6);
 }
 
+// Every setpoint of a flight goes to the vehicle as CRTP bytes read by the firmware model: one
+// legacy RPYT packet per control tick, nothing the firmware would refuse.
+TEST(ClosedLoop, EverySetpointFliesThroughTheCrtpBytes) {
+  const World w = load(kSource / "tests/integration/sim/short.toml");
+  auto r = core::sim::run_trial(w.setup, trial_input(3, 0));
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_TRUE(r->metrics.reached) << r->metrics.end;
+  const core::sim::FirmwareCounts& link = r->link;
+  const auto ticks = static_cast<std::uint64_t>(std::llround(r->timing.sim_s * 100.0));
+  EXPECT_NEAR(static_cast<double>(link.rpyt), static_cast<double>(ticks), 1.0);
+  EXPECT_EQ(link.packets, link.rpyt);
+  EXPECT_EQ(link.malformed + link.unsupported + link.other + link.resets, 0U);
+}
+
+// Negates one f32 of the legacy RPYT packets on the wire (offset 0 roll, 4 pitch), from the
+// `from`-th packet on.
+struct Flip {
+  std::uint64_t from = 0;
+  std::uint64_t seen = 0;
+};
+template <std::size_t kOffset>
+void flip_rpyt_float(void* context, core::proto::crtp::Packet& p) {
+  auto& flip = *static_cast<Flip*>(context);
+  if (p.is(core::proto::crtp::Port::kCommander, 0) && p.size == 14 && flip.seen++ >= flip.from) {
+    p.data[kOffset + 3] ^= 0x80;  // the sign bit of a little-endian IEEE-754 float
+  }
+}
+
+// The proof that the sign path is flown: the paper arena's fbpf flight, and the same flight with
+// a sign flipped on the wire (what a wrong sign in the adapter would send) from the moment it is
+// sent to the goal. The lockstep loop is deterministic, so both are the same flight up to there.
+// (A flipped yaw-rate sign still reaches the goal, spinning: the world-frame velocity loop
+// rotates with the measured yaw. Its sign is proven by the adapter tests, SetpointSigns.)
+TEST(ClosedLoop, AFlippedSignOnTheWireFailsTheFlight) {
+  World w = load(kSource / "config/arenas/paper.toml");
+  find_mode("fbpf")->apply(w.setup);
+  const core::sim::TrialInput input = trial_input(1, 0);
+  auto good = core::sim::run_trial(w.setup, input);
+  ASSERT_TRUE(good) << good.error().message;
+  ASSERT_TRUE(good->metrics.reached && good->metrics.localized) << good->metrics.end;
+  // One RPYT packet per 10 ms control tick from t = 0: the packets sent before the goal command.
+  const double nav_start_s = good->timing.sim_s - good->metrics.time_s;
+  const auto before_goal = static_cast<std::uint64_t>(std::floor(nav_start_s * 100.0));
+  using Tap = void (*)(void*, core::proto::crtp::Packet&);
+  for (const auto& [name, tap] : {std::pair<const char*, Tap>{"roll", &flip_rpyt_float<0>},
+                                  std::pair<const char*, Tap>{"pitch", &flip_rpyt_float<4>}}) {
+    Flip flip{.from = before_goal};
+    core::sim::TrialSetup flipped = w.setup;
+    flipped.uplink = {.on_packet = tap, .context = &flip};
+    auto bad = core::sim::run_trial(flipped, input);
+    ASSERT_TRUE(bad) << bad.error().message;
+    EXPECT_GT(flip.seen, flip.from) << name << ": the flip never applied";
+    EXPECT_FALSE(bad->metrics.reached) << name << " flipped, yet: " << bad->metrics.end;
+  }
+}
+
 std::string slurp(const std::filesystem::path& p) {
   std::ifstream in(p);
   std::ostringstream text;
@@ -119,6 +177,11 @@ TEST(ClosedLoop, ExperimentToolIsDeterministicPerSeed) {
   for (const char* figure : {"top_view.png", "inliers.png", "top_fbpf.png", "summary.md"}) {
     EXPECT_TRUE(std::filesystem::exists(out / "a" / figure)) << figure;
   }
+  // The summary says that the setpoints went through the CRTP bytes, with the packet counts.
+  const std::string summary = slurp(out / "a" / "summary.md");
+  EXPECT_NE(summary.find("Every setpoint went through CRTP"), std::string::npos);
+  EXPECT_EQ(summary.find(" 0 legacy RPYT"), std::string::npos);
+  EXPECT_NE(summary.find("; 0 not flown"), std::string::npos);
   std::filesystem::remove_all(out);
 }
 

@@ -52,18 +52,14 @@ Vec3 plant_acceleration(const Setpoint& sp) {
   return (plant.velocity_mps - before) / 1e-3;
 }
 
-// ---- sign conventions (docs/crtp.md §3.1) ------------------------------------------------
+// ---- sign conventions (right-hand, core/control/setpoint.hpp; the wire signs are tested with
+// their adapter in tests/unit/adapters) ----------------------------------------------------
 
-TEST(Signs, RpytWireFieldsFromRightHandAttitude) {
-  const RpytSetpoint r = to_rpyt({.roll_rad = 0.1, .pitch_rad = 0.2, .yaw_rate_rad_s = 0.3}, 30000);
-  EXPECT_NEAR(r.roll_deg, 0.1 / kDegToRad, 1e-4);       // roll as is
-  EXPECT_NEAR(r.pitch_deg, -0.2 / kDegToRad, 1e-4);     // legacy pitch inverted
-  EXPECT_NEAR(r.yaw_rate_dps, -0.3 / kDegToRad, 1e-4);  // legacy yaw rate negated
-  EXPECT_EQ(r.thrust, 30000);
-  const AttitudeCommand back = from_rpyt(r);
-  EXPECT_NEAR(back.roll_rad, 0.1, 1e-6);
-  EXPECT_NEAR(back.pitch_rad, 0.2, 1e-6);
-  EXPECT_NEAR(back.yaw_rate_rad_s, 0.3, 1e-6);
+Setpoint rpyt(const InnerLoopOutput& out) {
+  Setpoint sp;
+  sp.attitude = out.attitude;
+  sp.thrust = out.thrust;
+  return sp;
 }
 
 TEST(Signs, PositiveXVelocityErrorPitchesTowardsPlusX) {
@@ -71,13 +67,9 @@ TEST(Signs, PositiveXVelocityErrorPitchesTowardsPlusX) {
   InnerLoopInput in = hover_input();
   in.velocity_sp_mps = Vec2(0.3, 0.0);
   const InnerLoopOutput out = loops.update(in);
-  const RpytSetpoint r = to_rpyt(out.attitude, out.thrust);
-  EXPECT_LT(r.pitch_deg, 0.0F);  // wire pitch < 0: nose down in the legacy convention
-  EXPECT_GT(out.attitude.pitch_rad, 0.0);
-  EXPECT_NEAR(r.roll_deg, 0.0F, 1e-6F);
-  Setpoint sp;
-  sp.rpyt = r;
-  const Vec3 a = plant_acceleration(sp);
+  EXPECT_GT(out.attitude.pitch_rad, 0.0);  // nose down
+  EXPECT_NEAR(out.attitude.roll_rad, 0.0, 1e-8);
+  const Vec3 a = plant_acceleration(rpyt(out));
   EXPECT_GT(a.x(), 0.5);
   EXPECT_NEAR(a.y(), 0.0, 1e-9);
 }
@@ -87,11 +79,8 @@ TEST(Signs, PositiveYVelocityErrorRollsLeftSideDown) {
   InnerLoopInput in = hover_input();
   in.velocity_sp_mps = Vec2(0.0, 0.3);
   const InnerLoopOutput out = loops.update(in);
-  const RpytSetpoint r = to_rpyt(out.attitude, out.thrust);
-  EXPECT_LT(r.roll_deg, 0.0F);  // left side down
-  Setpoint sp;
-  sp.rpyt = r;
-  EXPECT_GT(plant_acceleration(sp).y(), 0.5);
+  EXPECT_LT(out.attitude.roll_rad, 0.0);  // left side down
+  EXPECT_GT(plant_acceleration(rpyt(out)).y(), 0.5);
 }
 
 TEST(Signs, YawEnters) {
@@ -100,11 +89,9 @@ TEST(Signs, YawEnters) {
   InnerLoopInput in = hover_input(std::numbers::pi / 2.0);
   in.velocity_sp_mps = Vec2(0.3, 0.0);
   const InnerLoopOutput out = loops.update(in);
-  const RpytSetpoint r = to_rpyt(out.attitude, out.thrust);
-  EXPECT_GT(r.roll_deg, 0.0F);
-  EXPECT_NEAR(r.pitch_deg, 0.0F, 1e-4F);
-  Setpoint sp;
-  sp.rpyt = r;
+  EXPECT_GT(out.attitude.roll_rad, 0.0);
+  EXPECT_NEAR(out.attitude.pitch_rad, 0.0, 1e-6);
+  const Setpoint sp = rpyt(out);
   Plant plant;
   const Vec3 a = [&] {
     Plant p;
@@ -131,7 +118,6 @@ TEST(Signs, YawHoldTurnsTowardsTheSetpoint) {
   in.yaw_sp_rad = 0.2;  // setpoint counter-clockwise of the heading
   const InnerLoopOutput out = loops.update(in);
   EXPECT_GT(out.attitude.yaw_rate_rad_s, 0.0);
-  EXPECT_LT(to_rpyt(out.attitude, out.thrust).yaw_rate_dps, 0.0F);  // wire: clockwise positive
   // Wrapping: from 170° to −170° is +20°, not −340°.
   EXPECT_GT(yaw_hold_rate(VehicleParams{}, -170.0 * kDegToRad, 170.0 * kDegToRad), 0.0);
   EXPECT_NEAR(wrap_angle(3.0 * std::numbers::pi), std::numbers::pi, 1e-12);
@@ -416,9 +402,7 @@ StepResponse step_response(double step, double band, double duration_s, Setup se
     in.velocity_mps = plant.velocity_mps;
     in.z_m = plant.position_m.z();
     setup(in);
-    Setpoint sp;
-    const InnerLoopOutput out = loops.update(in);
-    sp.rpyt = to_rpyt(out.attitude, out.thrust);
+    const Setpoint sp = rpyt(loops.update(in));
     for (int k = 0; k < 10; ++k) {
       plant.advance(sp, 1e-3);
     }
@@ -467,9 +451,7 @@ TEST(StepResponse, AltitudeLoopLearnsAHeavierVehicle) {
     InnerLoopInput in = hover_input();
     in.velocity_mps = plant.velocity_mps;
     in.z_m = plant.position_m.z();
-    Setpoint sp;
-    const InnerLoopOutput out = loops.update(in);
-    sp.rpyt = to_rpyt(out.attitude, out.thrust);
+    const Setpoint sp = rpyt(loops.update(in));
     for (int k = 0; k < 10; ++k) {
       plant.advance(sp, 1e-3);
     }

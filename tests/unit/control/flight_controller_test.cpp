@@ -42,12 +42,12 @@ TEST(Scenario, TakeOffGoalLanding) {
   const StepOutput& first = rig.command(CommandKind::kTakeOff);
   EXPECT_EQ(first.state, S::kArmed);
   EXPECT_EQ(first.setpoint.kind, SetpointKind::kRpyt);
-  EXPECT_EQ(first.setpoint.rpyt.thrust, 0);  // the zero-thrust unlock
+  EXPECT_EQ(first.setpoint.thrust, 0);  // the zero-thrust unlock
   // The unlock streams for exactly unlock_ms = 200 ms, then the climb starts.
   EXPECT_EQ(state_ms(rig, S::kTakingOff, t0), -1);
   ASSERT_TRUE(rig.run_until_state(S::kTakingOff, 1.0));
   EXPECT_EQ(state_ms(rig, S::kTakingOff, t0), 200);
-  EXPECT_GT(rig.last.setpoint.rpyt.thrust, 10000);
+  EXPECT_GT(rig.last.setpoint.thrust, 10000);
   // 0.5 m at 0.3 m/s climb: the hover within 1.6 .. 3 s.
   ASSERT_TRUE(rig.run_until_state(S::kHovering, 5.0));
   const std::int64_t hover_ms = state_ms(rig, S::kHovering, t0);
@@ -79,7 +79,7 @@ TEST(Scenario, TakeOffGoalLanding) {
   const std::int64_t land_ms = state_ms(rig, S::kIdle, t_land);
   EXPECT_GE(land_ms, 2000);  // 0.5 m at 0.2 m/s
   EXPECT_LE(land_ms, 3500);
-  EXPECT_EQ(rig.last.setpoint.rpyt.thrust, 0);
+  EXPECT_EQ(rig.last.setpoint.thrust, 0);
   rig.run_for(0.5);
   EXPECT_LT(rig.plant.position_m.z(), 1e-9);
   EXPECT_LT(rig.plant.touchdown_speed_mps, 1.0);
@@ -97,7 +97,7 @@ TEST(Scenario, PoseStaleDescentAndRecovery) {
   EXPECT_EQ(event_ms(rig, EventKind::kFailsafeRaised, Reason::kPoseStale, t_cut), 100);
   EXPECT_EQ(state_ms(rig, S::kLanding, t_cut), 100);
   EXPECT_EQ(rig.last.state, S::kLanding);
-  EXPECT_LT(rig.last.setpoint.rpyt.thrust, 34290);
+  EXPECT_LT(rig.last.setpoint.thrust, 34290);
   const double z_before = rig.plant.position_m.z();
   EXPECT_LT(z_before, 0.5);
   // Poses return at t_cut + 500 ms; fresh for 200 ms → recovered and hovering.
@@ -428,10 +428,10 @@ TEST(Outputs, EveryStepStreamsASetpoint) {
   EXPECT_LT(max_gap, kFirmwareWatchdogNs / 10);
   rig.command(CommandKind::kStop);
   EXPECT_EQ(rig.last.state, S::kEmergency);
-  EXPECT_EQ(rig.last.setpoint.rpyt.thrust, 0);
+  EXPECT_EQ(rig.last.setpoint.thrust, 0);
   rig.command(CommandKind::kReset);
   EXPECT_EQ(rig.last.state, S::kIdle);
-  EXPECT_EQ(rig.last.setpoint.rpyt.thrust, 0);
+  EXPECT_EQ(rig.last.setpoint.thrust, 0);
 }
 
 TEST(Outputs, VelocityWorldModeStreamsVelocityAndPose) {
@@ -441,13 +441,13 @@ TEST(Outputs, VelocityWorldModeStreamsVelocityAndPose) {
   rig.tick();
   EXPECT_EQ(rig.last.setpoint.kind, SetpointKind::kStop);
   EXPECT_TRUE(rig.last.setpoint.pose.valid);  // the estimator gets poses before take-off
-  EXPECT_FLOAT_EQ(rig.last.setpoint.pose.x_m, 0.5F);
-  EXPECT_FLOAT_EQ(rig.last.setpoint.pose.qw, 1.0F);
+  EXPECT_DOUBLE_EQ(rig.last.setpoint.pose.position_m.x(), 0.5);
+  EXPECT_DOUBLE_EQ(rig.last.setpoint.pose.q_world_body.w(), 1.0);
   rig.command(CommandKind::kTakeOff);
   ASSERT_TRUE(rig.run_until_state(S::kTakingOff, 1.0));
   rig.tick();
   EXPECT_EQ(rig.last.setpoint.kind, SetpointKind::kVelocityWorld);
-  EXPECT_GT(rig.last.setpoint.velocity.vz_mps, 0.0F);
+  EXPECT_GT(rig.last.setpoint.velocity.vz_mps, 0.0);
   EXPECT_LE(rig.last.setpoint.velocity.vz_mps, params.altitude.max_speed_mps);
   // Yaw hold in the generic setpoint is counter-clockwise positive (type 8 is not negated).
   Rig turned(params);
@@ -456,7 +456,7 @@ TEST(Outputs, VelocityWorldModeStreamsVelocityAndPose) {
   ASSERT_TRUE(turned.run_until_state(S::kTakingOff, 1.0));
   turned.plant.yaw_rad = -0.4;  // turned clockwise since: the hold turns back CCW
   turned.tick();
-  EXPECT_GT(turned.last.setpoint.velocity.yaw_rate_dps, 0.0F);
+  EXPECT_GT(turned.last.setpoint.velocity.yaw_rate_rad_s, 0.0);
 }
 
 TEST(Replay, SameInputsSameOutputs) {
@@ -474,9 +474,9 @@ TEST(Replay, SameInputsSameOutputs) {
     };
     rig.take_off();
     rig.go_to(3.5, 1.5);
-    std::vector<RpytSetpoint> out;
+    std::vector<Setpoint> out;
     for (int i = 0; i < 500; ++i) {
-      out.push_back(rig.tick().setpoint.rpyt);
+      out.push_back(rig.tick().setpoint);
     }
     return out;
   };
@@ -484,8 +484,8 @@ TEST(Replay, SameInputsSameOutputs) {
   const auto b = fly();
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); ++i) {
-    ASSERT_EQ(a[i].roll_deg, b[i].roll_deg) << i;
-    ASSERT_EQ(a[i].pitch_deg, b[i].pitch_deg) << i;
+    ASSERT_EQ(a[i].attitude.roll_rad, b[i].attitude.roll_rad) << i;
+    ASSERT_EQ(a[i].attitude.pitch_rad, b[i].attitude.pitch_rad) << i;
     ASSERT_EQ(a[i].thrust, b[i].thrust) << i;
   }
 }

@@ -1,5 +1,5 @@
 // A simple quadrotor plant for the controller's tests: point mass, thrust from the 16-bit
-// command (linear, as VehicleParams says), attitude following the RPYT setpoint with a
+// command (linear, as VehicleParams says), attitude following the setpoint's attitude with a
 // first-order lag, yaw integrating the yaw rate, the floor at z = 0, the firmware's thrust
 // lock (a zero-thrust packet unlocks). Integrated at 1 kHz by explicit Euler.
 #pragma once
@@ -35,16 +35,16 @@ class Plant {
   bool unlocked = false;
   Vec3 disturbance_mps2 = Vec3::Zero();
 
-  // Advances by dt under the setpoint (RPYT wire fields).
+  // Advances by dt under the setpoint (right-hand attitude, raw thrust).
   void advance(const Setpoint& sp, double dt_s) {
     AttitudeCommand cmd;
     double thrust_cmd = 0.0;
     if (sp.kind == SetpointKind::kRpyt) {
-      cmd = from_rpyt(sp.rpyt);
-      if (sp.rpyt.thrust == 0) {
+      cmd = sp.attitude;
+      if (sp.thrust == 0) {
         unlocked = true;
       }
-      thrust_cmd = (unlocked && sp.rpyt.thrust >= 1000) ? std::min(sp.rpyt.thrust, kMaxCmd) : 0;
+      thrust_cmd = (unlocked && sp.thrust >= 1000) ? std::min(sp.thrust, kMaxCmd) : 0;
     }
     const double target_n = thrust_cmd / 65535.0 * p_.max_thrust_n * p_.thrust_scale;
     thrust_n += (target_n - thrust_n) * std::min(1.0, dt_s / p_.thrust_tau_s);

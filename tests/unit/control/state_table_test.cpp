@@ -156,9 +156,9 @@ TEST_P(StateTable, PoseLost) {
   if (airborne(state)) {
     // Controlled descent: level, below hover thrust, still streaming.
     EXPECT_EQ(rig.last.setpoint.kind, SetpointKind::kRpyt);
-    EXPECT_EQ(rig.last.setpoint.rpyt.roll_deg, 0.0F);
-    EXPECT_EQ(rig.last.setpoint.rpyt.pitch_deg, 0.0F);
-    EXPECT_GT(rig.last.setpoint.rpyt.thrust, 0);
+    EXPECT_EQ(rig.last.setpoint.attitude.roll_rad, 0.0);
+    EXPECT_EQ(rig.last.setpoint.attitude.pitch_rad, 0.0);
+    EXPECT_GT(rig.last.setpoint.thrust, 0);
   }
 }
 

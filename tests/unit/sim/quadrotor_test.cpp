@@ -34,7 +34,7 @@ TEST(Quadrotor, HoverCommandHoldsHeight) {
 
 TEST(Quadrotor, TooLittleThrustFallsToTheFloorAndStops) {
   Quadrotor q = hovering_at(0.3);
-  q.advance({.thrust = 500}, 2.0);  // below the firmware's dead band: no thrust
+  q.advance({.thrust = 500}, 2.0);  // far below the hover command
   EXPECT_EQ(q.state().position_m.z(), 0.0);
   EXPECT_EQ(q.state().velocity_mps.norm(), 0.0);
 }
@@ -45,9 +45,9 @@ TEST(Quadrotor, AttitudeStepIsAFirstOrderLag) {
   const std::uint16_t hover = q.hover_command();
   // A 5° roll step: the rate limit (6 rad/s) is not reached, so after one time constant the
   // attitude is at 1 − 1/e of the step.
-  q.advance({.roll_deg = 5.0, .thrust = hover}, p.attitude_time_constant_s);
+  q.advance({.roll_rad = 5.0 * kDeg, .thrust = hover}, p.attitude_time_constant_s);
   EXPECT_NEAR(q.state().roll_rad / (5.0 * kDeg), 1.0 - std::exp(-1.0), 0.02);
-  q.advance({.roll_deg = 5.0, .thrust = hover}, 5.0 * p.attitude_time_constant_s);
+  q.advance({.roll_rad = 5.0 * kDeg, .thrust = hover}, 5.0 * p.attitude_time_constant_s);
   EXPECT_NEAR(q.state().roll_rad, 5.0 * kDeg, 0.01 * 5.0 * kDeg);
 }
 
@@ -55,30 +55,30 @@ TEST(Quadrotor, LargeAttitudeStepIsRateLimited) {
   const QuadrotorParams p;
   Quadrotor q = hovering_at(0.5, p);
   // 25°: the first-order rate (0.436 − roll)/0.06 exceeds the 6 rad/s limit while roll < 0.076.
-  q.advance({.roll_deg = 25.0, .thrust = q.hover_command()}, 0.01);
+  q.advance({.roll_rad = 25.0 * kDeg, .thrust = q.hover_command()}, 0.01);
   EXPECT_NEAR(q.state().roll_rad, p.max_tilt_rate_radps * 0.01, 1e-6);
 }
 
-// Wire signs (core/control/setpoint.hpp): roll > 0 accelerates towards −y, pitch > 0 (nose up)
-// towards −x, yaw rate > 0 turns clockwise.
-TEST(Quadrotor, WireSignsMoveTheVehicleTheDocumentedWay) {
+// Right-hand signs (core/control/setpoint.hpp): roll > 0 accelerates towards −y, pitch > 0
+// (nose down) towards +x, yaw rate > 0 turns counter-clockwise.
+TEST(Quadrotor, RightHandSignsMoveTheVehicleTheDocumentedWay) {
   {
     Quadrotor q = hovering_at(0.5);
-    q.advance({.roll_deg = 5.0, .thrust = q.hover_command()}, 0.5);
+    q.advance({.roll_rad = 5.0 * kDeg, .thrust = q.hover_command()}, 0.5);
     EXPECT_LT(q.state().velocity_mps.y(), -0.1);
     EXPECT_NEAR(q.state().velocity_mps.x(), 0.0, 1e-9);
   }
   {
     Quadrotor q = hovering_at(0.5);
-    q.advance({.pitch_deg = -5.0, .thrust = q.hover_command()}, 0.5);
+    q.advance({.pitch_rad = 5.0 * kDeg, .thrust = q.hover_command()}, 0.5);
     EXPECT_GT(q.state().velocity_mps.x(), 0.1);  // nose down: forward
     EXPECT_LT(q.state().pitch_rad, 0.0 + 5.0 * kDeg + 1e-9);
     EXPECT_GT(q.state().pitch_rad, 4.0 * kDeg);  // right-hand pitch: nose down positive
   }
   {
     Quadrotor q = hovering_at(0.5);
-    q.advance({.yaw_rate_dps = 30.0, .thrust = q.hover_command()}, 1.0);
-    EXPECT_NEAR(q.state().yaw_rad, -30.0 * kDeg, 1e-6);
+    q.advance({.yaw_rate_rad_s = 30.0 * kDeg, .thrust = q.hover_command()}, 1.0);
+    EXPECT_NEAR(q.state().yaw_rad, 30.0 * kDeg, 1e-6);
   }
 }
 
@@ -89,9 +89,9 @@ TEST(Quadrotor, TiltGivesTheExpectedAccelerationAndTerminalSpeed) {
   Quadrotor q = hovering_at(1.0, p);
   const double tilt = 3.0 * kDeg;
   const std::uint16_t thrust = q.hover_command();
-  q.advance({.pitch_deg = -3.0, .thrust = thrust}, 0.5);  // attitude settled
+  q.advance({.pitch_rad = 3.0 * kDeg, .thrust = thrust}, 0.5);  // attitude settled
   const double v0 = q.state().velocity_mps.x();
-  q.advance({.pitch_deg = -3.0, .thrust = thrust}, 0.1);
+  q.advance({.pitch_rad = 3.0 * kDeg, .thrust = thrust}, 0.1);
   const double accel = (q.state().velocity_mps.x() - v0) / 0.1;
   const double thrust_n = q.thrust_of_command(thrust);
   const double expected =
