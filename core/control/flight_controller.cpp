@@ -167,6 +167,7 @@ struct FlightController::Impl {
     const Guidance guidance = machine.guidance(now, dt_s);
     output.produce(guidance,
                    {.pose_fresh = monitors.pose_fresh(),
+                    .pose_stamp_ns = pose_stamp_ns,
                     .position_m = position_m,
                     .q_world_body = q_world_body,
                     .yaw_rad = yaw_rad,

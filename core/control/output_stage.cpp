@@ -14,15 +14,11 @@ Eigen::Vector2d xy(const Eigen::Vector3d& v) {
   return v.head<2>();
 }
 
-void fill_pose(const VehicleEstimate& vehicle, ExternalPose& pose) {
+void fill_pose(const VehicleEstimate& vehicle, PoseInput& pose) {
   pose.valid = vehicle.pose_fresh;
-  pose.x_m = static_cast<float>(vehicle.position_m.x());
-  pose.y_m = static_cast<float>(vehicle.position_m.y());
-  pose.z_m = static_cast<float>(vehicle.position_m.z());
-  pose.qx = static_cast<float>(vehicle.q_world_body.x());
-  pose.qy = static_cast<float>(vehicle.q_world_body.y());
-  pose.qz = static_cast<float>(vehicle.q_world_body.z());
-  pose.qw = static_cast<float>(vehicle.q_world_body.w());
+  pose.stamp_ns = vehicle.pose_stamp_ns;
+  pose.position_m = vehicle.position_m;
+  pose.q_world_body = vehicle.q_world_body;
 }
 
 }  // namespace
@@ -70,7 +66,8 @@ Eigen::Vector2d OutputStage::hold_velocity(const Eigen::Vector2d& target_xy_m,
 
 void OutputStage::motors_off(Setpoint& sp) const {
   sp.kind = params_.output_mode == OutputMode::kRpyt ? SetpointKind::kRpyt : SetpointKind::kStop;
-  sp.rpyt = RpytSetpoint{};
+  sp.attitude = AttitudeCommand{};
+  sp.thrust = 0;
 }
 
 void OutputStage::blind_output(const Guidance& g, Setpoint& sp, Telemetry& tm) {
@@ -78,10 +75,10 @@ void OutputStage::blind_output(const Guidance& g, Setpoint& sp, Telemetry& tm) {
   const FailsafeParams& f = params_.failsafe;
   if (params_.output_mode == OutputMode::kVelocityWorld) {
     sp.kind = SetpointKind::kVelocityWorld;
-    sp.velocity = VelocityWorldSetpoint{};
+    sp.velocity = VelocityCommand{};
     const double v =
         since < g.blind_accel_s ? f.blind_descent_accel_mps2 * since : f.blind_descent_speed_mps;
-    sp.velocity.vz_mps = static_cast<float>(-v);
+    sp.velocity.vz_mps = -v;
     tm.velocity_sp_mps = Eigen::Vector3d(0.0, 0.0, -v);
     return;
   }
@@ -91,7 +88,8 @@ void OutputStage::blind_output(const Guidance& g, Setpoint& sp, Telemetry& tm) {
   const double thrust = std::clamp(blind_hover_thrust_ * (1.0 + az / kGravityMps2),
                                    params_.vehicle.thrust_min, params_.vehicle.thrust_max);
   sp.kind = SetpointKind::kRpyt;
-  sp.rpyt = to_rpyt(AttitudeCommand{}, static_cast<std::uint16_t>(std::lround(thrust)));
+  sp.attitude = AttitudeCommand{};
+  sp.thrust = static_cast<std::uint16_t>(std::lround(thrust));
   tm.acceleration_sp_mps2 = Eigen::Vector3d(0.0, 0.0, az);
 }
 
@@ -108,11 +106,10 @@ void OutputStage::flying_output(const Guidance& g, const VehicleEstimate& vehicl
     const double vz = std::clamp(g.vz_sp_mps + params_.altitude.kp_per_s * (g.z_sp_m - z),
                                  -params_.altitude.max_speed_mps, params_.altitude.max_speed_mps);
     sp.kind = SetpointKind::kVelocityWorld;
-    sp.velocity.vx_mps = static_cast<float>(v_sp.x());
-    sp.velocity.vy_mps = static_cast<float>(v_sp.y());
-    sp.velocity.vz_mps = static_cast<float>(vz);
-    sp.velocity.yaw_rate_dps = static_cast<float>(
-        yaw_hold_rate(params_.vehicle, g.yaw_sp_rad, vehicle.yaw_rad) / kDegToRad);
+    sp.velocity.vx_mps = v_sp.x();
+    sp.velocity.vy_mps = v_sp.y();
+    sp.velocity.vz_mps = vz;
+    sp.velocity.yaw_rate_rad_s = yaw_hold_rate(params_.vehicle, g.yaw_sp_rad, vehicle.yaw_rad);
     tm.velocity_sp_mps = Eigen::Vector3d(v_sp.x(), v_sp.y(), vz);
     return;
   }
@@ -125,7 +122,8 @@ void OutputStage::flying_output(const Guidance& g, const VehicleEstimate& vehicl
                                               .yaw_sp_rad = g.yaw_sp_rad,
                                               .dt_s = dt_s});
   sp.kind = SetpointKind::kRpyt;
-  sp.rpyt = to_rpyt(loop.attitude, loop.thrust);
+  sp.attitude = loop.attitude;
+  sp.thrust = loop.thrust;
   tm.velocity_sp_mps = Eigen::Vector3d(v_sp.x(), v_sp.y(), g.vz_sp_mps);
   tm.acceleration_sp_mps2 = loop.acceleration_sp_mps2;
 }

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <span>
 
 #include <Eigen/Core>
@@ -24,6 +25,7 @@ namespace fbpf::core::control {
 // The vehicle as the controller knows it this step.
 struct VehicleEstimate {
   bool pose_fresh = false;
+  std::int64_t pose_stamp_ns = 0;  // of the last accepted pose
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
   Eigen::Quaterniond q_world_body = Eigen::Quaterniond::Identity();
   double yaw_rad = 0.0;
