@@ -7,8 +7,8 @@ fbpf_bench(NAME bench_vision
   SOURCES bench_vision.cpp ${PROJECT_SOURCE_DIR}/tests/unit/vision/render.cpp
           ${PROJECT_SOURCE_DIR}/tests/unit/vision/counting_malloc.cpp
   LIBS fbpf_bench_summary fbpf::core_vision fbpf::opencv)
-fbpf_bench(NAME bench_rt SOURCES bench_rt.cpp LIBS fbpf_bench_summary fbpf::core_rt)
-fbpf_bench(NAME bench_rt_loop SOURCES bench_rt_loop.cpp LIBS fbpf_bench_summary fbpf::core_rt)
+fbpf_bench(NAME bench_rt SOURCES bench_rt.cpp LIBS fbpf_bench_summary fbpf::platform)
+fbpf_bench(NAME bench_rt_loop SOURCES bench_rt_loop.cpp LIBS fbpf_bench_summary fbpf::platform)
 fbpf_bench(NAME bench_natnet SOURCES bench_natnet.cpp LIBS fbpf_bench_summary fbpf::core_proto_natnet)
 if(TARGET fbpf_fake_crazyradio)
   fbpf_bench(NAME bench_radio SOURCES bench_radio.cpp

@@ -24,6 +24,7 @@
 #include "bench/summary.hpp"
 #include "core/proto/crtp/commander.hpp"
 #include "core/proto/crtp/localization.hpp"
+#include "drivers/platform/clock.hpp"
 #include "drivers/radio/radio_link.hpp"
 #include "drivers/radio/radio_worker.hpp"
 #include "tests/drivers/radio/fake_crazyradio.hpp"
@@ -32,6 +33,7 @@
 namespace {
 
 namespace crtp = fbpf::core::proto::crtp;
+namespace platform = fbpf::drivers::platform;
 namespace radio = fbpf::drivers::radio;
 
 void BM_encode_setpoint_and_pose(benchmark::State& state) {
@@ -68,8 +70,7 @@ void BM_fake_roundtrip(benchmark::State& state) {
   std::int64_t failures = 0;
   const fbpf::tests::FakeIoctlCounts before = fake.ioctl_counts();
   for (auto _ : state) {
-    failures +=
-        (*link)->exchange(sp, radio::monotonic_ns()).error == radio::LinkError::kNone ? 0 : 1;
+    failures += (*link)->exchange(sp, platform::now_ns()).error == radio::LinkError::kNone ? 0 : 1;
   }
   const fbpf::tests::FakeIoctlCounts after = fake.ioctl_counts();
   const auto per_exchange = [&](std::uint64_t a, std::uint64_t b) {
@@ -114,13 +115,16 @@ void BM_traffic_100hz(benchmark::State& state) {
   fbpf::tests::FakeCrazyradio fake({.bulk_out_delay_us = state.range(0)});
   radio::RadioLinkOptions options;
   options.uri = std::get<radio::RadioUri>(*radio::parse_link_uri("radio://0/80/2M/E7E7E7E7E7"));
-  auto link = radio::RadioLink::open(options, radio::monotonic_ns());
+  auto link = radio::RadioLink::open(options, platform::now_ns());
   if (!link) {
     state.SkipWithError(link.error().message.c_str());
     return;
   }
   radio::RadioWorker worker(std::move(*link));
-  worker.start();
+  if (auto started = worker.start(); !started) {
+    state.SkipWithError(started.error().message.c_str());
+    return;
+  }
   fbpf::tests::TrafficResult r;
   for (auto _ : state) {
     r = fbpf::tests::run_traffic(fake, worker, {.ticks = kTicks});

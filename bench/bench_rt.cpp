@@ -24,18 +24,20 @@
 #include <sched.h>
 
 #include "bench/summary.hpp"
-#include "core/rt/clock.hpp"
 #include "core/rt/event_log.hpp"
 #include "core/rt/latency_histogram.hpp"
 #include "core/rt/latest_cell.hpp"
-#include "core/rt/rt_thread.hpp"
 #include "core/rt/seqlock.hpp"
 #include "core/rt/spsc_ring.hpp"
 #include "core/rt/trace_buffer.hpp"
+#include "drivers/platform/clock.hpp"
+#include "drivers/platform/rt_thread.hpp"
+#include "drivers/platform/trace_scope.hpp"
 
 namespace {
 
 namespace rt = fbpf::core::rt;
+namespace platform = fbpf::drivers::platform;
 
 constexpr std::size_t kQueueCapacity = 4096;
 // Many short repetitions rather than a few long ones: on this kind of shared VM the cost of moving
@@ -91,12 +93,12 @@ void pin_to(int cpu) {
 // The other thread of a two-thread benchmark, pinned to kHelperCpu (SCHED_FIFO when
 // spin_fifo()). RtThread::start returns once the thread has moved there, so the calling thread
 // may spin at once even when it is SCHED_FIFO on the CPU the new thread started on.
-rt::RtThread start_helper(rt::RtThread::Body body) {
+platform::RtThread start_helper(platform::RtThread::Body body) {
   const bool two_cpus = std::thread::hardware_concurrency() > kHelperCpu;
-  auto thread = rt::RtThread::start({.name = "bench-helper",
-                                     .fifo_priority = spin_fifo() ? kSpinPriority : 0,
-                                     .cpu = two_cpus ? kHelperCpu : -1},
-                                    std::move(body));
+  auto thread = platform::RtThread::start({.name = "bench-helper",
+                                           .fifo_priority = spin_fifo() ? kSpinPriority : 0,
+                                           .cpu = two_cpus ? kHelperCpu : -1},
+                                          std::move(body));
   if (!thread) {
     std::fprintf(stderr, "bench_rt: %s\n", thread.error().message.c_str());
     std::abort();
@@ -153,7 +155,7 @@ void BM_throughput(benchmark::State& state) {
     // untimed, and the figure would depend on how fast each queue fills up while the consumer
     // is still being set up.
     std::atomic<bool> go{false};
-    rt::RtThread producer = start_helper([&](std::stop_token) {
+    platform::RtThread producer = start_helper([&](std::stop_token) {
       // Acquire/release: only the handshake; the queue orders its own elements.
       while (!go.load(std::memory_order_acquire)) {
         rt::cpu_relax();
@@ -164,7 +166,7 @@ void BM_throughput(benchmark::State& state) {
         }
       }
     });
-    const std::int64_t start_ns = rt::now_ns();
+    const std::int64_t start_ns = platform::now_ns();
     go.store(true, std::memory_order_release);
     std::int64_t value = 0;
     for (std::int64_t i = 0; i < kThroughputItems; ++i) {
@@ -173,7 +175,7 @@ void BM_throughput(benchmark::State& state) {
       }
       sum_errors += value == i ? 0 : 1;
     }
-    const std::int64_t elapsed_ns = rt::now_ns() - start_ns;
+    const std::int64_t elapsed_ns = platform::now_ns() - start_ns;
     producer.join();
     state.SetIterationTime(static_cast<double>(elapsed_ns) * 1e-9);
     state.counters["mops"] =
@@ -190,7 +192,7 @@ void BM_round_trip(benchmark::State& state) {
   for (auto _ : state) {
     Queue ping;
     Queue pong;
-    rt::RtThread echo = start_helper([&](std::stop_token) {
+    platform::RtThread echo = start_helper([&](std::stop_token) {
       std::int64_t v = 0;
       for (std::int64_t i = 0; i < kRoundTrips; ++i) {
         while (!ping.pop(v)) {
@@ -201,7 +203,7 @@ void BM_round_trip(benchmark::State& state) {
         }
       }
     });
-    const std::int64_t start_ns = rt::now_ns();
+    const std::int64_t start_ns = platform::now_ns();
     std::int64_t v = 0;
     for (std::int64_t i = 0; i < kRoundTrips; ++i) {
       while (!ping.push(i)) {
@@ -211,7 +213,7 @@ void BM_round_trip(benchmark::State& state) {
         rt::cpu_relax();
       }
     }
-    const std::int64_t elapsed_ns = rt::now_ns() - start_ns;
+    const std::int64_t elapsed_ns = platform::now_ns() - start_ns;
     echo.join();
     state.SetIterationTime(static_cast<double>(elapsed_ns) * 1e-9);
     state.counters["rtt_ns"] = static_cast<double>(elapsed_ns) / static_cast<double>(kRoundTrips);
@@ -266,7 +268,7 @@ BENCHMARK(BM_cell_read)->Repetitions(kRepeats)->ReportAggregatesOnly(true);
 void BM_cell_read_contended(benchmark::State& state) {
   PinnedScope pinned(kMainCpu);
   rt::LatestCell<Pose> cell;
-  rt::RtThread writer = start_helper([&](std::stop_token stop) {
+  platform::RtThread writer = start_helper([&](std::stop_token stop) {
     Pose pose{};
     while (!stop.stop_requested()) {
       pose.stamp_ns += 1;
@@ -288,7 +290,7 @@ BENCHMARK(BM_cell_read_contended)->MinTime(0.1)->Repetitions(kRepeats)->ReportAg
 void BM_cell_write_contended(benchmark::State& state) {
   PinnedScope pinned(kMainCpu);
   rt::LatestCell<Pose> cell;
-  rt::RtThread reader_thread = start_helper([&](std::stop_token stop) {
+  platform::RtThread reader_thread = start_helper([&](std::stop_token stop) {
     rt::LatestReader<Pose> reader(cell);
     Pose out{};
     while (!stop.stop_requested()) {
@@ -341,7 +343,7 @@ BENCHMARK(BM_trace_record)->Repetitions(kRepeats)->ReportAggregatesOnly(true);
 void BM_trace_scope(benchmark::State& state) {
   rt::TraceBuffer trace(1 << 16);
   for (auto _ : state) {
-    rt::TraceScope scope(&trace, "stage");
+    platform::TraceScope scope(&trace, "stage");
   }
   benchmark::DoNotOptimize(trace.recorded());
 }

@@ -25,14 +25,16 @@
 #include <sys/wait.h>
 
 #include "bench/summary.hpp"
-#include "core/rt/clock.hpp"
+#include "core/common/units.hpp"
 #include "core/rt/latency_histogram.hpp"
-#include "core/rt/periodic_loop.hpp"
-#include "core/rt/rt_thread.hpp"
+#include "drivers/platform/clock.hpp"
+#include "drivers/platform/periodic_loop.hpp"
+#include "drivers/platform/rt_thread.hpp"
 
 namespace {
 
 namespace rt = fbpf::core::rt;
+namespace platform = fbpf::drivers::platform;
 
 constexpr int kPriority = 80;
 constexpr int kCpu = 1;
@@ -41,7 +43,7 @@ constexpr std::int64_t kMarginMs = 150;
 constexpr std::int64_t kHistogramMaxUs = 100'000;  // cyclictest -h: buckets of 1 µs up to this
 
 struct Setup {
-  rt::MemoryLockReport memory;
+  platform::MemoryLockReport memory;
   bool fifo = false;
   int cpu = 0;
 };
@@ -49,12 +51,12 @@ struct Setup {
 Setup& setup() {
   static Setup s = [] {
     Setup result;
-    result.memory = rt::lock_memory();
+    result.memory = platform::lock_memory();
     const int cpus = static_cast<int>(std::thread::hardware_concurrency());
     result.cpu = cpus > kCpu ? kCpu : 0;
     // Probe: can a thread get SCHED_FIFO here?
-    auto probe = rt::RtThread::start({.name = "fifo-probe", .fifo_priority = kPriority},
-                                     [](std::stop_token) {});
+    auto probe = platform::RtThread::start({.name = "fifo-probe", .fifo_priority = kPriority},
+                                           [](std::stop_token) {});
     result.fifo = probe && probe->report().realtime();
     std::fprintf(stderr, "# %s\n# %s\n", result.memory.describe().c_str(),
                  probe ? probe->report().describe().c_str() : "probe thread failed to start");
@@ -66,11 +68,11 @@ Setup& setup() {
 // Our loop for `cycles` cycles of `interval_us`, merged into `into`.
 void run_ours(std::int64_t interval_us, std::int64_t cycles, rt::LatencyHistogram& into) {
   const Setup& s = setup();
-  rt::PeriodicLoop loop({.period_ns = interval_us * rt::kNsPerUs});
-  auto thread = rt::RtThread::start(
+  platform::PeriodicLoop loop({.period_ns = interval_us * fbpf::core::kNsPerUs});
+  auto thread = platform::RtThread::start(
       {.name = "bench-loop", .fifo_priority = s.fifo ? kPriority : 0, .cpu = s.cpu},
       [&](std::stop_token stop) {
-        loop.run(stop, [&](const rt::Tick& tick) {
+        loop.run(stop, [&](const platform::Tick& tick) {
           return static_cast<std::int64_t>(tick.cycle) + 1 < cycles;
         });
       });
@@ -97,7 +99,7 @@ bool run_side_by_side(std::int64_t interval_us, std::int64_t cycles, rt::Latency
     return false;
   }
   const std::int64_t margin_cycles = kMarginMs * 1000 / interval_us;
-  rt::sleep_until_ns(rt::now_ns() + kMarginMs * rt::kNsPerMs);
+  platform::sleep_until_ns(platform::now_ns() + kMarginMs * fbpf::core::kNsPerMs);
   run_ours(interval_us, std::max<std::int64_t>(cycles - 2 * margin_cycles, 1), ours);
   char line[256];
   std::uint64_t total = 0;
@@ -107,12 +109,12 @@ bool run_side_by_side(std::int64_t interval_us, std::int64_t cycles, rt::Latency
     unsigned long long count = 0;
     if (line[0] != '#' && std::sscanf(line, "%lld %llu", &bucket_us, &count) == 2) {
       for (unsigned long long i = 0; i < count; ++i) {
-        into.record(bucket_us * rt::kNsPerUs);
+        into.record(bucket_us * fbpf::core::kNsPerUs);
       }
       total += count;
     } else if (std::sscanf(line, "# Histogram Overflows: %llu", &count) == 1) {
       for (unsigned long long i = 0; i < count; ++i) {
-        into.record(kHistogramMaxUs * rt::kNsPerUs);  // at least this much
+        into.record(kHistogramMaxUs * fbpf::core::kNsPerUs);  // at least this much
       }
       total += count;
     } else if (std::sscanf(line, "# Max Latencies: %lld", &bucket_us) == 1) {
@@ -141,7 +143,7 @@ void BM_loop_vs_cyclictest(benchmark::State& state) {
   const auto a = ours.summary();
   const auto b = theirs.summary();
   // cyclictest reports whole µs (truncated): compare at that resolution.
-  const auto us = [](std::int64_t ns) { return static_cast<double>(ns / rt::kNsPerUs); };
+  const auto us = [](std::int64_t ns) { return static_cast<double>(ns / fbpf::core::kNsPerUs); };
   state.counters["loop_p50_us"] = us(a.p50_ns);
   state.counters["loop_p99_us"] = us(a.p99_ns);
   state.counters["loop_max_us"] = us(a.max_ns);

@@ -9,9 +9,7 @@
 // share of inliers more than 1 px off. Then the corner strength map and Lucas-Kanade with their
 // AVX2 and portable versions side by side (repetitions interleaved).
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
-#include <ctime>
 #include <vector>
 
 #include <opencv2/calib3d.hpp>
@@ -23,6 +21,7 @@
 #include "core/vision/lucas_kanade.hpp"
 #include "core/vision/pyramid.hpp"
 #include "core/vision/tracker.hpp"
+#include "drivers/platform/clock.hpp"
 #include "tests/unit/vision/counting_malloc.hpp"
 #include "tests/unit/vision/render.hpp"
 
@@ -61,21 +60,11 @@ const Sequence& sequence() {
   return s;
 }
 
-std::int64_t now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
+using fbpf::drivers::platform::now_ns;
+using fbpf::drivers::platform::thread_cpu_ns;
 
 std::int64_t stage_clock(void*) {
   return now_ns();
-}
-
-// This thread's CPU time: what a frame costs when the shared machine's other load is set aside.
-std::int64_t thread_cpu_ns() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
 }
 
 struct Quality {

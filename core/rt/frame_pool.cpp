@@ -11,7 +11,7 @@
 #include <sys/syscall.h>
 #include <unistd.h>
 
-#include "core/rt/clock.hpp"
+#include "core/rt/timespec.hpp"
 
 namespace fbpf::core::rt {
 namespace {

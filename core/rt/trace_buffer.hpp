@@ -10,9 +10,10 @@
 //
 // Export (write_chrome_trace): one track per thread (its tid and thread_name), slices as "X"
 // events with µs timestamps, flows as "s"/"t"/"f" events bound to the enclosing slice ("bp":"e").
-// Slices on one track must nest; recording them with TraceScope guarantees that, and the exporter
-// drops (and counts) any slice that would overlap its parent partially, so what it writes nests.
-// A flow event should be recorded inside a slice of its thread, which Perfetto draws it from.
+// Slices on one track must nest; recording them with TraceScope (drivers/platform/trace_scope.hpp)
+// guarantees that, and the exporter drops (and counts) any slice that would overlap its parent
+// partially, so what it writes nests. A flow event should be recorded inside a slice of its thread,
+// which Perfetto draws it from.
 //
 // Thread context: record calls (slice, instant, flow_*) and TraceScope on the owner thread only;
 // no allocation, lock, exception or formatting there (a few relaxed stores per event).
@@ -28,7 +29,6 @@
 #include <string>
 #include <vector>
 
-#include "core/rt/clock.hpp"
 #include "core/rt/seqlock.hpp"
 
 namespace fbpf::core::rt {
@@ -103,29 +103,6 @@ class TraceBuffer {
   std::unique_ptr<Seqlock<TraceEvent>[]> slots_;
   std::atomic<std::uint64_t> head_{0};
   std::atomic<bool> enabled_{true};
-};
-
-// Records a slice from construction to destruction on `buffer` (nothing when buffer is null).
-// Owner thread of the buffer; reads the clock twice.
-class TraceScope {
- public:
-  TraceScope(TraceBuffer* buffer, const char* name, std::int64_t arg = 0) noexcept
-      : buffer_(buffer), name_(name), arg_(arg), start_ns_(buffer != nullptr ? now_ns() : 0) {}
-  TraceScope(const TraceScope&) = delete;
-  TraceScope& operator=(const TraceScope&) = delete;
-  ~TraceScope() {
-    if (buffer_ != nullptr) {
-      buffer_->slice(name_, start_ns_, now_ns(), arg_);
-    }
-  }
-  // Changes the number the slice will carry (e.g. a result known only at the end).
-  void set_arg(std::int64_t arg) noexcept { arg_ = arg; }
-
- private:
-  TraceBuffer* buffer_;
-  const char* name_;
-  std::int64_t arg_;
-  std::int64_t start_ns_;
 };
 
 // One thread's track in an export.

@@ -9,6 +9,8 @@
 #include <utility>
 #include <vector>
 
+#include <sched.h>
+
 #include "daemon/common/toml_reader.hpp"
 
 namespace fbpf::config {
@@ -381,6 +383,24 @@ void read_control(TableReader& t, core::control::ControlParams& p) {
   }
 }
 
+// [daemon.NAME]: one thread's priority and CPU.
+void read_thread(TableReader& t, drivers::platform::ThreadOptions& o) {
+  read_int(t, "priority", o.fifo_priority, 0, 99);
+  read_int(t, "cpu", o.cpu, -1, CPU_SETSIZE - 1);
+}
+
+void read_daemon(TableReader& t, DaemonConfig& d) {
+  const std::pair<std::string_view, drivers::platform::ThreadOptions*> threads[] = {
+      {"capture", &d.capture}, {"vision", &d.vision}, {"control", &d.control},
+      {"radio", &d.radio},     {"mocap", &d.mocap},   {"command", &d.command},
+      {"log", &d.log}};
+  for (const auto& [name, options] : threads) {
+    TableReader sub = t.table(name);
+    read_thread(sub, *options);
+    t.adopt(sub.finish());
+  }
+}
+
 // The component tables, each read by its own function. A component adds its line here.
 struct Component {
   std::string_view table;
@@ -396,6 +416,7 @@ const std::vector<Component>& components() {
       {"vision", [](TableReader& t, Config& c) { read_vision(t, c.vision); }},
       {"camera_model", [](TableReader& t, Config& c) { read_camera_model(t, c.vision); }},
       {"control", [](TableReader& t, Config& c) { read_control(t, c.control); }},
+      {"daemon", [](TableReader& t, Config& c) { read_daemon(t, c.daemon); }},
   };
   return list;
 }

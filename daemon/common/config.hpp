@@ -16,6 +16,7 @@
 #include "core/vision/tracker.hpp"
 #include "drivers/camera/options.hpp"
 #include "drivers/mocap/natnet/natnet_options.hpp"
+#include "drivers/platform/rt_thread.hpp"
 #include "drivers/radio/radio_config.hpp"
 
 namespace fbpf::config {
@@ -29,6 +30,21 @@ struct VisionConfig {
   std::optional<core::vision::CameraParams> camera;
 };
 
+// [daemon]: each thread of fbpfd (docs/design.md §1) with its SCHED_FIFO priority (0 =
+// SCHED_OTHER, 1..99 FIFO) and CPU (-1 = not pinned). The defaults suit a 4-core laptop: CPU 0
+// keeps the IRQs and the normal threads; control highest (docs/realtime.md §3); the radio and
+// mocap threads beside control, capture and vision one core each. Without the privileges a
+// thread runs SCHED_OTHER, and its ThreadReport says why.
+struct DaemonConfig {
+  drivers::platform::ThreadOptions capture{.name = "capture", .fifo_priority = 70, .cpu = 2};
+  drivers::platform::ThreadOptions vision{.name = "vision", .fifo_priority = 60, .cpu = 3};
+  drivers::platform::ThreadOptions control{.name = "control", .fifo_priority = 80, .cpu = 1};
+  drivers::platform::ThreadOptions radio{.name = "radio", .fifo_priority = 75, .cpu = 1};
+  drivers::platform::ThreadOptions mocap{.name = "mocap", .fifo_priority = 72, .cpu = 1};
+  drivers::platform::ThreadOptions command{.name = "command", .fifo_priority = 0, .cpu = -1};
+  drivers::platform::ThreadOptions log{.name = "log", .fifo_priority = 0, .cpu = -1};
+};
+
 struct Config {
   core::pf::FieldParams fbpf;                   // [fbpf]
   drivers::mocap::natnet::NatNetOptions mocap;  // [mocap]
@@ -36,6 +52,7 @@ struct Config {
   drivers::camera::Options camera;              // [camera]
   VisionConfig vision;                          // [vision], [camera_model]
   core::control::ControlParams control;         // [control] and its sub-tables
+  DaemonConfig daemon;                          // [daemon] and its sub-tables
 };
 
 // Parses TOML text; `source` names it in errors (a path, or "<command line>").

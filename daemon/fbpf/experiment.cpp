@@ -13,11 +13,11 @@
 #include <sstream>
 #include <thread>
 
-#include <time.h>
-
+#include "core/common/units.hpp"
 #include "core/fbpf/image_body_map.hpp"
 #include "core/sim/camera_renderer.hpp"
 #include "core/sim/quadrotor.hpp"
+#include "drivers/platform/clock.hpp"
 
 namespace fbpf::tool {
 
@@ -28,9 +28,7 @@ using core::sim::TrialSetup;
 // The trial's costs are measured in its thread's CPU time: on a shared machine wall time
 // mostly measures the other processes.
 std::int64_t thread_cpu_ns(void*) {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+  return drivers::platform::thread_cpu_ns();
 }
 
 }  // namespace
@@ -217,7 +215,7 @@ Expected<ExperimentResult> run_experiment(
   std::mutex done_mutex;
   std::condition_variable done_changed;
   std::vector<std::string> errors(out.trials.size());
-  const auto start = std::chrono::steady_clock::now();
+  const std::int64_t start_ns = drivers::platform::now_ns();
   auto worker = [&] {
     for (int k = next.fetch_add(1, std::memory_order_relaxed); k < total;
          k = next.fetch_add(1, std::memory_order_relaxed)) {
@@ -258,7 +256,7 @@ Expected<ExperimentResult> run_experiment(
   for (std::thread& t : pool) {
     t.join();
   }
-  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out.wall_s = core::ns_to_seconds(drivers::platform::now_ns() - start_ns);
   for (std::size_t i = 0; i < errors.size(); ++i) {
     if (!errors[i].empty()) {
       return make_error("trial " + std::to_string(out.trials[i].trial) + " of " +

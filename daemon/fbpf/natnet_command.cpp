@@ -18,10 +18,14 @@
 #include "core/proto/natnet/decode.hpp"
 #include "core/proto/natnet/latency.hpp"
 #include "core/rt/latest_cell.hpp"
+#include "daemon/common/config.hpp"
 #include "daemon/fbpf/commands.hpp"
 #include "drivers/mocap/natnet/capture_file.hpp"
 #include "drivers/mocap/natnet/natnet_client.hpp"
+#include "drivers/mocap/natnet/natnet_receiver.hpp"
 #include "drivers/mocap/natnet/natnet_server.hpp"
+#include "drivers/platform/clock.hpp"
+#include "drivers/platform/rt_thread.hpp"
 
 namespace fbpf::tool {
 
@@ -347,6 +351,7 @@ struct ListenOptions {
   long count = 0;
   std::string version;
   std::string up_axis = "y";
+  std::string config;  // [daemon.mocap]: the mocap thread's priority and CPU
 };
 
 void log_event(void*, const nn::NatNetEvent& event) {
@@ -372,6 +377,9 @@ void log_event(void*, const nn::NatNetEvent& event) {
   }
 }
 
+// How often `listen` looks for a new pose and for the mocap thread's events.
+constexpr std::int64_t kListenPollNs = core::kNsPerMs;
+
 int run_listen(const ListenOptions& o) {
   nn::NatNetOptions options;
   if (auto ok = nn::apply_natnet_uri(o.uri, options); !ok) {
@@ -383,13 +391,23 @@ int run_listen(const ListenOptions& o) {
     return EXIT_FAILURE;
   }
   options.up_axis = o.up_axis == "z" ? nn::UpAxis::kZUp : nn::UpAxis::kYUp;
+  config::DaemonConfig daemon;
+  if (!o.config.empty()) {
+    auto loaded = config::load_config(o.config);
+    if (!loaded) {
+      spdlog::error("{}", loaded.error().message);
+      return EXIT_FAILURE;
+    }
+    daemon = loaded->daemon;
+  }
   core::rt::LatestCell<drivers::mocap::MocapPose> cell;
-  auto client = nn::NatNetClient::connect(options, cell, &log_event, nullptr);
-  if (!client) {
-    spdlog::error("{}", client.error().message);
+  auto receiver = nn::NatNetReceiver::start(options, cell, {.thread = daemon.mocap});
+  if (!receiver) {
+    spdlog::error("{}", receiver.error().message);
     return EXIT_FAILURE;
   }
-  const nn::NatNetSession& s = (*client)->session();
+  drivers::platform::log_thread_report((*receiver)->report());
+  const nn::NatNetSession& s = (*receiver)->client().session();
   spdlog::info("natnet: {} {} (NatNet {}, parsing as {}), {} on {}:{}, clock {} Hz",
                s.server_answered ? s.app_name : "no server info", proto::to_string(s.app_version),
                proto::to_string(s.server_version), proto::to_string(s.version),
@@ -397,13 +415,17 @@ int run_listen(const ListenOptions& o) {
                options.unicast ? options.server_ip : s.multicast_group, s.data_port,
                s.clock_frequency_hz);
   install_stop_handler();
-  const nn::NatNetStats& stats = (*client)->stats();
+  const nn::NatNetStats& stats = (*receiver)->client().stats();
   core::rt::LatestReader<drivers::mocap::MocapPose> reader(cell);
   long printed = 0;
-  std::int64_t next_status_ns = nn::monotonic_now_ns() + 1'000'000'000;
+  std::int64_t next_status_ns = drivers::platform::now_ns() + 1'000'000'000;
   std::uint64_t frames_at_status = 0;
   while (!g_stop.load(std::memory_order_relaxed) && (o.count <= 0 || printed < o.count)) {
-    (*client)->poll(100'000'000);
+    // The mocap thread receives; this one logs its events and prints the newest pose.
+    drivers::platform::sleep_for_ns(kListenPollNs);
+    for (nn::NatNetEvent event; (*receiver)->pop_event(event);) {
+      log_event(nullptr, event);
+    }
     drivers::mocap::MocapPose pose;
     if (reader.read(pose).status == core::rt::ReadStatus::kFresh) {
       ++printed;
@@ -433,7 +455,7 @@ int run_listen(const ListenOptions& o) {
         std::cout << out.dump() << std::endl;
       }
     }
-    const std::int64_t now = nn::monotonic_now_ns();
+    const std::int64_t now = drivers::platform::now_ns();
     if (!o.json && now >= next_status_ns) {
       const std::uint64_t frames = stats.frames.load(std::memory_order_relaxed);
       std::printf(
@@ -449,6 +471,11 @@ int run_listen(const ListenOptions& o) {
       frames_at_status = frames;
       next_status_ns = now + 1'000'000'000;
     }
+  }
+  (*receiver)->stop();
+  if ((*receiver)->events_dropped() > 0) {
+    spdlog::warn("natnet: {} events of the mocap thread lost (ring full)",
+                 (*receiver)->events_dropped());
   }
   spdlog::info(
       "natnet: {} frames, {} published, {} drops, {} malformed, {} echo samples",
@@ -502,13 +529,14 @@ int run_serve(ServeOptions o) {
       o.rate_hz, o.body, o.body_id);
   install_stop_handler();
   const auto period_ns = static_cast<std::int64_t>(1e9 / o.rate_hz);
-  std::int64_t next_ns = nn::monotonic_now_ns();
+  std::int64_t next_ns = drivers::platform::now_ns();
   proto::FrameOfData frame;
   const double ticks_per_ns = static_cast<double>(o.server.clock_frequency_hz) * 1e-9;
   for (std::int32_t number = 1;
        !g_stop.load(std::memory_order_relaxed) && (o.count <= 0 || number <= o.count); ++number) {
     // Poll commands until the frame is due.
-    for (std::int64_t now = nn::monotonic_now_ns(); now < next_ns; now = nn::monotonic_now_ns()) {
+    for (std::int64_t now = drivers::platform::now_ns(); now < next_ns;
+         now = drivers::platform::now_ns()) {
       (*server)->poll_commands(next_ns - now);
     }
     frame.clear();
@@ -571,6 +599,9 @@ void add_natnet_command(CLI::App& app, int& exit_code) {
   l->add_option("--natnet-version", listen->version, "Force the bitstream version (a.b)");
   l->add_option("--up-axis", listen->up_axis, "Motive's up axis: y (default) or z")
       ->check(CLI::IsMember({"y", "z"}));
+  l->add_option("--config", listen->config,
+                "Configuration file; its [daemon.mocap] sets the mocap thread's priority and CPU")
+      ->check(CLI::ExistingFile);
   l->callback([listen, &exit_code] { exit_code = run_listen(*listen); });
 
   auto serve = std::make_shared<ServeOptions>();

@@ -12,13 +12,14 @@
 #include <vector>
 
 #include <spdlog/spdlog.h>
-#include <time.h>
 
 #include "core/proto/crtp/commander.hpp"
 #include "core/proto/crtp/downlink.hpp"
 #include "core/proto/crtp/service.hpp"
 #include "daemon/common/config.hpp"
 #include "daemon/fbpf/commands.hpp"
+#include "drivers/platform/clock.hpp"
+#include "drivers/platform/rt_thread.hpp"
 #include "drivers/radio/crazyradio.hpp"
 #include "drivers/radio/open_link.hpp"
 #include "drivers/radio/radio_config.hpp"
@@ -33,7 +34,6 @@ namespace crtp = core::proto::crtp;
 namespace radio = drivers::radio;
 
 constexpr std::int64_t kNsPerMs = 1'000'000;
-constexpr std::int64_t kNsPerS = 1'000'000'000;
 // Without safelink a request may be lost silently: resend it this often (cflib: 0.2 s).
 constexpr std::int64_t kResendPeriodNs = 200 * kNsPerMs;
 constexpr std::uint16_t kUdpScanFirstPort = 19850;
@@ -50,7 +50,9 @@ struct CommonOptions {
   std::string config;
 };
 
-Expected<radio::RadioConfig> radio_config(const CommonOptions& o) {
+// [radio], and into `daemon` (when given) [daemon] for the radio thread's priority and CPU.
+Expected<radio::RadioConfig> radio_config(const CommonOptions& o,
+                                          config::DaemonConfig* daemon = nullptr) {
   radio::RadioConfig c;
   if (!o.config.empty()) {
     auto loaded = config::load_config(o.config);
@@ -58,6 +60,9 @@ Expected<radio::RadioConfig> radio_config(const CommonOptions& o) {
       return Unexpected(loaded.error());
     }
     c = loaded->radio;
+    if (daemon != nullptr) {
+      *daemon = loaded->daemon;
+    }
   }
   if (!o.uri.empty()) {
     c.uri = o.uri;
@@ -70,7 +75,7 @@ Expected<std::unique_ptr<radio::Link>> open_from(const CommonOptions& o) {
   if (!c) {
     return Unexpected(c.error());
   }
-  return radio::open_link(c->uri, radio::link_options(*c), radio::monotonic_ns());
+  return radio::open_link(c->uri, radio::link_options(*c), drivers::platform::now_ns());
 }
 
 // Sends `request` and waits for a downlink packet that `match` accepts, polling with null
@@ -78,11 +83,12 @@ Expected<std::unique_ptr<radio::Link>> open_from(const CommonOptions& o) {
 std::optional<crtp::Packet> request_reply(radio::Link& link, const crtp::Packet& request,
                                           const std::function<bool(const crtp::Packet&)>& match,
                                           std::int64_t timeout_ns) {
-  const std::int64_t start_ns = radio::monotonic_ns();
+  const std::int64_t start_ns = drivers::platform::now_ns();
   std::int64_t sent_ns = 0;
   bool delivered = false;
   const bool safelink = link.counters().safelink;
-  for (std::int64_t now = start_ns; now - start_ns < timeout_ns; now = radio::monotonic_ns()) {
+  for (std::int64_t now = start_ns; now - start_ns < timeout_ns;
+       now = drivers::platform::now_ns()) {
     radio::Exchange e;
     crtp::Packet down;
     bool got = false;
@@ -226,7 +232,7 @@ int run_ping(const PingOptions& o) {
     // Crazyswarm's layout: u32 id, u64 microseconds.
     std::array<std::uint8_t, 12> payload{};
     const auto id32 = static_cast<std::uint32_t>(id);
-    const std::int64_t start_ns = radio::monotonic_ns();
+    const std::int64_t start_ns = drivers::platform::now_ns();
     const auto start_us = static_cast<std::uint64_t>(start_ns / 1000);
     std::memcpy(payload.data(), &id32, sizeof id32);
     std::memcpy(payload.data() + 4, &start_us, sizeof start_us);
@@ -239,8 +245,8 @@ int run_ping(const PingOptions& o) {
         },
         std::int64_t{o.timeout_ms} * kNsPerMs);
     if (reply) {
-      const double rtt_ms =
-          static_cast<double>(radio::monotonic_ns() - start_ns) / static_cast<double>(kNsPerMs);
+      const double rtt_ms = static_cast<double>(drivers::platform::now_ns() - start_ns) /
+                            static_cast<double>(kNsPerMs);
       rtts_ms.push_back(rtt_ms);
       std::printf("echo id=%d rtt_ms=%.3f\n", id, rtt_ms);
     } else {
@@ -324,13 +330,9 @@ struct SetpointOptions {
   double duration_s = 1.0;
 };
 
-void sleep_until(std::int64_t t_ns) {
-  timespec t{static_cast<time_t>(t_ns / kNsPerS), static_cast<long>(t_ns % kNsPerS)};
-  clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr);
-}
-
 int run_setpoint(const SetpointOptions& o) {
-  auto c = radio_config(o.common);
+  config::DaemonConfig daemon;
+  auto c = radio_config(o.common, &daemon);
   if (!c) {
     spdlog::error("{}", c.error().message);
     return 1;
@@ -340,8 +342,15 @@ int run_setpoint(const SetpointOptions& o) {
     spdlog::error("{}", link.error().message);
     return 1;
   }
-  radio::RadioWorker worker(std::move(*link), radio::worker_options(*c));
-  worker.start();
+  radio::WorkerOptions worker_options = radio::worker_options(*c);
+  worker_options.thread = daemon.radio;
+  radio::RadioWorker worker(std::move(*link), worker_options);
+  const auto started = worker.start();
+  if (!started) {
+    spdlog::error("{}", started.error().message);
+    return 1;
+  }
+  drivers::platform::log_thread_report(*started);
   const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / o.rate_hz));
   const crtp::Packet unlock = crtp::encode_legacy_setpoint({.thrust = 0});
   const crtp::Packet command =
@@ -352,14 +361,14 @@ int run_setpoint(const SetpointOptions& o) {
   const auto unlock_ticks = static_cast<long>(std::ceil(kUnlockS * o.rate_hz));
   const auto max_unlock_ticks = static_cast<long>(std::ceil(kUnlockMaxS * o.rate_hz));
   const auto ticks = static_cast<long>(std::llround(o.duration_s * o.rate_hz));
-  std::int64_t next_ns = radio::monotonic_ns();
+  std::int64_t next_ns = drivers::platform::now_ns();
   long published = 0;
   long unlock_sent = 0;
   for (; published < max_unlock_ticks && (published < unlock_ticks || unlock_sent == 0);
        ++published) {
     worker.publish_setpoint(unlock, next_ns);
     next_ns += period_ns;
-    sleep_until(next_ns);
+    drivers::platform::sleep_until_ns(next_ns);
     unlock_sent = static_cast<long>(worker.status().setpoints_sent);
   }
   if (unlock_sent == 0) {
@@ -368,12 +377,12 @@ int run_setpoint(const SetpointOptions& o) {
   for (long tick = 0; unlock_sent > 0 && tick < ticks; ++tick, ++published) {
     worker.publish_setpoint(command, next_ns);
     next_ns += period_ns;
-    sleep_until(next_ns);
+    drivers::platform::sleep_until_ns(next_ns);
   }
   // End with an explicit stop rather than going silent (docs/crtp.md §3.6).
-  worker.publish_setpoint(crtp::encode_stop_setpoint(), radio::monotonic_ns());
+  worker.publish_setpoint(crtp::encode_stop_setpoint(), drivers::platform::now_ns());
   (void)worker.enqueue(crtp::encode_notify_setpoints_stop());
-  sleep_until(radio::monotonic_ns() + 20 * period_ns);
+  drivers::platform::sleep_until_ns(drivers::platform::now_ns() + 20 * period_ns);
   worker.stop();
   const radio::LinkStatus s = worker.status();
   std::printf("setpoints: published=%ld sent=%llu overwritten=%llu superseded=%llu dropped=%llu\n",

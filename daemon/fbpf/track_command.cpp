@@ -2,7 +2,6 @@
 // JSON object per frame (--json) or a readable summary, and optionally an overlay video or
 // image sequence.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -22,6 +21,7 @@
 #include "daemon/common/config.hpp"
 #include "daemon/fbpf/commands.hpp"
 #include "drivers/camera/open_camera.hpp"
+#include "drivers/platform/clock.hpp"
 
 namespace fbpf::tool {
 
@@ -189,9 +189,7 @@ double px(float v) {
 }
 
 std::int64_t monotonic_ns(void*) {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return drivers::platform::now_ns();
 }
 
 nlohmann::ordered_json frame_json(const TrackResult& r) {

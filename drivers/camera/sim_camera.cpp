@@ -10,8 +10,8 @@
 #include <sys/un.h>
 #include <unistd.h>
 
-#include "drivers/camera/clock.hpp"
 #include "drivers/camera/sim_stream.hpp"
+#include "drivers/platform/clock.hpp"
 
 namespace fbpf::drivers::camera {
 
@@ -48,7 +48,7 @@ void SimCamera::lose(const char* why) noexcept {
                   why);
   }
   lost_ = true;
-  backoff_.lost(monotonic_ns());
+  backoff_.lost(platform::now_ns());
 }
 
 bool SimCamera::connect_socket() noexcept {
@@ -66,7 +66,7 @@ bool SimCamera::connect_socket() noexcept {
     close_socket();
     return false;
   }
-  return read_announcement(monotonic_ns() + kAnnounceTimeoutNs);
+  return read_announcement(platform::now_ns() + kAnnounceTimeoutNs);
 }
 
 SimCamera::Read SimCamera::read_exact(std::uint8_t* data, std::size_t size,
@@ -86,7 +86,7 @@ SimCamera::Read SimCamera::read_exact(std::uint8_t* data, std::size_t size,
     if (errno != EAGAIN && errno != EWOULDBLOCK) return Read::kClosed;
     if (got == 0 && may_be_empty) return Read::kNothing;
     // Part of a message is here: the rest follows shortly.
-    const std::int64_t now = monotonic_ns();
+    const std::int64_t now = platform::now_ns();
     if (now >= deadline_ns) return Read::kTimeout;
     pollfd p{.fd = fd_, .events = POLLIN, .revents = 0};
     const int r = ::poll(&p, 1, static_cast<int>((deadline_ns - now + kNsPerMs - 1) / kNsPerMs));
@@ -149,14 +149,14 @@ Status SimCamera::next(FrameView& out, std::int64_t timeout_ns) noexcept {
     std::snprintf(error_, sizeof error_, "sim://%s: next() before start()", path_.c_str());
     return Status::kError;
   }
-  const std::int64_t deadline = monotonic_ns() + std::max<std::int64_t>(timeout_ns, 0);
+  const std::int64_t deadline = platform::now_ns() + std::max<std::int64_t>(timeout_ns, 0);
   std::uint32_t held = LumaPool::kNoSlot;  // the newest complete frame so far
   FrameView newest{};
   bool exhausted = false;
   for (;;) {
     if (lost_) {
       if (held != LumaPool::kNoSlot) break;  // deliver what arrived before the loss
-      const std::int64_t now = monotonic_ns();
+      const std::int64_t now = platform::now_ns();
       if (backoff_.due(now)) {
         if (connect_socket()) {
           lost_ = false;
@@ -167,12 +167,12 @@ Status SimCamera::next(FrameView& out, std::int64_t timeout_ns) noexcept {
         backoff_.failed(now);
       }
       if (now >= deadline) return Status::kDeviceLost;
-      sleep_until_ns(std::min(deadline, backoff_.due_ns()));
+      platform::sleep_until_ns(std::min(deadline, backoff_.due_ns()));
       continue;
     }
     // Drain every complete message that is already here, keeping the newest frame.
     std::uint8_t raw[sim_stream::kHeaderBytes];
-    const Read r = read_exact(raw, sizeof raw, monotonic_ns() + kFrameCompletionNs, true);
+    const Read r = read_exact(raw, sizeof raw, platform::now_ns() + kFrameCompletionNs, true);
     if (r == Read::kDone) {
       sim_stream::Header h;
       const auto err = sim_stream::decode(raw, sizeof raw, h);
@@ -188,7 +188,8 @@ Status SimCamera::next(FrameView& out, std::int64_t timeout_ns) noexcept {
       if (slot == LumaPool::kNoSlot) slot = held;
       // Every slot held by the consumer: the payload is read past, into the scratch frame.
       std::uint8_t* dst = slot == LumaPool::kNoSlot ? scratch_.data() : pool_.data(slot);
-      const Read p = read_exact(dst, h.payload_bytes, monotonic_ns() + kFrameCompletionNs, false);
+      const Read p =
+          read_exact(dst, h.payload_bytes, platform::now_ns() + kFrameCompletionNs, false);
       if (p != Read::kDone) {
         if (slot != LumaPool::kNoSlot) pool_.release(slot);  // partly overwritten
         if (slot == held) held = LumaPool::kNoSlot;
@@ -215,7 +216,7 @@ Status SimCamera::next(FrameView& out, std::int64_t timeout_ns) noexcept {
                          .height_px = h.height_px,
                          .stride_bytes = h.width_px,
                          .t_ns = h.t_ns,
-                         .received_t_ns = monotonic_ns(),
+                         .received_t_ns = platform::now_ns(),
                          .sequence = h.sequence,
                          .field = h.field,
                          .slot = slot};
@@ -229,7 +230,7 @@ Status SimCamera::next(FrameView& out, std::int64_t timeout_ns) noexcept {
     // Nothing more buffered.
     if (held != LumaPool::kNoSlot) break;
     if (exhausted) return Status::kPoolExhausted;
-    const std::int64_t now = monotonic_ns();
+    const std::int64_t now = platform::now_ns();
     if (now >= deadline) {
       bump(counters_.timeouts);
       return Status::kTimeout;

@@ -16,8 +16,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "drivers/camera/clock.hpp"
 #include "drivers/camera/luma_convert.hpp"
+#include "drivers/platform/clock.hpp"
 
 namespace fbpf::drivers::camera {
 
@@ -423,11 +423,11 @@ void V4l2Camera::lose_device() noexcept {
     pool_.release(pending_.slot);
     has_pending_ = false;
   }
-  backoff_.lost(monotonic_ns());
+  backoff_.lost(platform::now_ns());
 }
 
 bool V4l2Camera::try_reopen() noexcept {
-  if (!backoff_.due(monotonic_ns())) return false;
+  if (!backoff_.due(platform::now_ns())) return false;
   char saved[sizeof error_];
   std::memcpy(saved, error_, sizeof saved);
   if (!open_device()) {
@@ -435,7 +435,7 @@ bool V4l2Camera::try_reopen() noexcept {
     char reason[sizeof error_];
     std::memcpy(reason, error_, sizeof reason);
     std::snprintf(error_, sizeof error_, "%.110s; last attempt: %.110s", saved, reason);
-    backoff_.failed(monotonic_ns());
+    backoff_.failed(platform::now_ns());
     return false;
   }
   lost_ = false;
@@ -561,7 +561,7 @@ bool V4l2Camera::extract(const std::uint8_t* base, Layout layout, Field which,
 }
 
 Status V4l2Camera::deliver(const v4l2_buffer& b, FrameView& out) noexcept {
-  const std::int64_t received = monotonic_ns();
+  const std::int64_t received = platform::now_ns();
   std::int64_t stamp = static_cast<std::int64_t>(b.timestamp.tv_sec) * kNsPerS +
                        static_cast<std::int64_t>(b.timestamp.tv_usec) * kNsPerUs;
   if ((b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) != V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC || stamp <= 0 ||
@@ -669,12 +669,12 @@ Status V4l2Camera::next(FrameView& out, std::int64_t timeout_ns) noexcept {
     set_error("%s: next() before start()", path_.c_str());
     return Status::kError;
   }
-  const std::int64_t deadline = monotonic_ns() + std::max<std::int64_t>(timeout_ns, 0);
+  const std::int64_t deadline = platform::now_ns() + std::max<std::int64_t>(timeout_ns, 0);
   for (;;) {
     if (lost_ && !try_reopen()) {
-      const std::int64_t now = monotonic_ns();
+      const std::int64_t now = platform::now_ns();
       if (now >= deadline) return Status::kDeviceLost;
-      sleep_until_ns(std::min(deadline, backoff_.due_ns()));
+      platform::sleep_until_ns(std::min(deadline, backoff_.due_ns()));
       continue;
     }
     v4l2_buffer b{};
@@ -700,13 +700,13 @@ Status V4l2Camera::next(FrameView& out, std::int64_t timeout_ns) noexcept {
       bump(counters_.frames);
       return Status::kFrame;
     }
-    const std::int64_t now = monotonic_ns();
+    const std::int64_t now = platform::now_ns();
     if (now >= deadline) {
       bump(counters_.timeouts);
       return Status::kTimeout;
     }
     if (!poll_reliable_) {
-      sleep_until_ns(std::min(deadline, now + kPollFallbackNs));
+      platform::sleep_until_ns(std::min(deadline, now + kPollFallbackNs));
       continue;
     }
     pollfd p{.fd = fd_, .events = POLLIN, .revents = 0};

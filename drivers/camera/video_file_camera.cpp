@@ -11,8 +11,8 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
-#include "drivers/camera/clock.hpp"
 #include "drivers/camera/luma_convert.hpp"
+#include "drivers/platform/clock.hpp"
 
 namespace fbpf::drivers::camera {
 
@@ -139,7 +139,7 @@ Expected<void> VideoFileCamera::start() {
   pool_.reset(static_cast<std::uint32_t>(options_.pool_slots),
               static_cast<std::size_t>(g.cols) * static_cast<std::size_t>(g.rows));
   have_decoded_first_ = true;
-  start_t_ns_ = monotonic_ns();
+  start_t_ns_ = platform::now_ns();
   sequence_ = 0;
   started_ = true;
   return {};
@@ -151,17 +151,17 @@ Status VideoFileCamera::next(FrameView& out, std::int64_t timeout_ns) noexcept {
     return Status::kError;
   }
   if (ended_) return Status::kEndOfStream;
-  const std::int64_t now = monotonic_ns();
+  const std::int64_t now = platform::now_ns();
   if (pace_hz_ > 0.0) {
     const std::int64_t due = start_t_ns_ + static_cast<std::int64_t>(sequence_) * period_ns_;
     if (due > now + timeout_ns) {
-      sleep_until_ns(now + std::max<std::int64_t>(timeout_ns, 0));
+      platform::sleep_until_ns(now + std::max<std::int64_t>(timeout_ns, 0));
       bump(counters_.timeouts);
       return Status::kTimeout;
     }
-    sleep_until_ns(due);
+    platform::sleep_until_ns(due);
     // Late: the frames already due before the current one are superseded.
-    const std::int64_t late_ns = monotonic_ns() - due;
+    const std::int64_t late_ns = platform::now_ns() - due;
     const auto behind = static_cast<std::uint64_t>(late_ns / period_ns_);
     for (std::uint64_t i = 0; i < behind; ++i) {
       if (have_decoded_first_) {
@@ -201,7 +201,7 @@ Status VideoFileCamera::next(FrameView& out, std::int64_t timeout_ns) noexcept {
                   .height_px = format_.height_px,
                   .stride_bytes = format_.stride_bytes,
                   .t_ns = start_t_ns_ + static_cast<std::int64_t>(sequence_) * period_ns_,
-                  .received_t_ns = monotonic_ns(),
+                  .received_t_ns = platform::now_ns(),
                   .sequence = sequence_,
                   .field = Field::kProgressive,
                   .slot = slot};

@@ -1,61 +1,98 @@
 #include "drivers/radio/radio_worker.hpp"
 
-#include <time.h>
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <utility>
+
+#include <poll.h>
+#include <sys/eventfd.h>
+#include <unistd.h>
+
+#include "core/common/units.hpp"
+#include "drivers/platform/clock.hpp"
 
 namespace fbpf::drivers::radio {
 
-namespace {
-
-constexpr std::int64_t kNsPerS = 1'000'000'000;
-
-void sleep_for_ns(std::int64_t ns) {
-  timespec t{static_cast<time_t>(ns / kNsPerS), static_cast<long>(ns % kNsPerS)};
-  clock_nanosleep(CLOCK_MONOTONIC, 0, &t, nullptr);
-}
-
-}  // namespace
-
-std::int64_t monotonic_ns() {
-  timespec t{};
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return std::int64_t{t.tv_sec} * kNsPerS + t.tv_nsec;
-}
-
 RadioWorker::RadioWorker(std::unique_ptr<Link> link, WorkerOptions options)
     : link_(std::move(link)),
-      options_(options),
-      uplink_(options.uplink_capacity),
-      downlink_(options.downlink_capacity) {
+      options_(std::move(options)),
+      uplink_(options_.uplink_capacity),
+      downlink_(options_.downlink_capacity),
+      wake_fd_(eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)) {
   local_.counters = link_->counters();
   status_.publish(local_);
 }
 
 RadioWorker::~RadioWorker() {
   stop();
+  if (wake_fd_ >= 0) {
+    close(wake_fd_);
+  }
 }
 
-void RadioWorker::start() {
-  if (running_.exchange(true, std::memory_order_acq_rel)) {
-    return;
+Expected<platform::ThreadReport> RadioWorker::start() {
+  if (!thread_) {
+    auto thread = platform::RtThread::start(options_.thread,
+                                            [this](const std::stop_token& stop) { run(stop); });
+    if (!thread) {
+      return Unexpected(thread.error());
+    }
+    thread_.emplace(std::move(*thread));
   }
-  thread_ = std::thread([this] { run(); });
+  return thread_->report();
 }
 
 void RadioWorker::stop() {
-  // acq_rel: the radio thread's last stores happen before join() returns anyway; the flag only
-  // has to become visible to its loop.
-  running_.store(false, std::memory_order_release);
-  if (thread_.joinable()) {
-    thread_.join();
+  if (thread_) {
+    thread_->request_stop();
+    wake();           // out of its idle wait at once
+    thread_.reset();  // joins
+  }
+}
+
+void RadioWorker::wake() noexcept {
+  // acq_rel: the publish before it is visible to the radio thread's exchange that reads kNotified.
+  if (wake_state_.exchange(kNotified, std::memory_order_acq_rel) == kWaiting && wake_fd_ >= 0) {
+    const std::uint64_t one = 1;
+    // EAGAIN (the counter is saturated) still leaves the descriptor readable: nothing is lost.
+    static_cast<void>(write(wake_fd_, &one, sizeof one));
+  }
+}
+
+void RadioWorker::wait_for_work(std::int64_t timeout_ns) noexcept {
+  if (wake_fd_ < 0) {
+    platform::sleep_for_ns(timeout_ns);
+    return;
+  }
+  if (wake_state_.exchange(kWaiting, std::memory_order_acq_rel) == kNotified) {
+    // Published since this thread last looked (maybe after it did): look again, do not wait.
+    wake_state_.store(kBusy, std::memory_order_relaxed);
+    return;
+  }
+  std::array<pollfd, 2> fds{{{wake_fd_, POLLIN, 0}, {link_->readable_fd(), POLLIN, 0}}};
+  const nfds_t count = fds[1].fd >= 0 ? 2 : 1;
+  // poll(2) counts milliseconds; rounding up keeps a wait from spinning.
+  const auto timeout_ms = static_cast<int>(
+      (std::max<std::int64_t>(timeout_ns, 0) + core::kNsPerMs - 1) / core::kNsPerMs);
+  const bool woken = poll(fds.data(), count, timeout_ms) > 0 && (fds[0].revents & POLLIN) != 0;
+  // An exchange, not a store: a publish that came after the poll returned is acquired here, so
+  // the next turn sees it.
+  wake_state_.exchange(kBusy, std::memory_order_acq_rel);
+  if (woken) {
+    std::uint64_t wakes = 0;
+    static_cast<void>(read(wake_fd_, &wakes, sizeof wakes));
   }
 }
 
 void RadioWorker::publish_setpoint(const crtp::Packet& packet, std::int64_t t_ns) {
   setpoint_.publish({packet, t_ns});
+  wake();
 }
 
 bool RadioWorker::enqueue(const crtp::Packet& packet) {
   if (uplink_.try_push(packet)) {
+    wake();
     return true;
   }
   enqueue_rejected_.add();
@@ -102,15 +139,15 @@ void RadioWorker::send(const crtp::Packet& packet, bool is_setpoint, std::int64_
     ++local_.downlink_overflow;
   }
   if (e.error == LinkError::kDisconnected) {
-    sleep_for_ns(options_.idle_wait_ns);  // the link retries reopening on its own schedule
+    platform::sleep_for_ns(options_.idle_wait_ns);  // the link reopens on its own schedule
   }
 }
 
-void RadioWorker::run() {
+void RadioWorker::run(const std::stop_token& stop) {
   core::rt::LatestReader<TimedPacket> setpoints(setpoint_);
   local_.running = true;
-  while (running_.load(std::memory_order_acquire)) {
-    const std::int64_t now_ns = monotonic_ns();
+  while (!stop.stop_requested()) {
+    const std::int64_t now_ns = platform::now_ns();
     crtp::Packet packet;
     TimedPacket setpoint;
     if (retry_pending_ && retry_is_setpoint_ && setpoints.updated()) {
@@ -126,7 +163,7 @@ void RadioWorker::run() {
       send(packet, retry_is_setpoint_, now_ns);
     } else if (setpoints.updated() &&
                setpoints.read(setpoint).status == core::rt::ReadStatus::kFresh) {
-      const std::int64_t send_ns = monotonic_ns();
+      const std::int64_t send_ns = platform::now_ns();
       local_.setpoint_age_ns = send_ns - setpoint.t_ns;
       setpoint_age_.record(local_.setpoint_age_ns);
       send(setpoint.packet, true, send_ns);
@@ -134,13 +171,16 @@ void RadioWorker::run() {
       send(packet, false, now_ns);
     } else if (link_->needs_polling() && now_ns - last_send_ns_ >= options_.poll_period_ns) {
       send(crtp::null_packet(), false, now_ns);
-    } else if (!link_->needs_polling()) {
-      crtp::Packet down;
-      if (link_->receive(down, options_.idle_wait_ns) && !downlink_.try_push(down)) {
+    } else if (crtp::Packet down; !link_->needs_polling() && link_->receive(down, 0)) {
+      if (!downlink_.try_push(down)) {
         ++local_.downlink_overflow;
       }
     } else {
-      sleep_for_ns(options_.idle_wait_ns);
+      // Idle: until a publish, a downlink datagram, the next null packet or idle_wait_ns.
+      const std::int64_t until_poll_ns = link_->needs_polling()
+                                             ? last_send_ns_ + options_.poll_period_ns - now_ns
+                                             : options_.idle_wait_ns;
+      wait_for_work(std::min(options_.idle_wait_ns, until_poll_ns));
     }
     local_.counters = link_->counters();
     local_.setpoints_overwritten = setpoints.missed_total();

@@ -6,29 +6,40 @@
 //
 // The loop, each turn: a packet that failed is resent unchanged first (a setpoint only until a
 // newer one arrives); then a new setpoint; then queued packets; when idle on a radio link a null
-// packet every poll_period_ns pulls the downlink; otherwise it sleeps idle_wait_ns.
+// packet every poll_period_ns pulls the downlink; otherwise it waits, up to idle_wait_ns (and on
+// a radio link no later than the next null packet), for the publisher's wake-up or a downlink
+// datagram. publish_setpoint() and enqueue() wake it with one write to an eventfd (no lock, no
+// allocation), so a setpoint goes out as soon as it is published instead of after the rest of
+// an idle sleep; the write happens only when the thread waits (one atomic exchange tells), so a
+// publish while it is busy sending costs no system call.
+//
+// The thread is an RtThread (drivers/platform/rt_thread.hpp) with WorkerOptions::thread's
+// priority and CPU; without the privileges it runs SCHED_OTHER and start()'s report says why.
 #pragma once
 
 #include <atomic>
 #include <cstdint>
 #include <memory>
-#include <thread>
+#include <optional>
+#include <stop_token>
 
 #include "core/proto/crtp/packet.hpp"
 #include "core/rt/counter.hpp"
 #include "core/rt/latency_histogram.hpp"
 #include "core/rt/latest_cell.hpp"
 #include "core/rt/spsc_ring.hpp"
+#include "drivers/platform/rt_thread.hpp"
 #include "drivers/radio/link.hpp"
 
 namespace fbpf::drivers::radio {
 
 struct WorkerOptions {
   std::int64_t poll_period_ns = 10'000'000;  // null packets when idle (radio only)
-  std::int64_t idle_wait_ns = 1'000'000;     // sleep when there is nothing to send
+  std::int64_t idle_wait_ns = 1'000'000;     // longest wait when there is nothing to send
   std::uint32_t max_resends = 100;           // then the packet is dropped and counted
   std::size_t uplink_capacity = 64;
   std::size_t downlink_capacity = 256;
+  platform::ThreadOptions thread{.name = "radio"};  // priority and CPU: [daemon.radio]
 };
 
 // A setpoint with the time it was produced.
@@ -58,23 +69,26 @@ struct LinkStatus {
   bool running = false;
 };
 
-// CLOCK_MONOTONIC in nanoseconds.
-[[nodiscard]] std::int64_t monotonic_ns();
-
 class RadioWorker {
  public:
+  // Allocates the rings and the wake-up eventfd (should the process have no descriptor left,
+  // the idle wait falls back to a plain sleep of idle_wait_ns).
   RadioWorker(std::unique_ptr<Link> link, WorkerOptions options = {});
   ~RadioWorker();  // stops and joins
   RadioWorker(const RadioWorker&) = delete;
   RadioWorker& operator=(const RadioWorker&) = delete;
 
-  void start();
+  // Starts the radio thread (once; later calls return the first report). The report says what
+  // the thread obtained, with the reason when SCHED_FIFO or the CPU was refused; the error says
+  // why the thread could not be created.
+  Expected<platform::ThreadReport> start();
   void stop();
 
-  // Control thread (the single producer): the newest setpoint; replaces any not yet sent.
+  // Control thread (the single producer): the newest setpoint; replaces any not yet sent, and
+  // wakes the radio thread.
   void publish_setpoint(const crtp::Packet& packet, std::int64_t t_ns);
-  // Control thread (the single producer): a packet to send once, in order. False (and counted in
-  // LinkStatus::enqueue_rejected) when full.
+  // Control thread (the single producer): a packet to send once, in order, waking the radio
+  // thread. False (and counted in LinkStatus::enqueue_rejected) when full.
   bool enqueue(const crtp::Packet& packet);
   // One consumer thread: the next downlink packet (console, replies, echoes).
   bool pop_downlink(crtp::Packet& out);
@@ -85,8 +99,13 @@ class RadioWorker {
   [[nodiscard]] const core::rt::LatencyHistogram& setpoint_age() const { return setpoint_age_; }
 
  private:
-  void run();
+  void run(const std::stop_token& stop);
   void send(const crtp::Packet& packet, bool is_setpoint, std::int64_t now_ns);
+  // Producer side: one write to the eventfd.
+  void wake() noexcept;
+  // Radio thread: waits up to timeout_ns for wake() or a readable link, unless a publish came
+  // since its last look; consumes the wake-ups.
+  void wait_for_work(std::int64_t timeout_ns) noexcept;
 
   std::unique_ptr<Link> link_;
   WorkerOptions options_;
@@ -96,8 +115,13 @@ class RadioWorker {
   core::rt::LatestCell<LinkStatus> status_;
   core::rt::Counter enqueue_rejected_;       // written by the producer, read by the radio thread
   core::rt::LatencyHistogram setpoint_age_;  // written by the radio thread
-  std::atomic<bool> running_{false};
-  std::thread thread_;
+  int wake_fd_ = -1;                         // eventfd, or -1 (then the idle wait is a plain sleep)
+  // kBusy, kWaiting (the radio thread is in, or about to enter, its wait) or kNotified (a publish
+  // came). Exchanged by both sides: whichever exchanges second sees the other's state, so a
+  // publish is never left waiting for the idle wait to run out.
+  enum WakeState : int { kBusy, kWaiting, kNotified };
+  std::atomic<int> wake_state_{kBusy};
+  std::optional<platform::RtThread> thread_;
 
   // Radio thread only.
   LinkStatus local_;

@@ -26,6 +26,7 @@ class UdpLink final : public Link {
   Exchange exchange(const crtp::Packet& up, std::int64_t now_ns) override;
   bool receive(crtp::Packet& out, std::int64_t timeout_ns) override;
   [[nodiscard]] bool needs_polling() const override { return false; }
+  [[nodiscard]] int readable_fd() const override { return fd_; }
   [[nodiscard]] const LinkCounters& counters() const override { return counters_; }
 
  private:

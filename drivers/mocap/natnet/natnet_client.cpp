@@ -6,6 +6,7 @@
 #include "core/proto/natnet/encode.hpp"
 #include "drivers/mocap/natnet/axis.hpp"
 #include "drivers/mocap/natnet/capture_file.hpp"
+#include "drivers/platform/clock.hpp"
 
 namespace fbpf::drivers::mocap::natnet {
 
@@ -103,9 +104,9 @@ Expected<void> NatNetClient::start() {
       return make_error("NatNet: cannot send NAT_CONNECT to " + options_.server_ip + ":" +
                         std::to_string(options_.command_port) + ": " + std::strerror(errno));
     }
-    const std::int64_t deadline_ns = monotonic_now_ns() + options_.server_info_timeout_ns;
-    for (std::int64_t now = monotonic_now_ns(); now < deadline_ns && !session_.server_answered;
-         now = monotonic_now_ns()) {
+    const std::int64_t deadline_ns = platform::now_ns() + options_.server_info_timeout_ns;
+    for (std::int64_t now = platform::now_ns(); now < deadline_ns && !session_.server_answered;
+         now = platform::now_ns()) {
       const UdpSocket* sockets[] = {&command_};
       if (wait_readable(sockets, deadline_ns - now) == 0) {
         continue;
@@ -197,7 +198,7 @@ Expected<void> NatNetClient::start() {
       !proto::encode_echo_request(echo_, 0)) {
     return make_error("NatNet: cannot build requests");
   }
-  const std::int64_t now = monotonic_now_ns();
+  const std::int64_t now = platform::now_ns();
   send_command(request_models_);
   bump(stats_.model_requests);
   models_pending_ = true;
@@ -253,7 +254,7 @@ void NatNetClient::send_due(std::int64_t t_ns) {
 }
 
 int NatNetClient::poll(std::int64_t timeout_ns) {
-  std::int64_t now = monotonic_now_ns();
+  std::int64_t now = platform::now_ns();
   send_due(now);
   std::int64_t wait_ns = timeout_ns;
   if (options_.unicast) {
@@ -271,7 +272,7 @@ int NatNetClient::poll(std::int64_t timeout_ns) {
   if ((ready & 2U) != 0) {
     published += drain(data_);
   }
-  now = monotonic_now_ns();
+  now = platform::now_ns();
   send_due(now);
   return published;
 }
@@ -284,7 +285,7 @@ int NatNetClient::drain(const UdpSocket& socket) {
     if (n <= 0) {
       break;
     }
-    const std::int64_t t_receive_ns = monotonic_now_ns();
+    const std::int64_t t_receive_ns = platform::now_ns();
     bump(stats_.datagrams);
     if (static_cast<std::size_t>(n) > buffer_.size()) {
       bump(stats_.truncated);
@@ -352,7 +353,7 @@ void NatNetClient::handle(std::span<const std::uint8_t> datagram, std::int64_t t
 void NatNetClient::handle_models(std::span<const std::uint8_t> datagram) {
   if (auto ok = proto::decode_model_definitions(datagram, session_.version, models_); !ok) {
     malformed(static_cast<std::uint16_t>(proto::MessageId::kModelDef), ok.error(),
-              monotonic_now_ns());
+              platform::now_ns());
     return;
   }
   bump(stats_.model_definitions);

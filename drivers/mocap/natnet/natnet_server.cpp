@@ -4,6 +4,7 @@
 
 #include "core/proto/natnet/decode.hpp"
 #include "core/proto/natnet/latency.hpp"
+#include "drivers/platform/clock.hpp"
 
 namespace fbpf::drivers::mocap::natnet {
 
@@ -62,7 +63,7 @@ Expected<std::unique_ptr<NatNetServer>> NatNetServer::open(const NatNetServerOpt
 }
 
 std::uint64_t NatNetServer::ticks_now() const {
-  const auto now_ns = static_cast<std::uint64_t>(monotonic_now_ns());
+  const auto now_ns = static_cast<std::uint64_t>(platform::now_ns());
   const std::uint64_t f = options_.clock_frequency_hz;
   return now_ns / 1'000'000'000 * f + now_ns % 1'000'000'000 * f / 1'000'000'000;
 }

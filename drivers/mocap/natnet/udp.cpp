@@ -2,7 +2,6 @@
 
 #include <cerrno>
 #include <cstring>
-#include <ctime>
 #include <string>
 #include <utility>
 
@@ -32,12 +31,6 @@ std::string errno_text(const char* what) {
 constexpr std::int64_t kNsPerMs = 1'000'000;
 
 }  // namespace
-
-std::int64_t monotonic_now_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
 
 UdpSocket::~UdpSocket() {
   if (fd_ >= 0) {

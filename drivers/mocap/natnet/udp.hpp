@@ -10,9 +10,6 @@
 
 namespace fbpf::drivers::mocap::natnet {
 
-// CLOCK_MONOTONIC in nanoseconds.
-[[nodiscard]] std::int64_t monotonic_now_ns();
-
 struct Endpoint {
   std::uint32_t ip = 0;  // host byte order
   std::uint16_t port = 0;

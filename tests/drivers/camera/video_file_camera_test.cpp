@@ -10,6 +10,7 @@
 #include <opencv2/videoio.hpp>
 #include <unistd.h>
 
+#include "drivers/camera/capture_thread.hpp"
 #include "drivers/camera/open_camera.hpp"
 
 namespace fbpf::drivers::camera {
@@ -76,6 +77,42 @@ TEST_F(Files, ImageSequenceAsFastAsAskedThenTheEnd) {
   }
   FrameView v;
   EXPECT_EQ(camera->next(v, kTimeoutNs), Status::kEndOfStream);
+}
+
+// The capture loop on its own thread: every frame it publishes reaches the consumer through the
+// pool in order (newest-frame policy: some may be superseded, never reordered), pixels intact,
+// and the thread ends by itself at the end of the sequence.
+TEST_F(Files, CaptureThreadPublishesFramesUntilTheEnd) {
+  write_images(6);
+  auto camera = started("images://" + dir_.string() + "?rate=0");
+  ASSERT_TRUE(camera);
+  auto capture = CaptureThread::start(*camera, {.thread = {.name = "capture-test"}});
+  ASSERT_TRUE(capture) << capture.error().message;
+  EXPECT_FALSE((*capture)->report().realtime());
+  std::int64_t last_sequence = -1;
+  int taken = 0;
+  for (int wait = 0; wait < 200 && last_sequence < 5; ++wait) {
+    core::rt::FrameHandle h = camera->frames()->take_newest_wait(kTimeoutNs / 100);
+    if (!h) continue;
+    const FrameView v =
+        from_meta(h.meta(), reinterpret_cast<const std::uint8_t*>(h.data().data()), h.index());
+    EXPECT_GT(static_cast<std::int64_t>(v.sequence), last_sequence);
+    last_sequence = static_cast<std::int64_t>(v.sequence);
+    EXPECT_EQ(v.luma[0], picture(static_cast<int>(v.sequence)).at<std::uint8_t>(0, 0));
+    ++taken;
+  }
+  EXPECT_GE(taken, 1);
+  for (int wait = 0; wait < 2000 && !(*capture)->ended(); ++wait) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  EXPECT_TRUE((*capture)->ended());
+  EXPECT_EQ((*capture)->last_status(), Status::kEndOfStream);
+  (*capture)->stop();
+  // Each image was either captured or refused by a full pool (the consumer held its slots).
+  const Stats stats = camera->stats();
+  EXPECT_EQ(stats.frames + stats.pool_exhausted, 6U);
+  EXPECT_TRUE(last_sequence == 5 || stats.pool_exhausted > 0)
+      << "the last frame captured is never superseded";
 }
 
 TEST_F(Files, ADirectoryLoopsWhenAsked) {

@@ -8,6 +8,7 @@
 // arrives). Tests use a pid-derived data port and their own group, so that parallel runs and
 // other programs do not see each other's frames.
 #include <atomic>
+#include <chrono>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -15,7 +16,9 @@
 
 #include "core/rt/latest_cell.hpp"
 #include "drivers/mocap/natnet/natnet_client.hpp"
+#include "drivers/mocap/natnet/natnet_receiver.hpp"
 #include "drivers/mocap/natnet/natnet_server.hpp"
+#include "drivers/platform/clock.hpp"
 
 namespace fbpf::drivers::mocap::natnet {
 namespace {
@@ -23,6 +26,7 @@ namespace {
 namespace proto = core::proto::natnet;
 
 constexpr std::int64_t kMs = 1'000'000;
+constexpr std::int64_t kSecond = 1000 * kMs;
 // Generous bound on loops that wait for a datagram to cross loopback: not a timing assertion,
 // only a way to fail instead of hanging.
 constexpr int kMaxIterations = 5000;
@@ -129,6 +133,17 @@ std::unique_ptr<NatNetServer> open_server(NatNetServerOptions so, const Names& n
   return std::move(*server);
 }
 
+// A NatNet 4.2 server multicasting to `group` on lo, on a data port of its own (`salt`).
+NatNetServerOptions multicast_on_lo(const char* group, int salt) {
+  NatNetServerOptions so;
+  so.multicast = true;
+  so.multicast_group = group;
+  so.multicast_interface = "127.0.0.1";
+  so.data_port = test_port(salt);
+  so.version = proto::Version{4, 2, 0, 0};
+  return so;
+}
+
 NatNetOptions client_options(const NatNetServer& server, const std::string& body) {
   NatNetOptions o;
   o.server_ip = "127.0.0.1";
@@ -140,12 +155,7 @@ NatNetOptions client_options(const NatNetServer& server, const std::string& body
 }
 
 TEST(NatNetLoopback, MulticastOnLoPosesDropsAndModelChanges) {
-  NatNetServerOptions so;
-  so.multicast = true;
-  so.multicast_group = "239.255.77.11";
-  so.multicast_interface = "127.0.0.1";
-  so.data_port = test_port(1);
-  so.version = proto::Version{4, 2, 0, 0};
+  const NatNetServerOptions so = multicast_on_lo("239.255.77.11", 1);
   const Names names;
   auto server = open_server(so, names);
   ASSERT_NE(server, nullptr);
@@ -211,6 +221,50 @@ TEST(NatNetLoopback, MulticastOnLoPosesDropsAndModelChanges) {
   ASSERT_TRUE(pump(*server, *client, [&] { return server->stats().model_requests > requests; }));
   ASSERT_TRUE(pump(*server, *client, [&] { return log.models >= 2; }));
   EXPECT_EQ(client->body_id(), 7);
+}
+
+// The mocap thread: the receiver connects, polls on its own RtThread, publishes poses to the
+// cell and hands the client's events to this thread through its ring.
+TEST(NatNetLoopback, ReceiverRunsTheClientOnTheMocapThread) {
+  const NatNetServerOptions so = multicast_on_lo("239.255.77.12", 3);
+  auto server = open_server(so, Names{});
+  ASSERT_NE(server, nullptr);
+  std::atomic<bool> done{false};
+  std::thread serving([&] {
+    while (!done.load(std::memory_order_acquire)) {
+      server->poll_commands(1 * kMs);
+    }
+  });
+  core::rt::LatestCell<MocapPose> cell;
+  auto receiver = NatNetReceiver::start(client_options(*server, "Crazyflie"), cell,
+                                        {.thread = {.name = "mocap-test"}, .wait_ns = 5 * kMs});
+  ASSERT_TRUE(receiver) << receiver.error().message;
+  EXPECT_FALSE((*receiver)->report().realtime());
+  EXPECT_TRUE((*receiver)->client().session().server_answered);
+  // The model definitions event arrives through the ring.
+  bool models = false;
+  for (int i = 0; i < kMaxIterations && !models; ++i) {
+    for (NatNetEvent e; (*receiver)->pop_event(e);) {
+      models = models || e.kind == NatNetEvent::Kind::kModelDefinitions;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  EXPECT_TRUE(models);
+  // Frames sent now reach the cell without this thread polling.
+  MocapPose pose;
+  for (int i = 0; i < kMaxIterations && pose.frame_number != 42; ++i) {
+    if (i % 50 == 0) {
+      ASSERT_TRUE(server->send_frame(frame(42, server->ticks_now())));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    cell.read(pose);
+  }
+  EXPECT_EQ(pose.frame_number, 42);
+  EXPECT_EQ(pose.body_id, 7);
+  (*receiver)->stop();
+  done.store(true, std::memory_order_release);
+  serving.join();
+  EXPECT_EQ((*receiver)->events_dropped(), 0U);
 }
 
 TEST(NatNetLoopback, UnicastConnectKeepAliveAndDisconnect) {

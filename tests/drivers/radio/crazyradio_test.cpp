@@ -12,6 +12,7 @@
 #include "core/proto/crtp/commander.hpp"
 #include "core/proto/crtp/downlink.hpp"
 #include "core/proto/crtp/service.hpp"
+#include "drivers/platform/clock.hpp"
 #include "drivers/radio/radio_link.hpp"
 #include "drivers/radio/radio_worker.hpp"
 #include "tests/drivers/radio/fake_crazyradio.hpp"
@@ -287,11 +288,12 @@ TEST_F(CrazyradioTest, WorkerStreamsSetpointsAndReadsAcks) {
   WorkerOptions wo;
   wo.poll_period_ns = 2'000'000;
   RadioWorker worker(std::move(*link), wo);
-  worker.start();
+  ASSERT_TRUE(worker.start());
   // 50 setpoints; each is sent once it is the newest (some may be superseded: that is the
   // latest-value contract). The last one must arrive.
   for (std::uint16_t thrust = 1; thrust <= 50; ++thrust) {
-    worker.publish_setpoint(crtp::encode_legacy_setpoint({.thrust = thrust}), monotonic_ns());
+    worker.publish_setpoint(crtp::encode_legacy_setpoint({.thrust = thrust}),
+                            fbpf::drivers::platform::now_ns());
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   const auto pose = crtp::encode_echo(std::vector<std::uint8_t>{9});
@@ -335,7 +337,7 @@ void check_traffic_at_100hz(std::uint16_t bcd_device, const RadioLinkOptions& li
   auto link = RadioLink::open(link_options, 0);
   ASSERT_TRUE(link);
   RadioWorker worker(std::move(*link));
-  worker.start();
+  ASSERT_TRUE(worker.start());
   const fbpf::tests::TrafficResult r = run_traffic(fake, worker, {.ticks = 40});
   worker.stop();
   const LinkStatus& s = r.status;

@@ -3,24 +3,19 @@
 #include <algorithm>
 #include <cmath>
 
-#include <time.h>
-
 #include "core/proto/crtp/commander.hpp"
 #include "core/proto/crtp/localization.hpp"
+#include "drivers/platform/clock.hpp"
 
 namespace fbpf::tests {
 
 namespace {
 
+namespace platform = drivers::platform;
 namespace radio = drivers::radio;
 
 constexpr std::int64_t kNsPerS = 1'000'000'000;
 constexpr std::int64_t kDrainPollNs = 1'000'000;
-
-void sleep_until(std::int64_t t_ns) {
-  timespec t{static_cast<time_t>(t_ns / kNsPerS), static_cast<long>(t_ns % kNsPerS)};
-  clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr);
-}
 
 crtp::Packet setpoint(int sequence) {
   return crtp::encode_legacy_setpoint({.thrust = static_cast<std::uint16_t>(sequence)});
@@ -95,28 +90,28 @@ TrafficResult run_traffic(FakeCrazyradio& fake, radio::RadioWorker& worker,
   std::vector<std::int64_t> enqueued_ns(ticks);
   r.publish_ns.reserve(ticks);
   r.enqueue_ns.reserve(ticks);
-  std::int64_t next_ns = radio::monotonic_ns();
+  std::int64_t next_ns = platform::now_ns();
   const std::int64_t first_ns = next_ns;
   for (std::size_t tick = 0; tick < ticks; ++tick) {
     const int sequence = static_cast<int>(tick) + 1;
     const crtp::Packet sp = setpoint(sequence);
-    const std::int64_t t0_ns = radio::monotonic_ns();
+    const std::int64_t t0_ns = platform::now_ns();
     worker.publish_setpoint(sp, t0_ns);
-    const std::int64_t t1_ns = radio::monotonic_ns();
+    const std::int64_t t1_ns = platform::now_ns();
     published_ns[tick] = t0_ns;
     r.publish_ns.push_back(t1_ns - t0_ns);
     ++r.setpoints_published;
     if (options.with_poses) {
       const crtp::Packet ps = pose(sequence);
-      const std::int64_t t2_ns = radio::monotonic_ns();
+      const std::int64_t t2_ns = platform::now_ns();
       r.poses_rejected += worker.enqueue(ps) ? 0 : 1;
       enqueued_ns[tick] = t2_ns;
-      r.enqueue_ns.push_back(radio::monotonic_ns() - t2_ns);
+      r.enqueue_ns.push_back(platform::now_ns() - t2_ns);
       ++r.poses_enqueued;
     }
     if (tick + 1 < ticks) {
       next_ns += options.period_ns;
-      sleep_until(next_ns);
+      platform::sleep_until_ns(next_ns);
     }
   }
   r.duration_s = static_cast<double>(next_ns - first_ns) / static_cast<double>(kNsPerS);
@@ -124,7 +119,7 @@ TrafficResult run_traffic(FakeCrazyradio& fake, radio::RadioWorker& worker,
   for (int i = 0; i < options.drain_polls && !r.drained; ++i) {
     r.drained = accounted(worker.status(), start, r);
     if (!r.drained) {
-      sleep_until(radio::monotonic_ns() + kDrainPollNs);
+      platform::sleep_until_ns(platform::now_ns() + kDrainPollNs);
     }
   }
   r.status = worker.status();

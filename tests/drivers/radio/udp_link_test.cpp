@@ -14,11 +14,14 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "core/common/units.hpp"
 #include "core/proto/crtp/commander.hpp"
 #include "core/proto/crtp/localization.hpp"
 #include "core/proto/crtp/service.hpp"
+#include "drivers/platform/clock.hpp"
 #include "drivers/radio/open_link.hpp"
 #include "drivers/radio/radio_worker.hpp"
+#include "tests/unit/rt/unprivileged.hpp"
 
 using namespace fbpf::drivers::radio;
 namespace crtp = fbpf::core::proto::crtp;
@@ -137,7 +140,7 @@ TEST(RadioWorker, StreamsSetpointsAndQueuedPacketsOverUdp) {
   auto link = UdpLink::open({"127.0.0.1", peer.port()});
   ASSERT_TRUE(link);
   RadioWorker worker(std::move(*link));
-  worker.start();
+  ASSERT_TRUE(worker.start());
   // A queued external pose goes out once; setpoints: the newest one.
   const auto pose = crtp::encode_external_pose({{1.0F, 2.0F, 0.5F}, {}});
   ASSERT_TRUE(worker.enqueue(pose));
@@ -145,7 +148,7 @@ TEST(RadioWorker, StreamsSetpointsAndQueuedPacketsOverUdp) {
   int seen = 0;
   for (std::uint16_t thrust = 1; thrust <= 20; ++thrust) {
     const auto sp = crtp::encode_legacy_setpoint({.thrust = thrust});
-    worker.publish_setpoint(sp, monotonic_ns());
+    worker.publish_setpoint(sp, fbpf::drivers::platform::now_ns());
     if (peer.receive() == frame(sp)) {
       ++seen;
     }
@@ -180,14 +183,15 @@ TEST(RadioWorker, CountsOverwrittenSetpointsAndRefusedPackets) {
   o.uplink_capacity = 2;
   RadioWorker worker(std::move(*link), o);
   for (std::uint16_t thrust = 1; thrust <= 5; ++thrust) {
-    worker.publish_setpoint(crtp::encode_legacy_setpoint({.thrust = thrust}), monotonic_ns());
+    worker.publish_setpoint(crtp::encode_legacy_setpoint({.thrust = thrust}),
+                            fbpf::drivers::platform::now_ns());
   }
   const auto a = crtp::encode_external_position({1.0F, 0.0F, 0.0F});
   const auto b = crtp::encode_external_position({2.0F, 0.0F, 0.0F});
   EXPECT_TRUE(worker.enqueue(a));
   EXPECT_TRUE(worker.enqueue(b));
   EXPECT_FALSE(worker.enqueue(crtp::encode_external_position({3.0F, 0.0F, 0.0F})));
-  worker.start();
+  ASSERT_TRUE(worker.start());
   // The newest setpoint only, first (it never waits behind the queue), then the queue in order.
   EXPECT_EQ(peer.receive(), frame(crtp::encode_legacy_setpoint({.thrust = 5})));
   EXPECT_EQ(peer.receive(), frame(a));
@@ -208,4 +212,68 @@ TEST(RadioWorker, CountsOverwrittenSetpointsAndRefusedPackets) {
   EXPECT_EQ(s.packets_dropped, 0U);
   EXPECT_EQ(worker.setpoint_age().count(), 1U);
   EXPECT_GE(s.setpoint_age_ns, 0);
+}
+
+// The publisher wakes the radio thread: with an idle wait far longer than the peer waits (10 s
+// against 5 s), a setpoint published while the thread is idle still arrives, and stop() does not
+// wait out the idle wait either.
+TEST(RadioWorker, PublishWakesTheIdleRadioThread) {
+  Peer peer;
+  auto link = UdpLink::open({"127.0.0.1", peer.port()});
+  ASSERT_TRUE(link);
+  WorkerOptions o;
+  o.idle_wait_ns = 10 * fbpf::core::kNsPerS;
+  RadioWorker worker(std::move(*link), o);
+  ASSERT_TRUE(worker.start());
+  for (std::uint16_t thrust = 1; thrust <= 3; ++thrust) {
+    // Let the thread go idle first: its status stops changing once it waits.
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const auto sp = crtp::encode_legacy_setpoint({.thrust = thrust});
+    worker.publish_setpoint(sp, fbpf::drivers::platform::now_ns());
+    EXPECT_EQ(peer.receive(), frame(sp)) << "setpoint " << thrust;
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const auto pose = crtp::encode_external_position({1.0F, 0.0F, 0.0F});
+  ASSERT_TRUE(worker.enqueue(pose));
+  EXPECT_EQ(peer.receive(), frame(pose));
+  worker.stop();
+  EXPECT_FALSE(worker.status().running);
+}
+
+// Started without the privileges for SCHED_FIFO (in a child that drops them, as CI runs), the
+// radio thread still runs, at SCHED_OTHER, and its report says what it wanted and why not.
+TEST(RadioWorker, ReportsItsFallbackWhenStartedUnprivileged) {
+  const int code = fbpf::test::in_child([] {
+    if (!fbpf::test::drop_realtime_privileges()) {
+      return fbpf::test::kSkipExit;
+    }
+    Peer peer;
+    auto link = UdpLink::open({"127.0.0.1", peer.port()});
+    if (!link) {
+      return 2;
+    }
+    WorkerOptions o;
+    o.thread = {.name = "radio", .fifo_priority = 75, .cpu = 0};
+    RadioWorker worker(std::move(*link), o);
+    const auto report = worker.start();
+    if (!report) {
+      return 3;
+    }
+    const std::string text = report->describe();
+    const bool fell_back = !report->realtime() && report->policy == SCHED_OTHER &&
+                           report->sched == fbpf::drivers::platform::SchedOutcome::kRlimitRtprio &&
+                           text.find("radio: SCHED_OTHER (wanted FIFO 75: RLIMIT_RTPRIO") == 0 &&
+                           text.find("no CAP_SYS_NICE") != std::string::npos && report->pinned;
+    // It still works: a setpoint goes out.
+    const auto sp = crtp::encode_legacy_setpoint({.thrust = 1});
+    worker.publish_setpoint(sp, fbpf::drivers::platform::now_ns());
+    const bool sent = peer.receive() == frame(sp);
+    worker.stop();
+    return fell_back ? (sent ? 0 : 5) : 4;
+  });
+  if (code == fbpf::test::kSkipExit) {
+    GTEST_SKIP() << "could not drop CAP_SYS_NICE / RLIMIT_RTPRIO in the child";
+  }
+  EXPECT_EQ(code, 0)
+      << "2: no link, 3: no thread, 4: report did not show the fallback, 5: not sent";
 }

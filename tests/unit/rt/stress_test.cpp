@@ -19,12 +19,11 @@
 #include "core/rt/latest_cell.hpp"
 #include "core/rt/spsc_ring.hpp"
 #include "core/rt/trace_buffer.hpp"
+#include "drivers/platform/event_drain.hpp"
 #include "tests/unit/rt/sanitizers.hpp"
 
 namespace {
 
-using fbpf::core::rt::EventCatalog;
-using fbpf::core::rt::EventDrain;
 using fbpf::core::rt::EventLog;
 using fbpf::core::rt::FrameHandle;
 using fbpf::core::rt::FramePool;
@@ -34,6 +33,8 @@ using fbpf::core::rt::ReadStatus;
 using fbpf::core::rt::SpscRing;
 using fbpf::core::rt::TraceBuffer;
 using fbpf::core::rt::TraceEvent;
+using fbpf::drivers::platform::EventCatalog;
+using fbpf::drivers::platform::EventDrain;
 
 constexpr std::uint64_t kScale = fbpf::test::kThreadSanitizer ? 1 : 8;
 

@@ -17,60 +17,37 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include "core/rt/clock.hpp"
-#include "core/rt/periodic_loop.hpp"
-#include "core/rt/rt_thread.hpp"
+#include "core/common/units.hpp"
+#include "core/rt/next_deadline.hpp"
+#include "drivers/platform/clock.hpp"
+#include "drivers/platform/periodic_loop.hpp"
+#include "drivers/platform/rt_thread.hpp"
 #include "tests/unit/rt/sanitizers.hpp"
+#include "tests/unit/rt/unprivileged.hpp"
 
 namespace {
 
-using fbpf::core::rt::classify_sched_error;
-using fbpf::core::rt::has_capability;
-using fbpf::core::rt::kNsPerMs;
-using fbpf::core::rt::lock_memory;
-using fbpf::core::rt::memory_lock_is_safe;
-using fbpf::core::rt::MemoryLockOutcome;
+using fbpf::core::kNsPerMs;
 using fbpf::core::rt::next_deadline;
 using fbpf::core::rt::OverrunPolicy;
-using fbpf::core::rt::PeriodicLoop;
-using fbpf::core::rt::RtThread;
-using fbpf::core::rt::SchedOutcome;
-using fbpf::core::rt::ThreadOptions;
-using fbpf::core::rt::Tick;
+using fbpf::drivers::platform::classify_sched_error;
+using fbpf::drivers::platform::has_capability;
+using fbpf::drivers::platform::lock_memory;
+using fbpf::drivers::platform::memory_lock_is_safe;
+using fbpf::drivers::platform::MemoryLockOutcome;
+using fbpf::drivers::platform::PeriodicLoop;
+using fbpf::drivers::platform::RtThread;
+using fbpf::drivers::platform::SchedOutcome;
+using fbpf::drivers::platform::ThreadOptions;
+using fbpf::drivers::platform::Tick;
 
+using fbpf::test::drop_capability;
+using fbpf::test::in_child;
 using fbpf::test::kAddressSanitizer;
+using fbpf::test::kSkipExit;
+using fbpf::test::set_limit;
 
-constexpr int kSkipExit = 77;
 constexpr int kTestPriority = 10;
-
-// Removes a capability from this process's effective set (only in forked children).
-bool drop_capability(int capability) {
-  __user_cap_header_struct header{_LINUX_CAPABILITY_VERSION_3, 0};
-  __user_cap_data_struct data[2]{};
-  if (syscall(SYS_capget, &header, data) != 0) {
-    return false;
-  }
-  const auto word = static_cast<std::size_t>(capability / 32);
-  data[word].effective &= ~(1U << (capability % 32));
-  return syscall(SYS_capset, &header, data) == 0 && !has_capability(capability);
-}
-
-bool set_limit(int resource, rlim_t value) {
-  const rlimit limit{value, value};
-  return setrlimit(resource, &limit) == 0;
-}
-
-// Runs `child` in a forked process and returns its exit code (kSkipExit: it could not set up).
-template <class F>
-int in_child(F child) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    _exit(child());
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
 
 std::uint64_t rtprio_limit() {
   rlimit limit{};
@@ -286,7 +263,7 @@ Recorded run_loop(PeriodicLoop& loop, int cycles, int stall_cycle, std::int64_t 
   loop.run(never.get_token(), [&](const Tick& tick) {
     r.ticks.push_back(tick);
     if (static_cast<int>(tick.cycle) == stall_cycle) {
-      fbpf::core::rt::sleep_until_ns(fbpf::core::rt::now_ns() + stall_ns);
+      fbpf::drivers::platform::sleep_until_ns(fbpf::drivers::platform::now_ns() + stall_ns);
     }
     return static_cast<int>(tick.cycle) + 1 < cycles;
   });

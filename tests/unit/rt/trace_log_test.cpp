@@ -15,18 +15,21 @@
 
 #include "core/rt/event_log.hpp"
 #include "core/rt/trace_buffer.hpp"
+#include "drivers/platform/clock.hpp"
+#include "drivers/platform/event_drain.hpp"
+#include "drivers/platform/trace_scope.hpp"
 
 namespace {
 
-using fbpf::core::rt::EventCatalog;
-using fbpf::core::rt::EventDrain;
 using fbpf::core::rt::EventLog;
 using fbpf::core::rt::EventRecord;
 using fbpf::core::rt::TraceBuffer;
 using fbpf::core::rt::TraceKind;
-using fbpf::core::rt::TraceScope;
 using fbpf::core::rt::TraceTrack;
 using fbpf::core::rt::write_chrome_trace;
+using fbpf::drivers::platform::EventCatalog;
+using fbpf::drivers::platform::EventDrain;
+using fbpf::drivers::platform::TraceScope;
 using nlohmann::json;
 
 TEST(TraceBuffer, KeepsTheNewestEventsAndCountsTheOverwritten) {
@@ -299,7 +302,7 @@ TEST(EventLog, LinesCarryTheRecordsOwnTime) {
   captured.logger->sinks().at(0)->set_pattern("%Y-%m-%d %v");
   const auto& text = captured.text;
   // Stamped with the monotonic clock, shown on the wall clock: today's date, not 1970.
-  EXPECT_TRUE(log.log(kSilent, fbpf::core::rt::now_ns()));
+  EXPECT_TRUE(log.log(kSilent, fbpf::drivers::platform::now_ns()));
   drain.drain();
   EXPECT_EQ(text.str().find("1970"), std::string::npos) << text.str();
 }

@@ -1,4 +1,4 @@
-#include "core/rt/event_log.hpp"
+#include "drivers/platform/event_drain.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -7,9 +7,13 @@
 #include <fmt/args.h>
 #include <fmt/format.h>
 
-#include "core/rt/clock.hpp"
+#include "drivers/platform/clock.hpp"
 
-namespace fbpf::core::rt {
+namespace fbpf::drivers::platform {
+
+using core::rt::EventLog;
+using core::rt::EventRecord;
+using core::rt::kEventArgs;
 namespace {
 
 fmt::dynamic_format_arg_store<fmt::format_context> arguments(const std::vector<ArgKind>& kinds,
@@ -138,4 +142,4 @@ std::size_t EventDrain::drain(std::size_t max_per_source) {
   return formatted;
 }
 
-}  // namespace fbpf::core::rt
+}  // namespace fbpf::drivers::platform

@@ -1,4 +1,4 @@
-#include "core/rt/rt_thread.hpp"
+#include "drivers/platform/rt_thread.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -12,12 +12,13 @@
 #include <malloc.h>
 #include <pthread.h>
 #include <sched.h>
+#include <spdlog/spdlog.h>
 #include <sys/mman.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
-namespace fbpf::core::rt {
+namespace fbpf::drivers::platform {
 namespace {
 
 constexpr std::size_t kThreadNameMax = 15;  // pthread_setname_np's limit without the NUL
@@ -116,6 +117,13 @@ std::string ThreadReport::describe() const {
   }
   text += ", " + std::to_string(prefaulted_stack_bytes / kKiB) + " KiB stack pre-faulted";
   return text;
+}
+
+void log_thread_report(const ThreadReport& report) {
+  const bool fell_back = (report.sched != SchedOutcome::kNotRequested && !report.realtime()) ||
+                         (report.requested_cpu >= 0 && !report.pinned);
+  spdlog::log(fell_back ? spdlog::level::warn : spdlog::level::info, "thread {}",
+              report.describe());
 }
 
 struct RtThread::State {
@@ -244,6 +252,11 @@ void RtThread::join() {
   }
 }
 
+void RtThread::stop() {
+  request_stop();
+  join();
+}
+
 bool RtThread::joinable() const {
   return state_ && state_->joinable;
 }
@@ -291,4 +304,4 @@ MemoryLockReport lock_memory() {
   return report;
 }
 
-}  // namespace fbpf::core::rt
+}  // namespace fbpf::drivers::platform

@@ -3,14 +3,7 @@
 // every cycle's wake-up latency (wake time - deadline) and the body's run time go into latency
 // histograms; overruns are counted (docs/realtime.md §3, §7).
 //
-// Overrun policy. An overrun is a cycle whose body finishes at or after the next deadline.
-//   kSkip (the default): the missed grid points are skipped, counted in `skipped_periods`, and
-//     the loop sleeps until the first grid point after now. The grid's phase is kept and no
-//     burst of late cycles follows a stall: for a control loop, running stale ticks back to
-//     back is worse than skipping them, since each tick uses the newest state anyway.
-//   kCatchUp: the next deadlines stay on the grid although they are past, so the loop runs
-//     back to back until it has caught up (for loops that must run once per period, e.g. an
-//     integrator paced by a counter). A late cycle's wake-up latency includes the lateness.
+// The overrun policy (kSkip, the default, or kCatchUp) is core/rt/next_deadline.hpp's.
 //
 // Thread context: run() on the loop's own thread; stats(), wake_latency() and work_time() from
 // any thread while it runs (relaxed snapshots). No allocation, lock or exception inside run();
@@ -20,16 +13,18 @@
 #include <cstdint>
 #include <stop_token>
 
-#include "core/rt/clock.hpp"
+#include "core/common/units.hpp"
 #include "core/rt/counter.hpp"
 #include "core/rt/latency_histogram.hpp"
+#include "core/rt/next_deadline.hpp"
+#include "drivers/platform/clock.hpp"
 
-namespace fbpf::core::rt {
+namespace fbpf::drivers::platform {
 
-enum class OverrunPolicy : std::uint8_t { kSkip, kCatchUp };
+using core::rt::OverrunPolicy;
 
 struct PeriodicLoopOptions {
-  std::int64_t period_ns = 10 * kNsPerMs;  // 100 Hz
+  std::int64_t period_ns = 10 * core::kNsPerMs;  // 100 Hz
   OverrunPolicy on_overrun = OverrunPolicy::kSkip;
 };
 
@@ -46,30 +41,6 @@ struct LoopStats {
   std::uint64_t overruns = 0;         // cycles whose body finished at or after the next deadline
   std::uint64_t skipped_periods = 0;  // grid points skipped between cycles that ran (kSkip)
 };
-
-// The next deadline after a cycle due at `deadline_ns` whose body finished at `now_ns` (pure: the
-// policy above, tested exactly).
-struct NextDeadline {
-  std::int64_t deadline_ns = 0;
-  bool overrun = false;
-  std::uint64_t skipped_periods = 0;
-};
-[[nodiscard]] constexpr NextDeadline next_deadline(std::int64_t deadline_ns, std::int64_t now_ns,
-                                                   std::int64_t period_ns,
-                                                   OverrunPolicy policy) noexcept {
-  NextDeadline next{deadline_ns + period_ns, false, 0};
-  if (now_ns < next.deadline_ns) {
-    return next;
-  }
-  next.overrun = true;
-  if (policy == OverrunPolicy::kSkip) {
-    // The first grid point strictly after now.
-    const std::int64_t periods_late = (now_ns - next.deadline_ns) / period_ns + 1;
-    next.deadline_ns += periods_late * period_ns;
-    next.skipped_periods = static_cast<std::uint64_t>(periods_late);
-  }
-  return next;
-}
 
 class PeriodicLoop {
  public:
@@ -90,8 +61,8 @@ class PeriodicLoop {
       const bool keep_going = body(tick);
       const std::int64_t done_ns = now_ns();
       work_time_.record(done_ns - tick.wake_ns);
-      const NextDeadline next =
-          next_deadline(deadline_ns, done_ns, options_.period_ns, options_.on_overrun);
+      const core::rt::NextDeadline next =
+          core::rt::next_deadline(deadline_ns, done_ns, options_.period_ns, options_.on_overrun);
       cycles_.add();
       if (next.overrun) {
         overruns_.add();
@@ -107,17 +78,19 @@ class PeriodicLoop {
   [[nodiscard]] LoopStats stats() const noexcept {
     return {cycles_.load(), overruns_.load(), skipped_periods_.load()};
   }
-  [[nodiscard]] const LatencyHistogram& wake_latency() const noexcept { return wake_latency_; }
-  [[nodiscard]] const LatencyHistogram& work_time() const noexcept { return work_time_; }
+  [[nodiscard]] const core::rt::LatencyHistogram& wake_latency() const noexcept {
+    return wake_latency_;
+  }
+  [[nodiscard]] const core::rt::LatencyHistogram& work_time() const noexcept { return work_time_; }
   [[nodiscard]] const PeriodicLoopOptions& options() const noexcept { return options_; }
 
  private:
   PeriodicLoopOptions options_;
-  LatencyHistogram wake_latency_;
-  LatencyHistogram work_time_;
-  Counter cycles_;
-  Counter overruns_;
-  Counter skipped_periods_;
+  core::rt::LatencyHistogram wake_latency_;
+  core::rt::LatencyHistogram work_time_;
+  core::rt::Counter cycles_;
+  core::rt::Counter overruns_;
+  core::rt::Counter skipped_periods_;
 };
 
-}  // namespace fbpf::core::rt
+}  // namespace fbpf::drivers::platform

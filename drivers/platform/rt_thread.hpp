@@ -25,7 +25,7 @@
 
 #include "core/common/expected.hpp"
 
-namespace fbpf::core::rt {
+namespace fbpf::drivers::platform {
 
 // Whether the process has a capability in its effective set (CAP_SYS_NICE, CAP_IPC_LOCK, ...).
 [[nodiscard]] bool has_capability(int capability) noexcept;
@@ -69,6 +69,11 @@ struct ThreadReport {
   [[nodiscard]] std::string describe() const;
 };
 
+// Start-up: logs describe() once, at info when the thread got what it asked for, at warn when
+// it fell back (SCHED_OTHER instead of FIFO, or not pinned). For the tools and the daemon that
+// start RT threads.
+void log_thread_report(const ThreadReport& report);
+
 // The reason SCHED_FIFO was refused, from the errno and the limits (pure; used by start()).
 [[nodiscard]] SchedOutcome classify_sched_error(int error, int priority,
                                                 std::uint64_t rlimit_rtprio,
@@ -94,6 +99,8 @@ class RtThread {
   // The body's stop_token becomes stop_requested(); the body is expected to notice and return.
   void request_stop();
   void join();
+  // request_stop() and join().
+  void stop();
   [[nodiscard]] bool joinable() const;
 
  private:
@@ -130,4 +137,4 @@ struct MemoryLockReport {
 // Call once at start-up, before the RT threads start.
 MemoryLockReport lock_memory();
 
-}  // namespace fbpf::core::rt
+}  // namespace fbpf::drivers::platform

@@ -1,0 +1,6 @@
+# The platform layer: what touches the OS for every driver, tool and the daemon. The monotonic
+# clock, RT threads with priority and CPU (falling back and saying so), memory locking, the
+# periodic loop, trace scopes and the drain of the RT event logs into spdlog.
+fbpf_library(NAME platform
+  SOURCES rt_thread.cpp event_drain.cpp
+  PUBLIC fbpf::core_rt Threads::Threads spdlog::spdlog)
