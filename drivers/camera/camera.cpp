@@ -122,4 +122,42 @@ Stats Camera::stats() const noexcept {
                .timestamp_errors = r(c.timestamp_errors)};
 }
 
+platform::DeviceStatus device_status(const Camera& camera, Status last, std::string_view uri,
+                                     std::int64_t t_ns) noexcept {
+  using platform::DeviceState;
+  platform::DeviceStatus out;
+  out.kind = platform::DeviceKind::kCamera;
+  out.set_uri(uri);
+  out.t_ns = t_ns;
+  switch (last) {
+    case Status::kFrame:
+    case Status::kPoolExhausted:
+      out.state = DeviceState::kStreaming;
+      break;
+    case Status::kTimeout:
+    case Status::kDeviceLost:
+      out.state = DeviceState::kLost;
+      break;
+    case Status::kEndOfStream:
+    case Status::kError:
+      out.state = DeviceState::kFailed;
+      break;
+  }
+  if (last != Status::kFrame) {
+    const char* detail = camera.last_error();
+    out.set_error(static_cast<int>(last),
+                  detail != nullptr && *detail != '\0' ? detail : to_string(last));
+  }
+  const Stats s = camera.stats();
+  if (out.state == DeviceState::kStreaming && s.frames == 0) {
+    out.state = DeviceState::kOpen;  // started, nothing yet
+  }
+  out.counters.items = s.frames;
+  out.counters.errors = s.error_frames + s.bad_frames + s.timestamp_errors;
+  out.counters.drops = s.drops + s.pool_exhausted;
+  out.counters.timeouts = s.timeouts;
+  out.counters.reopens = s.reopened;
+  return out;
+}
+
 }  // namespace fbpf::drivers::camera

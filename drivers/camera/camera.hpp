@@ -21,6 +21,7 @@
 #include "core/common/expected.hpp"
 #include "core/rt/frame_pool.hpp"
 #include "drivers/camera/luma_pool.hpp"
+#include "drivers/platform/device_status.hpp"
 
 namespace fbpf::drivers::camera {
 
@@ -152,6 +153,16 @@ class Camera {
   Counters counters_;
   LumaPool pool_;
 };
+
+// The common device view (drivers/platform/device_status.hpp) of a camera whose last next() gave
+// `last` (kFrame before the first call): open until a frame came, streaming on frames (and when
+// the consumer holds every slot), lost on a timeout or a
+// lost device, failed at the end of a stream or on kError (error: the Status and last_error()).
+// Items are frames; errors corrupt, malformed and badly stamped frames; drops sequence gaps and
+// frames the full pool refused. Any thread.
+[[nodiscard]] platform::DeviceStatus device_status(const Camera& camera, Status last,
+                                                   std::string_view uri,
+                                                   std::int64_t t_ns) noexcept;
 
 // FramePool metadata carries no field: the luma fourcc says it. 'GREY' a progressive frame,
 // 'GRYI' woven fields, 'GRYT' a top field, 'GRYB' a bottom field.

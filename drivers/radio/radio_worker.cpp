@@ -192,4 +192,27 @@ void RadioWorker::run(const std::stop_token& stop) {
   status_.publish(local_);
 }
 
+platform::DeviceStatus device_status(const LinkStatus& status, std::string_view uri) noexcept {
+  using platform::DeviceState;
+  const LinkCounters& c = status.counters;
+  platform::DeviceStatus out;
+  out.kind = platform::DeviceKind::kRadio;
+  out.set_uri(uri);
+  out.t_ns = status.t_ns;
+  if (c.connected) {
+    out.state = c.acked > 0 ? DeviceState::kStreaming : DeviceState::kOpen;
+  } else {
+    out.state = c.disconnects > 0 ? DeviceState::kLost : DeviceState::kWaiting;
+  }
+  if (status.last_error != LinkError::kNone) {
+    out.set_error(static_cast<int>(status.last_error), to_string(status.last_error));
+  }
+  out.counters.items = c.acked;
+  out.counters.errors = c.no_ack + c.io_errors + c.bad_responses;
+  out.counters.drops = status.setpoints_dropped + status.packets_dropped + status.downlink_overflow;
+  out.counters.timeouts = c.timeouts;
+  out.counters.reopens = c.reopens;
+  return out;
+}
+
 }  // namespace fbpf::drivers::radio

@@ -28,6 +28,7 @@
 #include "core/rt/latency_histogram.hpp"
 #include "core/rt/latest_cell.hpp"
 #include "core/rt/spsc_ring.hpp"
+#include "drivers/platform/device_status.hpp"
 #include "drivers/platform/rt_thread.hpp"
 #include "drivers/radio/link.hpp"
 
@@ -68,6 +69,14 @@ struct LinkStatus {
   std::int64_t setpoint_age_ns = 0;
   bool running = false;
 };
+
+// The common device view (drivers/platform/device_status.hpp) of a link status: waiting until the
+// link first connects, open until a packet is delivered, streaming while connected, lost when
+// the dongle went away (reopening). Items are delivered packets; errors no-acks, I/O errors and
+// bad responses; drops packets and setpoints given up and downlink overflow; the error is the
+// last exchange's LinkError when it failed. Any thread.
+[[nodiscard]] platform::DeviceStatus device_status(const LinkStatus& status,
+                                                   std::string_view uri) noexcept;
 
 class RadioWorker {
  public:

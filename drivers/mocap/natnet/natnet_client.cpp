@@ -305,6 +305,7 @@ int NatNetClient::drain(const UdpSocket& socket) {
 
 void NatNetClient::malformed(std::uint16_t id, const proto::DecodeError& error, std::int64_t t_ns) {
   bump(stats_.malformed);
+  stats_.last_malformed_code.store(static_cast<int>(error.code), kRelaxed);
   if (t_ns >= next_malformed_report_ns_) {
     emit(NatNetEvent{NatNetEvent::Kind::kMalformed, id, error, 1, 0});
     next_malformed_report_ns_ = t_ns + options_.malformed_log_interval_ns;
@@ -372,6 +373,7 @@ void NatNetClient::handle_frame(std::span<const std::uint8_t> datagram, std::int
     return;
   }
   bump(stats_.frames);
+  stats_.last_frame_ns.store(t_receive_ns, kRelaxed);
   const std::int32_t number = frame_.frame_number;
   if (have_last_frame_) {
     if (number <= last_frame_number_) {
@@ -435,6 +437,31 @@ void NatNetClient::disconnect() {
       send_command(bye);
     }
   }
+}
+
+platform::DeviceStatus device_status(const NatNetClient& client, std::string_view uri,
+                                     std::int64_t now_ns, std::int64_t lost_after_ns) noexcept {
+  using platform::DeviceState;
+  const NatNetStats& s = client.stats();
+  platform::DeviceStatus out;
+  out.kind = platform::DeviceKind::kMocap;
+  out.set_uri(uri);
+  out.t_ns = now_ns;
+  const std::uint64_t frames = s.frames.load(kRelaxed);
+  const std::int64_t last_frame_ns = s.last_frame_ns.load(kRelaxed);
+  if (frames == 0) {
+    out.state = client.session().server_answered ? DeviceState::kOpen : DeviceState::kWaiting;
+  } else {
+    out.state =
+        now_ns - last_frame_ns > lost_after_ns ? DeviceState::kLost : DeviceState::kStreaming;
+  }
+  if (const int code = s.last_malformed_code.load(kRelaxed); code >= 0) {
+    out.set_error(code, proto::to_string(static_cast<proto::DecodeErrorCode>(code)));
+  }
+  out.counters.items = frames;
+  out.counters.errors = s.malformed.load(kRelaxed) + s.truncated.load(kRelaxed);
+  out.counters.drops = s.drops.load(kRelaxed);
+  return out;
 }
 
 }  // namespace fbpf::drivers::mocap::natnet

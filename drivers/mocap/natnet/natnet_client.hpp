@@ -31,6 +31,7 @@
 #include "drivers/mocap/mocap_pose.hpp"
 #include "drivers/mocap/natnet/natnet_options.hpp"
 #include "drivers/mocap/natnet/udp.hpp"
+#include "drivers/platform/device_status.hpp"
 
 namespace fbpf::drivers::mocap::natnet {
 
@@ -50,6 +51,9 @@ struct NatNetStats {
   std::atomic<std::uint64_t> keepalives_sent{0};
   std::atomic<std::uint64_t> echo_samples{0};
   std::atomic<std::uint64_t> other_messages{0};  // responses, strings, foreign server infos
+  std::atomic<std::int64_t> last_frame_ns{0};    // t_receive of the last frame decoded (0: none)
+  // The last malformed datagram's DecodeErrorCode, as an int (-1: none yet).
+  std::atomic<int> last_malformed_code{-1};
 };
 
 // Something worth a log line, handed to the sink as plain data (the sink formats it, or
@@ -161,5 +165,13 @@ class NatNetClient {
   std::uint64_t truncated_unreported_ = 0;
   bool disconnected_ = false;
 };
+
+// The common device view (drivers/platform/device_status.hpp) of a client: waiting until the
+// server answered, open until a frame came, streaming while frames come, lost when none has for
+// `lost_after_ns`. Items are decoded frames; errors malformed and truncated datagrams, the last
+// malformed one's DecodeErrorCode the error; drops frame-number gaps. Any thread.
+[[nodiscard]] platform::DeviceStatus device_status(const NatNetClient& client, std::string_view uri,
+                                                   std::int64_t now_ns,
+                                                   std::int64_t lost_after_ns) noexcept;
 
 }  // namespace fbpf::drivers::mocap::natnet

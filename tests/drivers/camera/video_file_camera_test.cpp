@@ -113,6 +113,14 @@ TEST_F(Files, CaptureThreadPublishesFramesUntilTheEnd) {
   EXPECT_EQ(stats.frames + stats.pool_exhausted, 6U);
   EXPECT_TRUE(last_sequence == 5 || stats.pool_exhausted > 0)
       << "the last frame captured is never superseded";
+  // The same in the common device shape.
+  const auto status = device_status(*camera, (*capture)->last_status(), "images://dir", 1);
+  EXPECT_EQ(status.state, platform::DeviceState::kFailed);
+  EXPECT_EQ(status.counters.items, stats.frames);
+  EXPECT_TRUE(status.has_error);
+  EXPECT_EQ(status.error_code, static_cast<int>(Status::kEndOfStream));
+  EXPECT_EQ(device_status(*camera, Status::kFrame, "images://dir", 1).state,
+            platform::DeviceState::kStreaming);
 }
 
 TEST_F(Files, ADirectoryLoopsWhenAsked) {

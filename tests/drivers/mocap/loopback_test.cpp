@@ -19,6 +19,7 @@
 #include "drivers/mocap/natnet/natnet_receiver.hpp"
 #include "drivers/mocap/natnet/natnet_server.hpp"
 #include "drivers/platform/clock.hpp"
+#include "drivers/platform/device_status.hpp"
 
 namespace fbpf::drivers::mocap::natnet {
 namespace {
@@ -214,6 +215,19 @@ TEST(NatNetLoopback, MulticastOnLoPosesDropsAndModelChanges) {
   ASSERT_TRUE(pump(*server, *client,
                    [&] { return client->stats().malformed.load(std::memory_order_relaxed) == 1; }));
   EXPECT_EQ(log.malformed, 1);
+  // The same in the common device shape: streaming, the decode error, frames, drops, errors.
+  const auto status = device_status(*client, "natnet://127.0.0.1", platform::now_ns(), kSecond);
+  EXPECT_EQ(status.state, platform::DeviceState::kStreaming);
+  EXPECT_EQ(status.kind, platform::DeviceKind::kMocap);
+  EXPECT_EQ(status.counters.items, 6U);
+  EXPECT_EQ(status.counters.drops, 4U);
+  EXPECT_EQ(status.counters.errors, 1U);
+  EXPECT_TRUE(status.has_error);
+  EXPECT_FALSE(status.error_text().empty());
+  EXPECT_EQ(
+      device_status(*client, "natnet://127.0.0.1", platform::now_ns() + 2 * kSecond, kSecond).state,
+      platform::DeviceState::kLost)
+      << "no frame for longer than lost_after_ns";
 
   // A frame saying the model list changed makes the client ask again.
   const std::uint64_t requests = server->stats().model_requests;

@@ -277,3 +277,37 @@ TEST(RadioWorker, ReportsItsFallbackWhenStartedUnprivileged) {
   EXPECT_EQ(code, 0)
       << "2: no link, 3: no thread, 4: report did not show the fallback, 5: not sent";
 }
+
+// The radio link in the common device shape: waiting, streaming, lost, with its error and every
+// counter that matters kept.
+TEST(RadioWorker, ReportsThroughTheCommonDeviceStatus) {
+  using fbpf::drivers::platform::DeviceState;
+  LinkStatus s;
+  EXPECT_EQ(device_status(s, "radio://0/80/2M/E7E7E7E7E7").state, DeviceState::kWaiting);
+  s.counters.connected = true;
+  EXPECT_EQ(device_status(s, "x").state, DeviceState::kOpen);
+  s.counters.acked = 10;
+  s.counters.no_ack = 2;
+  s.counters.io_errors = 1;
+  s.counters.timeouts = 4;
+  s.setpoints_dropped = 1;
+  s.packets_dropped = 2;
+  s.downlink_overflow = 3;
+  auto d = device_status(s, "radio://0/80/2M/E7E7E7E7E7");
+  EXPECT_EQ(d.state, DeviceState::kStreaming);
+  EXPECT_EQ(d.kind, fbpf::drivers::platform::DeviceKind::kRadio);
+  EXPECT_EQ(d.uri_text(), "radio://0/80/2M/E7E7E7E7E7");
+  EXPECT_FALSE(d.has_error);
+  EXPECT_EQ(d.counters.items, 10U);
+  EXPECT_EQ(d.counters.errors, 3U);
+  EXPECT_EQ(d.counters.drops, 6U);
+  EXPECT_EQ(d.counters.timeouts, 4U);
+  s.counters.connected = false;
+  s.counters.disconnects = 1;
+  s.last_error = LinkError::kDisconnected;
+  d = device_status(s, "radio://0/80/2M/E7E7E7E7E7");
+  EXPECT_EQ(d.state, DeviceState::kLost);
+  EXPECT_TRUE(d.has_error);
+  EXPECT_EQ(d.error_code, static_cast<int>(LinkError::kDisconnected));
+  EXPECT_EQ(d.error_text(), "disconnected");
+}
