@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <limits>
@@ -23,6 +24,7 @@ namespace {
 
 constexpr std::size_t kThreadNameMax = 15;  // pthread_setname_np's limit without the NUL
 constexpr std::size_t kKiB = 1024;
+constexpr std::size_t kStackMarginBytes = 64 * kKiB;  // left untouched below the pre-fault
 
 std::uint64_t soft_limit(int resource) {
   rlimit limit{};
@@ -50,6 +52,23 @@ std::string limit_text(std::uint64_t value) {
   }
   stack[bytes - 1] = 0;
   return bytes;
+}
+
+// Bytes of this thread's stack below the caller's frame, as pthread_getattr_np reports the
+// stack. The thread's static TLS sits at the top of the same mapping, so with a large TLS (the
+// sanitizers keep their per-thread state there) much less than stack_bytes is left.
+std::size_t stack_room_below_here() {
+  pthread_attr_t attr;
+  if (pthread_getattr_np(pthread_self(), &attr) != 0) {
+    return 0;
+  }
+  void* low = nullptr;
+  std::size_t size = 0;
+  const int error = pthread_attr_getstack(&attr, &low, &size);
+  pthread_attr_destroy(&attr);
+  const auto here = reinterpret_cast<std::uintptr_t>(__builtin_frame_address(0));
+  const auto bottom = reinterpret_cast<std::uintptr_t>(low);
+  return error == 0 && here > bottom ? here - bottom : 0;
 }
 
 const char* sched_outcome_text(SchedOutcome outcome) {
@@ -185,8 +204,11 @@ struct RtThread::State {
     pthread_getschedparam(pthread_self(), &r.policy, &actual);
     r.priority = actual.sched_priority;
 
+    // Never more than the stack has left below this frame, less a margin for the calls here.
+    const std::size_t room = stack_room_below_here();
+    const std::size_t fits = room > kStackMarginBytes ? room - kStackMarginBytes : 0;
     r.prefaulted_stack_bytes =
-        prefault_stack(std::min(options.prefault_stack_bytes, options.stack_bytes / 2));
+        prefault_stack(std::min({options.prefault_stack_bytes, options.stack_bytes / 2, fits}));
   }
 };
 

@@ -252,32 +252,30 @@ TEST(NatNetLoopback, ReceiverRunsTheClientOnTheMocapThread) {
   core::rt::LatestCell<MocapPose> cell;
   auto receiver = NatNetReceiver::start(client_options(*server, "Crazyflie"), cell,
                                         {.thread = {.name = "mocap-test"}, .wait_ns = 5 * kMs});
+  done.store(true, std::memory_order_release);
+  serving.join();  // from here on only this thread drives the server
   ASSERT_TRUE(receiver) << receiver.error().message;
   EXPECT_FALSE((*receiver)->report().realtime());
   EXPECT_TRUE((*receiver)->client().session().server_answered);
-  // The model definitions event arrives through the ring.
+  // The server answers the model request; the event comes through the ring, and frames sent
+  // now reach the cell without this thread polling the client.
   bool models = false;
-  for (int i = 0; i < kMaxIterations && !models; ++i) {
+  MocapPose pose;
+  for (int i = 0; i < kMaxIterations && (!models || pose.frame_number != 42); ++i) {
+    server->poll_commands(0);
     for (NatNetEvent e; (*receiver)->pop_event(e);) {
       models = models || e.kind == NatNetEvent::Kind::kModelDefinitions;
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
-  EXPECT_TRUE(models);
-  // Frames sent now reach the cell without this thread polling.
-  MocapPose pose;
-  for (int i = 0; i < kMaxIterations && pose.frame_number != 42; ++i) {
-    if (i % 50 == 0) {
+    if (models && i % 50 == 0) {
       ASSERT_TRUE(server->send_frame(frame(42, server->ticks_now())));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
     cell.read(pose);
   }
+  EXPECT_TRUE(models);
   EXPECT_EQ(pose.frame_number, 42);
   EXPECT_EQ(pose.body_id, 7);
   (*receiver)->stop();
-  done.store(true, std::memory_order_release);
-  serving.join();
   EXPECT_EQ((*receiver)->events_dropped(), 0U);
 }
 
