@@ -9,9 +9,9 @@ target_include_directories(fbpf_bench_summary PUBLIC ${PROJECT_SOURCE_DIR})
 fbpf_bench(NAME bench_fbpf SOURCES bench_fbpf.cpp LIBS fbpf_bench_summary fbpf::core_fbpf)
 fbpf_bench(NAME bench_vision
   SOURCES bench_vision.cpp ${PROJECT_SOURCE_DIR}/tests/unit/vision/render.cpp
-  LIBS fbpf_bench_summary fbpf::core_vision fbpf::opencv fbpf_test_alloc_counter)
-fbpf_bench(NAME bench_rt SOURCES bench_rt.cpp LIBS fbpf_bench_summary fbpf::core_rt)
-fbpf_bench(NAME bench_rt_loop SOURCES bench_rt_loop.cpp LIBS fbpf_bench_summary fbpf::core_rt)
+  LIBS fbpf_bench_summary fbpf::core_vision fbpf::opencv fbpf::platform fbpf_test_alloc_counter)
+fbpf_bench(NAME bench_rt SOURCES bench_rt.cpp LIBS fbpf_bench_summary fbpf::platform)
+fbpf_bench(NAME bench_rt_loop SOURCES bench_rt_loop.cpp LIBS fbpf_bench_summary fbpf::platform)
 fbpf_bench(NAME bench_natnet SOURCES bench_natnet.cpp LIBS fbpf_bench_summary fbpf::core_proto_natnet)
 if(TARGET fbpf_fake_crazyradio)
   fbpf_bench(NAME bench_radio SOURCES bench_radio.cpp

@@ -7,6 +7,7 @@
 #include "core/proto/natnet/encode.hpp"
 #include "drivers/mocap/natnet/axis.hpp"
 #include "drivers/mocap/natnet/capture_file.hpp"
+#include "drivers/platform/clock.hpp"
 
 namespace fbpf::drivers::mocap::natnet {
 
@@ -104,9 +105,9 @@ Expected<void> NatNetClient::start() {
       return make_error("NatNet: cannot send NAT_CONNECT to " + options_.server_ip + ":" +
                         std::to_string(options_.command_port) + ": " + std::strerror(errno));
     }
-    const std::int64_t deadline_ns = monotonic_now_ns() + options_.server_info_timeout_ns;
-    for (std::int64_t now = monotonic_now_ns(); now < deadline_ns && !session_.server_answered;
-         now = monotonic_now_ns()) {
+    const std::int64_t deadline_ns = platform::now_ns() + options_.server_info_timeout_ns;
+    for (std::int64_t now = platform::now_ns(); now < deadline_ns && !session_.server_answered;
+         now = platform::now_ns()) {
       const UdpSocket* sockets[] = {&command_};
       if (wait_readable(sockets, deadline_ns - now) == 0) {
         continue;
@@ -198,7 +199,7 @@ Expected<void> NatNetClient::start() {
       !proto::encode_echo_request(echo_, 0)) {
     return make_error("NatNet: cannot build requests");
   }
-  const std::int64_t now = monotonic_now_ns();
+  const std::int64_t now = platform::now_ns();
   send_command(request_models_);
   bump(stats_.model_requests);
   models_pending_ = true;
@@ -254,7 +255,7 @@ void NatNetClient::send_due(std::int64_t t_ns) {
 }
 
 int NatNetClient::poll(std::int64_t timeout_ns) {
-  std::int64_t now = monotonic_now_ns();
+  std::int64_t now = platform::now_ns();
   send_due(now);
   std::int64_t wait_ns = timeout_ns;
   if (options_.unicast) {
@@ -272,7 +273,7 @@ int NatNetClient::poll(std::int64_t timeout_ns) {
   if ((ready & 2U) != 0) {
     published += drain(data_);
   }
-  now = monotonic_now_ns();
+  now = platform::now_ns();
   send_due(now);
   return published;
 }
@@ -285,7 +286,7 @@ int NatNetClient::drain(const UdpSocket& socket) {
     if (n <= 0) {
       break;
     }
-    const std::int64_t t_receive_ns = monotonic_now_ns();
+    const std::int64_t t_receive_ns = platform::now_ns();
     bump(stats_.datagrams);
     if (static_cast<std::size_t>(n) > buffer_.size()) {
       bump(stats_.truncated);
@@ -305,6 +306,7 @@ int NatNetClient::drain(const UdpSocket& socket) {
 
 void NatNetClient::malformed(std::uint16_t id, const proto::DecodeError& error, std::int64_t t_ns) {
   bump(stats_.malformed);
+  stats_.last_malformed_code.store(static_cast<int>(error.code), kRelaxed);
   if (t_ns >= next_malformed_report_ns_) {
     emit(NatNetEvent{NatNetEvent::Kind::kMalformed, id, error, 1, 0});
     next_malformed_report_ns_ = t_ns + options_.malformed_log_interval_ns;
@@ -353,7 +355,7 @@ void NatNetClient::handle(std::span<const std::uint8_t> datagram, std::int64_t t
 void NatNetClient::handle_models(std::span<const std::uint8_t> datagram) {
   if (auto ok = proto::decode_model_definitions(datagram, session_.version, models_); !ok) {
     malformed(static_cast<std::uint16_t>(proto::MessageId::kModelDef), ok.error(),
-              monotonic_now_ns());
+              platform::now_ns());
     return;
   }
   bump(stats_.model_definitions);
@@ -372,6 +374,7 @@ void NatNetClient::handle_frame(std::span<const std::uint8_t> datagram, std::int
     return;
   }
   bump(stats_.frames);
+  stats_.last_frame_ns.store(t_receive_ns, kRelaxed);
   const std::int32_t number = frame_.frame_number;
   if (have_last_frame_) {
     if (number <= last_frame_number_) {
@@ -435,6 +438,31 @@ void NatNetClient::disconnect() {
       send_command(bye);
     }
   }
+}
+
+platform::DeviceStatus device_status(const NatNetClient& client, std::string_view uri,
+                                     std::int64_t now_ns, std::int64_t lost_after_ns) noexcept {
+  using platform::DeviceState;
+  const NatNetStats& s = client.stats();
+  platform::DeviceStatus out;
+  out.kind = platform::DeviceKind::kMocap;
+  out.set_uri(uri);
+  out.t_ns = now_ns;
+  const std::uint64_t frames = s.frames.load(kRelaxed);
+  const std::int64_t last_frame_ns = s.last_frame_ns.load(kRelaxed);
+  if (frames == 0) {
+    out.state = client.session().server_answered ? DeviceState::kOpen : DeviceState::kWaiting;
+  } else {
+    out.state =
+        now_ns - last_frame_ns > lost_after_ns ? DeviceState::kLost : DeviceState::kStreaming;
+  }
+  if (const int code = s.last_malformed_code.load(kRelaxed); code >= 0) {
+    out.set_error(code, proto::to_string(static_cast<proto::DecodeErrorCode>(code)));
+  }
+  out.counters.items = frames;
+  out.counters.errors = s.malformed.load(kRelaxed) + s.truncated.load(kRelaxed);
+  out.counters.drops = s.drops.load(kRelaxed);
+  return out;
 }
 
 }  // namespace fbpf::drivers::mocap::natnet

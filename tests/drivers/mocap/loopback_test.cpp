@@ -8,6 +8,7 @@
 // arrives). Tests use a pid-derived data port and their own group, so that parallel runs and
 // other programs do not see each other's frames.
 #include <atomic>
+#include <chrono>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -16,7 +17,10 @@
 #include "core/common/units.hpp"
 #include "core/rt/latest_cell.hpp"
 #include "drivers/mocap/natnet/natnet_client.hpp"
+#include "drivers/mocap/natnet/natnet_receiver.hpp"
 #include "drivers/mocap/natnet/natnet_server.hpp"
+#include "drivers/platform/clock.hpp"
+#include "drivers/platform/device_status.hpp"
 
 namespace fbpf::drivers::mocap::natnet {
 namespace {
@@ -24,6 +28,7 @@ namespace {
 namespace proto = core::proto::natnet;
 
 constexpr std::int64_t kMs = core::kNsPerMs;
+constexpr std::int64_t kSecond = 1000 * kMs;
 // Generous bound on loops that wait for a datagram to cross loopback: not a timing assertion,
 // only a way to fail instead of hanging.
 constexpr int kMaxIterations = 5000;
@@ -130,6 +135,17 @@ std::unique_ptr<NatNetServer> open_server(NatNetServerOptions so, const Names& n
   return std::move(*server);
 }
 
+// A NatNet 4.2 server multicasting to `group` on lo, on a data port of its own (`salt`).
+NatNetServerOptions multicast_on_lo(const char* group, int salt) {
+  NatNetServerOptions so;
+  so.multicast = true;
+  so.multicast_group = group;
+  so.multicast_interface = "127.0.0.1";
+  so.data_port = test_port(salt);
+  so.version = proto::Version{4, 2, 0, 0};
+  return so;
+}
+
 NatNetOptions client_options(const NatNetServer& server, const std::string& body) {
   NatNetOptions o;
   o.server_ip = "127.0.0.1";
@@ -141,12 +157,7 @@ NatNetOptions client_options(const NatNetServer& server, const std::string& body
 }
 
 TEST(NatNetLoopback, MulticastOnLoPosesDropsAndModelChanges) {
-  NatNetServerOptions so;
-  so.multicast = true;
-  so.multicast_group = "239.255.77.11";
-  so.multicast_interface = "127.0.0.1";
-  so.data_port = test_port(1);
-  so.version = proto::Version{4, 2, 0, 0};
+  const NatNetServerOptions so = multicast_on_lo("239.255.77.11", 1);
   const Names names;
   auto server = open_server(so, names);
   ASSERT_NE(server, nullptr);
@@ -205,6 +216,19 @@ TEST(NatNetLoopback, MulticastOnLoPosesDropsAndModelChanges) {
   ASSERT_TRUE(pump(*server, *client,
                    [&] { return client->stats().malformed.load(std::memory_order_relaxed) == 1; }));
   EXPECT_EQ(log.malformed, 1);
+  // The same in the common device shape: streaming, the decode error, frames, drops, errors.
+  const auto status = device_status(*client, "natnet://127.0.0.1", platform::now_ns(), kSecond);
+  EXPECT_EQ(status.state, platform::DeviceState::kStreaming);
+  EXPECT_EQ(status.kind, platform::DeviceKind::kMocap);
+  EXPECT_EQ(status.counters.items, 6U);
+  EXPECT_EQ(status.counters.drops, 4U);
+  EXPECT_EQ(status.counters.errors, 1U);
+  EXPECT_TRUE(status.has_error);
+  EXPECT_FALSE(status.error_text().empty());
+  EXPECT_EQ(
+      device_status(*client, "natnet://127.0.0.1", platform::now_ns() + 2 * kSecond, kSecond).state,
+      platform::DeviceState::kLost)
+      << "no frame for longer than lost_after_ns";
 
   // A frame saying the model list changed makes the client ask again.
   const std::uint64_t requests = server->stats().model_requests;
@@ -212,6 +236,48 @@ TEST(NatNetLoopback, MulticastOnLoPosesDropsAndModelChanges) {
   ASSERT_TRUE(pump(*server, *client, [&] { return server->stats().model_requests > requests; }));
   ASSERT_TRUE(pump(*server, *client, [&] { return log.models >= 2; }));
   EXPECT_EQ(client->body_id(), 7);
+}
+
+// The mocap thread: the receiver connects, polls on its own RtThread, publishes poses to the
+// cell and hands the client's events to this thread through its ring.
+TEST(NatNetLoopback, ReceiverRunsTheClientOnTheMocapThread) {
+  const NatNetServerOptions so = multicast_on_lo("239.255.77.12", 3);
+  auto server = open_server(so, Names{});
+  ASSERT_NE(server, nullptr);
+  std::atomic<bool> done{false};
+  std::thread serving([&] {
+    while (!done.load(std::memory_order_acquire)) {
+      server->poll_commands(1 * kMs);
+    }
+  });
+  core::rt::LatestCell<MocapPose> cell;
+  auto receiver = NatNetReceiver::start(client_options(*server, "Crazyflie"), cell,
+                                        {.thread = {.name = "mocap-test"}, .wait_ns = 5 * kMs});
+  done.store(true, std::memory_order_release);
+  serving.join();  // from here on only this thread drives the server
+  ASSERT_TRUE(receiver) << receiver.error().message;
+  EXPECT_FALSE((*receiver)->report().realtime());
+  EXPECT_TRUE((*receiver)->client().session().server_answered);
+  // The server answers the model request; the event comes through the ring, and frames sent
+  // now reach the cell without this thread polling the client.
+  bool models = false;
+  MocapPose pose;
+  for (int i = 0; i < kMaxIterations && (!models || pose.frame_number != 42); ++i) {
+    server->poll_commands(0);
+    for (NatNetEvent e; (*receiver)->pop_event(e);) {
+      models = models || e.kind == NatNetEvent::Kind::kModelDefinitions;
+    }
+    if (models && i % 50 == 0) {
+      ASSERT_TRUE(server->send_frame(frame(42, server->ticks_now())));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    cell.read(pose);
+  }
+  EXPECT_TRUE(models);
+  EXPECT_EQ(pose.frame_number, 42);
+  EXPECT_EQ(pose.body_id, 7);
+  (*receiver)->stop();
+  EXPECT_EQ((*receiver)->events_dropped(), 0U);
 }
 
 TEST(NatNetLoopback, UnicastConnectKeepAliveAndDisconnect) {

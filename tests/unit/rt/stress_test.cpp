@@ -19,10 +19,14 @@
 #include "core/rt/latest_cell.hpp"
 #include "core/rt/spsc_ring.hpp"
 #include "core/rt/trace_buffer.hpp"
+#include "drivers/platform/event_drain.hpp"
 #include "tests/support/sanitizers.hpp"
 
 namespace fbpf::core::rt {
 namespace {
+
+using ::fbpf::drivers::platform::EventCatalog;
+using ::fbpf::drivers::platform::EventDrain;
 
 constexpr std::uint64_t kScale = fbpf::test::kThreadSanitizer ? 1 : 8;
 

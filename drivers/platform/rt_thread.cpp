@@ -1,8 +1,9 @@
-#include "core/rt/rt_thread.hpp"
+#include "drivers/platform/rt_thread.hpp"
 
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <limits>
@@ -12,16 +13,18 @@
 #include <malloc.h>
 #include <pthread.h>
 #include <sched.h>
+#include <spdlog/spdlog.h>
 #include <sys/mman.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
-namespace fbpf::core::rt {
+namespace fbpf::drivers::platform {
 namespace {
 
 constexpr std::size_t kThreadNameMax = 15;  // pthread_setname_np's limit without the NUL
 constexpr std::size_t kKiB = 1024;
+constexpr std::size_t kStackMarginBytes = 64 * kKiB;  // left untouched below the pre-fault
 
 std::uint64_t soft_limit(int resource) {
   rlimit limit{};
@@ -49,6 +52,23 @@ std::string limit_text(std::uint64_t value) {
   }
   stack[bytes - 1] = 0;
   return bytes;
+}
+
+// Bytes of this thread's stack below the caller's frame, as pthread_getattr_np reports the
+// stack. The thread's static TLS sits at the top of the same mapping, so with a large TLS (the
+// sanitizers keep their per-thread state there) much less than stack_bytes is left.
+std::size_t stack_room_below_here() {
+  pthread_attr_t attr;
+  if (pthread_getattr_np(pthread_self(), &attr) != 0) {
+    return 0;
+  }
+  void* low = nullptr;
+  std::size_t size = 0;
+  const int error = pthread_attr_getstack(&attr, &low, &size);
+  pthread_attr_destroy(&attr);
+  const auto here = reinterpret_cast<std::uintptr_t>(__builtin_frame_address(0));
+  const auto bottom = reinterpret_cast<std::uintptr_t>(low);
+  return error == 0 && here > bottom ? here - bottom : 0;
 }
 
 const char* sched_outcome_text(SchedOutcome outcome) {
@@ -118,6 +138,13 @@ std::string ThreadReport::describe() const {
   return text;
 }
 
+void log_thread_report(const ThreadReport& report) {
+  const bool fell_back = (report.sched != SchedOutcome::kNotRequested && !report.realtime()) ||
+                         (report.requested_cpu >= 0 && !report.pinned);
+  spdlog::log(fell_back ? spdlog::level::warn : spdlog::level::info, "thread {}",
+              report.describe());
+}
+
 struct RtThread::State {
   ThreadOptions options;
   Body body;
@@ -177,8 +204,11 @@ struct RtThread::State {
     pthread_getschedparam(pthread_self(), &r.policy, &actual);
     r.priority = actual.sched_priority;
 
+    // Never more than the stack has left below this frame, less a margin for the calls here.
+    const std::size_t room = stack_room_below_here();
+    const std::size_t fits = room > kStackMarginBytes ? room - kStackMarginBytes : 0;
     r.prefaulted_stack_bytes =
-        prefault_stack(std::min(options.prefault_stack_bytes, options.stack_bytes / 2));
+        prefault_stack(std::min({options.prefault_stack_bytes, options.stack_bytes / 2, fits}));
   }
 };
 
@@ -244,6 +274,11 @@ void RtThread::join() {
   }
 }
 
+void RtThread::stop() {
+  request_stop();
+  join();
+}
+
 bool RtThread::joinable() const {
   return state_ && state_->joinable;
 }
@@ -291,4 +326,4 @@ MemoryLockReport lock_memory() {
   return report;
 }
 
-}  // namespace fbpf::core::rt
+}  // namespace fbpf::drivers::platform
