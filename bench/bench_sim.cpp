@@ -3,7 +3,6 @@
 // repetitions interleaved) over a textured arena, a renderer's set-up, and one simulated second
 // of the quadrotor's dynamics. Ends with `summary: render_ms=... ...`.
 #include <cstdio>
-#include <optional>
 #include <string>
 
 #include <benchmark/benchmark.h>
@@ -16,7 +15,6 @@
 namespace {
 
 using fbpf::core::sim::Arena;
-using fbpf::core::sim::CameraIntrinsics;
 using fbpf::core::sim::CameraRenderer;
 using fbpf::core::sim::FloorMap;
 using fbpf::core::sim::Mat3;
@@ -37,12 +35,16 @@ const FloorMap& textured_floor() {
   return floor;
 }
 
-CameraIntrinsics fisheye() {
-  CameraIntrinsics k;
-  k.fx = 348.67;
-  k.fy = 316.97;
+fbpf::core::vision::CameraModel fisheye() {
+  fbpf::core::vision::CameraParams k;
+  k.lens = fbpf::core::vision::LensModel::kFisheyeKannalaBrandt;
+  k.fx_px = 348.67;
+  k.fy_px = 316.97;
+  k.cx_px = 359.5;
+  k.cy_px = 239.5;
   k.distortion = {-0.015, 0.002, 0.0, 0.0};
-  return k;
+  k.distortion_count = 4;
+  return *fbpf::core::vision::CameraModel::create(k);
 }
 
 Mat3 downward() {
@@ -80,17 +82,16 @@ BENCHMARK(BM_render)
     ->Repetitions(5)
     ->ReportAggregatesOnly(true);
 
-// A renderer's set-up. Arg 0: the first of its camera (solving every pixel's ray, footprints,
-// vignetting, then the noise table); 1: while another renderer of that camera lives, as an
-// experiment's trials are (the tables shared: the noise table alone).
+// A renderer's set-up. Arg 0: with a geometry of its own (solving the nodes' rays, footprints,
+// vignetting, then the noise table); 1: on a geometry built once and shared, as an experiment's
+// trials are (the noise table alone).
 void BM_renderer_create(benchmark::State& state) {
-  std::optional<CameraRenderer> holder;
-  if (state.range(0) != 0) {
-    holder.emplace(*CameraRenderer::create(fisheye(), {}, 2));
-  }
+  const fbpf::core::vision::CameraModel camera = fisheye();
+  const auto shared = *fbpf::core::sim::RenderGeometry::create(camera, {});
   for (auto _ : state) {
-    auto renderer = CameraRenderer::create(fisheye(), {}, 1);
-    benchmark::DoNotOptimize(renderer->intrinsics().width_px);
+    auto renderer = state.range(0) != 0 ? CameraRenderer::create(shared, {}, 1)
+                                        : CameraRenderer::create(camera, {}, 1);
+    benchmark::DoNotOptimize(renderer->camera().width_px());
   }
 }
 BENCHMARK(BM_renderer_create)

@@ -1,6 +1,6 @@
 fbpf_library(NAME core_sim
   SOURCES floor_map.cpp camera_renderer.cpp quadrotor.cpp mocap.cpp
-  PUBLIC fbpf::core_common fbpf::opencv Eigen3::Eigen)
+  PUBLIC fbpf::core_common fbpf::core_vision fbpf::opencv Eigen3::Eigen)
 
 # The closed loop flies the real tracker, potential field and controller in the world above.
 fbpf_library(NAME core_sim_loop

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <mutex>
 #include <numbers>
 
 #include <opencv2/imgproc.hpp>
@@ -26,36 +25,16 @@ constexpr int span_count(int w) {
 // Rays this close to 90° from the optical axis are treated as not invertible.
 constexpr double kMaxRayAngleRad = std::numbers::pi / 2.0 - 1e-3;
 
-double distortion_at(const std::vector<double>& d, std::size_t i) {
-  return i < d.size() ? d[i] : 0.0;
-}
-
-// θ_d = θ(1 + k1θ² + k2θ⁴ + k3θ⁶ + k4θ⁸) and its derivative.
-double fisheye_theta_d(const std::vector<double>& d, double theta, double* derivative) {
-  const double t2 = theta * theta;
-  const double k1 = distortion_at(d, 0);
-  const double k2 = distortion_at(d, 1);
-  const double k3 = distortion_at(d, 2);
-  const double k4 = distortion_at(d, 3);
-  if (derivative) {
-    *derivative = 1.0 + t2 * (3.0 * k1 + t2 * (5.0 * k2 + t2 * (7.0 * k3 + t2 * 9.0 * k4)));
-  }
-  return theta * (1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4))));
-}
-
-// Radial-tangential distortion of normalized coordinates.
-Eigen::Vector2d distort_pinhole(const std::vector<double>& d, const Eigen::Vector2d& n) {
-  const double k1 = distortion_at(d, 0);
-  const double k2 = distortion_at(d, 1);
-  const double p1 = distortion_at(d, 2);
-  const double p2 = distortion_at(d, 3);
-  const double k3 = distortion_at(d, 4);
-  const double x = n.x();
-  const double y = n.y();
-  const double r2 = x * x + y * y;
-  const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
-  return {x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x),
-          y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y};
+// The undistorted normalized coordinates of the ray through pixel (u, v), by the camera model;
+// false where there is none: the lens model cannot be inverted there, or the ray is within
+// 1e-3 rad of 90° from the axis.
+bool pixel_ray(const vision::CameraModel& camera, double u, double v, Eigen::Vector2d& ray) {
+  const vision::CameraParams& k = camera.params();
+  const cv::Point2d n =
+      camera.undistort_normalized({(u - k.cx_px) / k.fx_px, (v - k.cy_px) / k.fy_px});
+  ray = {n.x, n.y};
+  return std::isfinite(n.x) && std::isfinite(n.y) &&
+         std::atan(std::hypot(n.x, n.y)) < kMaxRayAngleRad;
 }
 
 // `n` bilinear samples of a texture level along a line in 16.16 fixed point (texel coordinates,
@@ -339,77 +318,12 @@ FBPF_AVX2 void render_row_avx2(const RowSetup& s, const RowTables& t, std::uint8
 
 }  // namespace
 
-bool project(const CameraIntrinsics& k, const Eigen::Vector3d& p, Eigen::Vector2d& pixel) {
-  if (k.model == LensModel::kFisheye) {
-    const double rxy = std::hypot(p.x(), p.y());
-    const double theta = std::atan2(rxy, p.z());
-    if (theta > kMaxRayAngleRad) {
-      return false;
-    }
-    const double theta_d = fisheye_theta_d(k.distortion, theta, nullptr);
-    const double scale = rxy > 0.0 ? theta_d / rxy : 0.0;
-    pixel = {k.fx * scale * p.x() + k.cx, k.fy * scale * p.y() + k.cy};
-    return true;
-  }
-  if (p.z() <= 0.0) {
-    return false;
-  }
-  const Eigen::Vector2d d = distort_pinhole(k.distortion, {p.x() / p.z(), p.y() / p.z()});
-  pixel = {k.fx * d.x() + k.cx, k.fy * d.y() + k.cy};
-  return true;
-}
-
-bool unproject(const CameraIntrinsics& k, const Eigen::Vector2d& pixel,
-               Eigen::Vector2d& normalized) {
-  const Eigen::Vector2d distorted((pixel.x() - k.cx) / k.fx, (pixel.y() - k.cy) / k.fy);
-  if (k.model == LensModel::kFisheye) {
-    const double theta_d = distorted.norm();
-    if (theta_d == 0.0) {
-      normalized.setZero();
-      return true;
-    }
-    double theta = theta_d;
-    for (int i = 0; i < 20; ++i) {
-      double derivative = 1.0;
-      const double error = fisheye_theta_d(k.distortion, theta, &derivative) - theta_d;
-      theta -= error / derivative;
-      if (std::abs(error) < 1e-12) {
-        break;
-      }
-    }
-    if (!(theta >= 0.0 && theta < kMaxRayAngleRad)) {
-      return false;
-    }
-    normalized = distorted * (std::tan(theta) / theta_d);
-    return true;
-  }
-  Eigen::Vector2d n = distorted;
-  for (int i = 0; i < 30; ++i) {
-    const Eigen::Vector2d error = distort_pinhole(k.distortion, n) - distorted;
-    n -= error;
-    if (error.norm() < 1e-12) {
-      break;
-    }
-  }
-  normalized = n;
-  return std::isfinite(n.x()) && std::isfinite(n.y());
-}
-
 CameraPose camera_pose(const Eigen::Vector3d& position_m, const Mat3& R_world_body,
                        const Mat3& R_camera_body) {
   return {.position_m = position_m, .R_world_camera = R_world_body * R_camera_body.transpose()};
 }
 
-Expected<CameraRenderer> CameraRenderer::create(const CameraIntrinsics& intrinsics,
-                                                const PhotometricOptions& photometric,
-                                                std::uint64_t noise_seed) {
-  if (intrinsics.width_px <= 0 || intrinsics.height_px <= 0 ||
-      intrinsics.width_px > kMaxImageSide || intrinsics.height_px > kMaxImageSide) {
-    return make_error("camera image size must be in 1..4096 pixels");
-  }
-  if (!(intrinsics.fx > 0.0 && intrinsics.fy > 0.0)) {
-    return make_error("camera focal lengths must be positive");
-  }
+Expected<void> validate(const PhotometricOptions& photometric) {
   if (!(photometric.noise_sigma >= 0.0 && photometric.noise_sigma <= 40.0)) {
     return make_error("noise_sigma must be in [0, 40] grey levels", "noise_sigma");
   }
@@ -422,24 +336,35 @@ Expected<CameraRenderer> CameraRenderer::create(const CameraIntrinsics& intrinsi
   if (!(photometric.blur_sigma_px >= 0.0 && photometric.blur_sigma_px <= 10.0)) {
     return make_error("blur_sigma_px must be in [0, 10]", "blur_sigma_px");
   }
-  return CameraRenderer(intrinsics, photometric, noise_seed);
+  return {};
 }
 
-CameraRenderer::Geometry CameraRenderer::build_geometry(const CameraIntrinsics& intrinsics,
-                                                        const PhotometricOptions& photometric) {
-  Geometry geo;
-  const int w = intrinsics.width_px;
-  const int h = intrinsics.height_px;
+Expected<std::shared_ptr<const RenderGeometry>> RenderGeometry::create(
+    const vision::CameraModel& camera, const PhotometricOptions& photometric) {
+  if (camera.width_px() > kMaxImageSide || camera.height_px() > kMaxImageSide) {
+    return make_error("camera image size must be in 1..4096 pixels");
+  }
+  if (auto ok = validate(photometric); !ok) {
+    return Unexpected(ok.error());
+  }
+  return std::shared_ptr<const RenderGeometry>(new RenderGeometry(camera, photometric));
+}
+
+RenderGeometry::RenderGeometry(const vision::CameraModel& camera,
+                               const PhotometricOptions& photometric)
+    : camera_(camera), gain_(photometric.gain), vignetting_(photometric.vignetting) {
+  const vision::CameraParams& k = camera.params();
+  const int w = k.width_px;
+  const int h = k.height_px;
   const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
-  geo.nodes_per_row = (span_count(w) + 1 + 7) / 8 * 8;
-  const std::size_t nodes =
-      static_cast<std::size_t>(geo.nodes_per_row) * static_cast<std::size_t>(h);
-  geo.node_ray_x.assign(nodes, std::numeric_limits<float>::quiet_NaN());
-  geo.node_ray_y.assign(nodes, std::numeric_limits<float>::quiet_NaN());
-  geo.span_log16.assign(nodes, 0);
-  geo.vignette_q8.resize(n);
-  const double corner2 = std::pow(std::max(intrinsics.cx, w - 1 - intrinsics.cx), 2) +
-                         std::pow(std::max(intrinsics.cy, h - 1 - intrinsics.cy), 2);
+  nodes_per_row = (span_count(w) + 1 + 7) / 8 * 8;
+  const std::size_t nodes = static_cast<std::size_t>(nodes_per_row) * static_cast<std::size_t>(h);
+  node_ray_x.assign(nodes, std::numeric_limits<float>::quiet_NaN());
+  node_ray_y.assign(nodes, std::numeric_limits<float>::quiet_NaN());
+  span_log16.assign(nodes, 0);
+  vignette_q8.resize(n);
+  const double corner2 = std::pow(std::max(k.cx_px, w - 1 - k.cx_px), 2) +
+                         std::pow(std::max(k.cy_px, h - 1 - k.cy_px), 2);
   // Each node's ray, and its footprint from its right and lower neighbours' rays: rays are
   // solved at those points of the (w + 1) × (h + 1) grid of pixel positions, two rows at a time.
   struct GridRay {
@@ -454,7 +379,7 @@ CameraRenderer::Geometry CameraRenderer::build_geometry(const CameraIntrinsics& 
     for (int c = 0; c <= w; ++c) {
       if (is_node(c) || (c > 0 && is_node(c - 1))) {
         GridRay& g = out[static_cast<std::size_t>(c)];
-        g.ok = unproject(intrinsics, {c, r}, g.ray);
+        g.ok = pixel_ray(camera, c, r, g.ray);
       }
     }
   };
@@ -469,12 +394,12 @@ CameraRenderer::Geometry CameraRenderer::build_geometry(const CameraIntrinsics& 
         const GridRay& g = row[static_cast<std::size_t>(c)];
         const Eigen::Vector2d& ray = g.ray;
         const bool ok = g.ok;
-        const std::size_t k =
-            static_cast<std::size_t>(r) * static_cast<std::size_t>(geo.nodes_per_row) +
+        const std::size_t node =
+            static_cast<std::size_t>(r) * static_cast<std::size_t>(nodes_per_row) +
             static_cast<std::size_t>(c % kSpanPx == 0 ? c / kSpanPx : span_count(w));
         if (ok) {
-          geo.node_ray_x[k] = static_cast<float>(ray.x());
-          geo.node_ray_y[k] = static_cast<float>(ray.y());
+          node_ray_x[node] = static_cast<float>(ray.x());
+          node_ray_y[node] = static_cast<float>(ray.y());
         }
         // At unit height, level, the ray meets the floor at its normalized coordinates: the
         // footprint is the distance to the neighbours' floor points.
@@ -484,56 +409,47 @@ CameraRenderer::Geometry CameraRenderer::build_geometry(const CameraIntrinsics& 
         if (ok && right.ok && down.ok) {
           footprint = std::max((right.ray - ray).norm(), (down.ray - ray).norm());
         }
-        geo.span_log16[k] = static_cast<std::int16_t>(
+        span_log16[node] = static_cast<std::int16_t>(
             std::clamp(std::lround(16.0 * std::log2(footprint)), -32000L, 32000L));
       }
-      const double rho2 =
-          (std::pow(c - intrinsics.cx, 2) + std::pow(r - intrinsics.cy, 2)) / corner2;
+      const double rho2 = (std::pow(c - k.cx_px, 2) + std::pow(r - k.cy_px, 2)) / corner2;
       const double fall_off = 1.0 - photometric.vignetting * rho2;
-      geo.vignette_q8[i] =
-          static_cast<std::uint16_t>(std::lround(256.0 * photometric.gain * fall_off));
+      vignette_q8[i] = static_cast<std::uint16_t>(std::lround(256.0 * photometric.gain * fall_off));
     }
     std::swap(row, below);
   }
-  return geo;
 }
 
-std::shared_ptr<const CameraRenderer::Geometry> CameraRenderer::shared_geometry(
-    const CameraIntrinsics& intrinsics, const PhotometricOptions& photometric) {
-  // Solving the rays is most of a renderer's set-up (about 100 ms); an experiment builds
-  // a renderer per trial for one camera. Entries live while a renderer holds them.
-  struct Entry {
-    CameraIntrinsics intrinsics;
-    double gain;
-    double vignetting;
-    std::weak_ptr<const Geometry> geometry;
-  };
-  static std::mutex mutex;
-  static std::vector<Entry> cache;
-  const std::lock_guard lock(mutex);
-  std::erase_if(cache, [](const Entry& e) { return e.geometry.expired(); });
-  for (const Entry& e : cache) {
-    const CameraIntrinsics& k = e.intrinsics;
-    if (k.model == intrinsics.model && k.width_px == intrinsics.width_px &&
-        k.height_px == intrinsics.height_px && k.fx == intrinsics.fx && k.fy == intrinsics.fy &&
-        k.cx == intrinsics.cx && k.cy == intrinsics.cy && k.distortion == intrinsics.distortion &&
-        e.gain == photometric.gain && e.vignetting == photometric.vignetting) {
-      if (auto g = e.geometry.lock()) {
-        return g;
-      }
-    }
+Expected<CameraRenderer> CameraRenderer::create(std::shared_ptr<const RenderGeometry> geometry,
+                                                const PhotometricOptions& photometric,
+                                                std::uint64_t noise_seed) {
+  if (!geometry) {
+    return make_error("the renderer needs its camera's RenderGeometry");
   }
-  auto g = std::make_shared<const Geometry>(build_geometry(intrinsics, photometric));
-  cache.push_back({intrinsics, photometric.gain, photometric.vignetting, g});
-  return g;
+  if (auto ok = validate(photometric); !ok) {
+    return Unexpected(ok.error());
+  }
+  if (photometric.gain != geometry->gain() || photometric.vignetting != geometry->vignetting()) {
+    return make_error("the RenderGeometry was built for another gain or vignetting", "gain");
+  }
+  return CameraRenderer(std::move(geometry), photometric, noise_seed);
 }
 
-CameraRenderer::CameraRenderer(const CameraIntrinsics& intrinsics,
+Expected<CameraRenderer> CameraRenderer::create(const vision::CameraModel& camera,
+                                                const PhotometricOptions& photometric,
+                                                std::uint64_t noise_seed) {
+  auto geometry = RenderGeometry::create(camera, photometric);
+  if (!geometry) {
+    return Unexpected(geometry.error());
+  }
+  return create(std::move(*geometry), photometric, noise_seed);
+}
+
+CameraRenderer::CameraRenderer(std::shared_ptr<const RenderGeometry> geometry,
                                const PhotometricOptions& photometric, std::uint64_t noise_seed)
-    : intrinsics_(intrinsics),
+    : geometry_(std::move(geometry)),
       photometric_(photometric),
       use_avx2_(simd::cpu_has_avx2()),
-      geometry_(shared_geometry(intrinsics, photometric)),
       rng_(noise_seed) {
   // The table's draws from OpenCV's Gaussian generator (Ziggurat, a few ns a sample: the
   // standard library's took a tenth of a trial), seeded from the noise seed; rounded to whole
@@ -589,9 +505,9 @@ void CameraRenderer::render_rows(const FloorMap& floor, const CameraPose& pose, 
   setup.max_y = static_cast<float>(levels.front().rows - 1);
   const double height_px = std::max(c.z(), 1e-6) / res;
   setup.level_offset16 = static_cast<int>(std::lround(16.0 * std::log2(height_px)));
-  setup.width = intrinsics_.width_px;
-  const Geometry& geo = *geometry_;
-  for (int r = first_row; r < intrinsics_.height_px; r += row_step) {
+  const RenderGeometry& geo = *geometry_;
+  setup.width = geo.camera().width_px();
+  for (int r = first_row; r < geo.camera().height_px(); r += row_step) {
     const std::size_t row0 = static_cast<std::size_t>(r) * static_cast<std::size_t>(setup.width);
     const std::size_t node0 =
         static_cast<std::size_t>(r) * static_cast<std::size_t>(geo.nodes_per_row);
@@ -609,7 +525,7 @@ void CameraRenderer::render_rows(const FloorMap& floor, const CameraPose& pose, 
 
 void CameraRenderer::render(const FloorMap& floor, const CameraPose& pose,
                             const CameraPose& odd_field, cv::Mat& out) {
-  out.create(intrinsics_.height_px, intrinsics_.width_px, CV_8UC1);
+  out.create(camera().height_px(), camera().width_px(), CV_8UC1);
   if (photometric_.interlaced) {
     render_rows(floor, pose, 0, 2, out);
     render_rows(floor, odd_field, 1, 2, out);

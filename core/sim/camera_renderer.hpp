@@ -1,13 +1,13 @@
 // The downward camera of the simulated vehicle: renders the floor as the camera would see it at
-// a pose (height and attitude), with the lens of a calibration (Kannala–Brandt fisheye or
-// pinhole), then the photometric effects of an analog camera: vignetting, sensor noise, optional
-// defocus blur and interlacing (the odd field exposed half a frame later than the even one).
-// The floor is a plane, so undistorted image coordinates map to floor coordinates by one
-// homography per pose: rendering precomputes the undistorted ray of every 8th pixel of a row
-// (the span nodes) once, and per frame maps the nodes exactly by the homography, interpolates
-// linearly between them, and samples the floor bilinearly.
-// Thread context: a CameraRenderer is thread-bound (it owns its scratch and noise state); build
-// one per trial thread. It only reads the FloorMap.
+// a pose (height and attitude), through the tracker's lens model (vision::CameraModel: the
+// calibration's Kannala–Brandt fisheye or pinhole), then the photometric effects of an analog
+// camera: vignetting, sensor noise, optional defocus blur and interlacing (the odd field exposed
+// half a frame later than the even one). The floor is a plane, so undistorted image coordinates map
+// to floor coordinates by one homography per pose: rendering precomputes the undistorted ray of
+// every 8th pixel of a row (the span nodes) once, and per frame maps the nodes exactly by the
+// homography, interpolates linearly between them, and samples the floor bilinearly. Thread context:
+// a CameraRenderer is thread-bound (it owns its scratch and noise state); build one per trial
+// thread. It only reads the FloorMap and its RenderGeometry (shared, immutable).
 #pragma once
 
 #include <array>
@@ -21,36 +21,11 @@
 
 #include "core/common/expected.hpp"
 #include "core/sim/floor_map.hpp"
+#include "core/vision/camera_model.hpp"
 
 namespace fbpf::core::sim {
 
 using Mat3 = Eigen::Matrix3d;
-
-enum class LensModel { kPinhole, kFisheye };
-
-// A camera calibration as OpenCV writes it. Fisheye: Kannala–Brandt, r = θ(1 + k1θ² + k2θ⁴ +
-// k3θ⁶ + k4θ⁸) with distortion = {k1, k2, k3, k4}. Pinhole: radial-tangential {k1, k2, p1, p2,
-// k3}.
-struct CameraIntrinsics {
-  LensModel model = LensModel::kFisheye;
-  int width_px = 720;
-  int height_px = 480;
-  double fx = 344.0;
-  double fy = 344.0;
-  double cx = 359.5;
-  double cy = 239.5;
-  std::vector<double> distortion;
-};
-
-// The pixel of a point given in camera coordinates (x right, y down, z along the optical axis);
-// fails (returns false) for points behind the camera.
-[[nodiscard]] bool project(const CameraIntrinsics& k, const Eigen::Vector3d& p_camera,
-                           Eigen::Vector2d& pixel);
-
-// Undistorted normalized coordinates (x/z, y/z) of a pixel's ray; false where the lens model
-// cannot be inverted (beyond 90° from the axis).
-[[nodiscard]] bool unproject(const CameraIntrinsics& k, const Eigen::Vector2d& pixel,
-                             Eigen::Vector2d& normalized);
 
 struct PhotometricOptions {
   double noise_sigma = 2.5;    // sensor noise, grey levels, re-drawn every frame
@@ -59,6 +34,9 @@ struct PhotometricOptions {
   double blur_sigma_px = 0.0;  // Gaussian defocus; 0 = off
   bool interlaced = false;     // odd rows from the pose half a frame later
 };
+
+// Checks every option's range; the error names the option ("noise_sigma").
+[[nodiscard]] Expected<void> validate(const PhotometricOptions& photometric);
 
 // Where the camera is: its centre in the world and R_world_camera (columns: camera axes in
 // world coordinates).
@@ -73,9 +51,50 @@ struct CameraPose {
 [[nodiscard]] CameraPose camera_pose(const Eigen::Vector3d& position_m, const Mat3& R_world_body,
                                      const Mat3& R_camera_body);
 
+// What a camera's lens and exposure fix for every frame it renders: the undistorted ray of each
+// span node (every 8th pixel of a row and its last), each span's floor footprint and each pixel's
+// vignetting gain. Solving the rays is most of a renderer's set-up (about 100 ms at 720x480):
+// build one per camera and exposure and share it between the renderers of all trials.
+// Thread context: immutable after create(); any thread may read it.
+class RenderGeometry {
+ public:
+  // The lens is the tracker's (vision::CameraModel); only `photometric`'s gain and vignetting
+  // enter the tables. Fails for an image side beyond 4096 pixels or bad options.
+  [[nodiscard]] static Expected<std::shared_ptr<const RenderGeometry>> create(
+      const vision::CameraModel& camera, const PhotometricOptions& photometric);
+
+  [[nodiscard]] const vision::CameraModel& camera() const { return camera_; }
+  [[nodiscard]] double gain() const { return gain_; }
+  [[nodiscard]] double vignetting() const { return vignetting_; }
+
+ private:
+  friend class CameraRenderer;
+  RenderGeometry(const vision::CameraModel& camera, const PhotometricOptions& photometric);
+
+  vision::CameraModel camera_;
+  double gain_;        // the exposure the vignetting table holds
+  double vignetting_;  // (PhotometricOptions)
+  // The rays are needed only where the mapping is exact: at span nodes. Per row `nodes_per_row`
+  // entries (padded to whole vectors), undistorted normalized coordinates, NaN where the lens
+  // model has no ray (no comparison passes NaN).
+  int nodes_per_row = 0;
+  std::vector<float> node_ray_x;
+  std::vector<float> node_ray_y;
+  // 16·log2 of a span's floor footprint (at its first pixel, the larger axis) at unit height,
+  // level camera: the pyramid level is this plus 16·log2(height / resolution), over 16.
+  std::vector<std::int16_t> span_log16;
+  std::vector<std::uint16_t> vignette_q8;  // per pixel: gain × fall-off, fixed point ×256
+};
+
 class CameraRenderer {
  public:
-  static Expected<CameraRenderer> create(const CameraIntrinsics& intrinsics,
+  // A renderer of the camera and exposure `geometry` was built for (`photometric`'s gain and
+  // vignetting must be the geometry's); `noise_seed` seeds its sensor noise.
+  static Expected<CameraRenderer> create(std::shared_ptr<const RenderGeometry> geometry,
+                                         const PhotometricOptions& photometric,
+                                         std::uint64_t noise_seed);
+  // The same with a geometry of its own (for a single renderer; trials share one instead).
+  static Expected<CameraRenderer> create(const vision::CameraModel& camera,
                                          const PhotometricOptions& photometric,
                                          std::uint64_t noise_seed);
 
@@ -92,38 +111,18 @@ class CameraRenderer {
   [[nodiscard]] bool uses_avx2() const { return use_avx2_; }
   void disable_avx2() { use_avx2_ = false; }
 
-  [[nodiscard]] const CameraIntrinsics& intrinsics() const { return intrinsics_; }
+  [[nodiscard]] const vision::CameraModel& camera() const { return geometry_->camera(); }
   [[nodiscard]] const PhotometricOptions& photometric() const { return photometric_; }
 
  private:
-  CameraRenderer(const CameraIntrinsics& intrinsics, const PhotometricOptions& photometric,
-                 std::uint64_t noise_seed);
+  CameraRenderer(std::shared_ptr<const RenderGeometry> geometry,
+                 const PhotometricOptions& photometric, std::uint64_t noise_seed);
   void render_rows(const FloorMap& floor, const CameraPose& pose, int first_row, int row_step,
                    cv::Mat& out) const;
 
-  // What the calibration and the exposure fix for the image: the same for every renderer of
-  // one camera, so built once per process and shared (read-only) by the trials' renderers.
-  struct Geometry {
-    // The rays are needed only where the mapping is exact: at span nodes (every 8th pixel of a
-    // row and its last). Per row `nodes_per_row` entries (padded to whole vectors), undistorted
-    // normalized coordinates, NaN where the lens model has no ray (no comparison passes NaN).
-    int nodes_per_row = 0;
-    std::vector<float> node_ray_x;
-    std::vector<float> node_ray_y;
-    // 16·log2 of a span's floor footprint (at its first pixel, the larger axis) at unit height,
-    // level camera: the pyramid level is this plus 16·log2(height / resolution), over 16.
-    std::vector<std::int16_t> span_log16;
-    std::vector<std::uint16_t> vignette_q8;  // per pixel: gain × fall-off, fixed point ×256
-  };
-  static std::shared_ptr<const Geometry> shared_geometry(const CameraIntrinsics& intrinsics,
-                                                         const PhotometricOptions& photometric);
-  static Geometry build_geometry(const CameraIntrinsics& intrinsics,
-                                 const PhotometricOptions& photometric);
-
-  CameraIntrinsics intrinsics_;
+  std::shared_ptr<const RenderGeometry> geometry_;
   PhotometricOptions photometric_;
   bool use_avx2_ = false;  // the rows' AVX2 version (the same pixels), where the CPU has it
-  std::shared_ptr<const Geometry> geometry_;
   // A long table of noise samples, split into its positive and negative parts so that adding
   // it is two saturating 8-bit operations (exact: one part is 0 at every sample).
   cv::Mat noise_plus_;

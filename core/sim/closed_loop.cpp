@@ -66,21 +66,6 @@ Expected<void> check(const TrialSetup& s) {
 
 }  // namespace
 
-CameraIntrinsics intrinsics_of(const vision::CameraParams& camera) {
-  CameraIntrinsics k;
-  k.model = camera.lens == vision::LensModel::kFisheyeKannalaBrandt ? LensModel::kFisheye
-                                                                    : LensModel::kPinhole;
-  k.width_px = camera.width_px;
-  k.height_px = camera.height_px;
-  k.fx = camera.fx_px;
-  k.fy = camera.fy_px;
-  k.cx = camera.cx_px;
-  k.cy = camera.cy_px;
-  k.distortion.assign(camera.distortion.begin(),
-                      camera.distortion.begin() + std::clamp(camera.distortion_count, 0, 8));
-  return k;
-}
-
 Expected<TrialResult> run_trial(const TrialSetup& setup, const TrialInput& input,
                                 const TrialClock& clock) {
   if (auto ok = check(setup); !ok) {
@@ -94,8 +79,13 @@ Expected<TrialResult> run_trial(const TrialSetup& setup, const TrialInput& input
   if (!camera) {
     return Unexpected(camera.error());
   }
-  auto renderer = CameraRenderer::create(intrinsics_of(setup.camera), setup.photometric,
-                                         sub_seed(input.seed, 1));
+  if (setup.render_geometry && !(setup.render_geometry->camera().params() == setup.camera)) {
+    return make_error("the setup's render geometry was built for another camera");
+  }
+  auto renderer = setup.render_geometry
+                      ? CameraRenderer::create(setup.render_geometry, setup.photometric,
+                                               sub_seed(input.seed, 1))
+                      : CameraRenderer::create(*camera, setup.photometric, sub_seed(input.seed, 1));
   if (!renderer) {
     return Unexpected(renderer.error());
   }

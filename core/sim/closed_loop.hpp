@@ -11,10 +11,12 @@
 // Deterministic: the same setup and TrialInput give the same result, bit for bit (every random
 // draw comes from the input's seed; core reads no clock).
 // Thread context: reentrant; run_trial() builds its own renderer, tracker, controller and
-// vehicle. The FloorMap is only read, so trials may run in parallel threads on one map.
+// vehicle. The FloorMap and the RenderGeometry are only read, so trials may run in parallel
+// threads on one map and one geometry.
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -44,6 +46,9 @@ struct TrialSetup {
   // The tracker's camera model, from the calibration file; the renderer uses the same lens.
   vision::CameraParams camera;
   PhotometricOptions photometric;
+  // The renderer's tables for `camera` and `photometric` (RenderGeometry::create), built once
+  // and shared by every trial of an experiment; when empty, each trial builds its own.
+  std::shared_ptr<const RenderGeometry> render_geometry;
   QuadrotorParams vehicle;
   MocapOptions mocap;
   vision::TrackerConfig tracker;
@@ -116,8 +121,5 @@ struct TrialClock {
 // Fails when the setup is incomplete or a component rejects its parameters.
 [[nodiscard]] Expected<TrialResult> run_trial(const TrialSetup& setup, const TrialInput& input,
                                               const TrialClock& clock = {});
-
-// The renderer's lens for the tracker's camera model (the same calibration).
-[[nodiscard]] CameraIntrinsics intrinsics_of(const vision::CameraParams& camera);
 
 }  // namespace fbpf::core::sim

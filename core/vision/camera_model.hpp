@@ -43,6 +43,8 @@ struct CameraParams {
   // Fisheye: k1 k2 k3 k4 (exactly 4). Unused entries are 0.
   std::array<double, kMaxDistortionCoefficients> distortion{};
   int distortion_count = 0;
+
+  friend bool operator==(const CameraParams&, const CameraParams&) = default;
 };
 
 // Checks sizes, intrinsics (finite, f > 0), and the coefficient count for the lens model.

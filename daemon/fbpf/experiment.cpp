@@ -80,8 +80,10 @@ Expected<std::vector<ProbeSample>> probe_straight_line(const TrialSetup& setup, 
   if (!camera) {
     return Unexpected(camera.error());
   }
-  auto renderer = core::sim::CameraRenderer::create(core::sim::intrinsics_of(setup.camera),
-                                                    setup.photometric, 1);
+  auto renderer =
+      setup.render_geometry
+          ? core::sim::CameraRenderer::create(setup.render_geometry, setup.photometric, 1)
+          : core::sim::CameraRenderer::create(*camera, setup.photometric, 1);
   if (!renderer) {
     return Unexpected(renderer.error());
   }
@@ -129,6 +131,16 @@ Expected<TrialSetup> paper_setup(const ArenaFile& arena, const core::sim::FloorM
   s.floor = &floor;
   s.camera = camera;
   s.photometric = arena.photometric;
+  // The renderer's tables for this camera, built once: every trial's renderer shares them.
+  auto model = vision::CameraModel::create(camera);
+  if (!model) {
+    return Unexpected(model.error());
+  }
+  auto geometry = core::sim::RenderGeometry::create(*model, s.photometric);
+  if (!geometry) {
+    return Unexpected(geometry.error());
+  }
+  s.render_geometry = std::move(*geometry);
   s.timeout_s = timeout_s;
   // The loss rule is the tracker's and the controller's too.
   s.tracker.lost_below_inliers = s.loss.inliers;

@@ -66,7 +66,8 @@ struct ExperimentResult {
   int threads = 1;
 };
 
-// The paper's setup for an arena: tracker and controller defaults, the [fbpf] field params.
+// The paper's setup for an arena: tracker and controller defaults, the [fbpf] field params, and
+// the renderer's geometry for `camera` (built here once, shared by the trials).
 [[nodiscard]] Expected<core::sim::TrialSetup> paper_setup(const ArenaFile& arena,
                                                           const core::sim::FloorMap& floor,
                                                           const vision::CameraParams& camera,

@@ -56,22 +56,28 @@ double bilinear(const cv::Mat& level, double x, double y) {
 // sees no floor.
 class Reference {
  public:
-  Reference(const CameraIntrinsics& k, const PhotometricOptions& photometric)
-      : k_(k), photometric_(photometric) {
-    rays_.resize(static_cast<std::size_t>(k.width_px * k.height_px));
+  Reference(const vision::CameraModel& camera, const PhotometricOptions& photometric)
+      : k_(camera.params()), photometric_(photometric) {
+    rays_.resize(static_cast<std::size_t>(k_.width_px * k_.height_px));
     footprint_.resize(rays_.size());
-    for (int r = 0; r < k.height_px; ++r) {
-      for (int c = 0; c < k.width_px; ++c) {
+    // The normalized ray of a pixel: the camera model's unit ray over its z.
+    const auto unproject = [&camera](double u, double v, Eigen::Vector2d& ray) {
+      const cv::Point3d d = camera.unproject({u, v});
+      ray = {d.x / d.z, d.y / d.z};
+      return d.z > 0.0 && std::isfinite(ray.x()) && std::isfinite(ray.y());
+    };
+    for (int r = 0; r < k_.height_px; ++r) {
+      for (int c = 0; c < k_.width_px; ++c) {
         const std::size_t i = index(r, c);
         Eigen::Vector2d ray;
         Eigen::Vector2d right;
         Eigen::Vector2d down;
-        if (!unproject(k, {c, r}, ray)) {
+        if (!unproject(c, r, ray)) {
           rays_[i] = {NAN, NAN};
           continue;
         }
         rays_[i] = ray;
-        footprint_[i] = unproject(k, {c + 1.0, r}, right) && unproject(k, {c, r + 1.0}, down)
+        footprint_[i] = unproject(c + 1.0, r, right) && unproject(c, r + 1.0, down)
                             ? std::max((right - ray).norm(), (down - ray).norm())
                             : 1e3;
       }
@@ -81,8 +87,8 @@ class Reference {
   cv::Mat render(const FloorMap& floor, const CameraPose& pose) const {
     cv::Mat out(k_.height_px, k_.width_px, CV_64F, cv::Scalar(-1.0));
     const std::vector<cv::Mat>& levels = floor.levels();
-    const double corner2 = std::pow(std::max(k_.cx, k_.width_px - 1 - k_.cx), 2) +
-                           std::pow(std::max(k_.cy, k_.height_px - 1 - k_.cy), 2);
+    const double corner2 = std::pow(std::max(k_.cx_px, k_.width_px - 1 - k_.cx_px), 2) +
+                           std::pow(std::max(k_.cy_px, k_.height_px - 1 - k_.cy_px), 2);
     const double height = pose.position_m.z();
     for (int r = 0; r < k_.height_px; ++r) {
       for (int c = 0; c < k_.width_px; ++c) {
@@ -101,7 +107,7 @@ class Reference {
         const double x = (raster.x() + 0.5) * s - 0.5;
         const double y = (raster.y() + 0.5) * s - 0.5;
         if (!(x >= 0.0 && y >= 0.0 && x < level.cols - 1 && y < level.rows - 1)) continue;
-        const double rho2 = (std::pow(c - k_.cx, 2) + std::pow(r - k_.cy, 2)) / corner2;
+        const double rho2 = (std::pow(c - k_.cx_px, 2) + std::pow(r - k_.cy_px, 2)) / corner2;
         const double gain = photometric_.gain * (1.0 - photometric_.vignetting * rho2);
         out.at<double>(r, c) = std::min(bilinear(level, x, y) * gain, 255.0);
       }
@@ -115,7 +121,7 @@ class Reference {
            static_cast<std::size_t>(c);
   }
 
-  CameraIntrinsics k_;
+  vision::CameraParams k_;
   PhotometricOptions photometric_;
   std::vector<Eigen::Vector2d> rays_;
   std::vector<double> footprint_;
@@ -155,7 +161,7 @@ Comparison compare(const cv::Mat& fast, const cv::Mat& reference, int shift_px =
 TEST(CameraRendererReference, MatchesTheSlowPathOnSeveralPoses) {
   auto floor = FloorMap::build(textured_arena(), {.margin_m = 0.6});
   ASSERT_TRUE(floor) << floor.error().message;
-  const CameraIntrinsics k = testing::shipped_fisheye();
+  const vision::CameraModel k = testing::shipped_fisheye();
   const PhotometricOptions photometric{.noise_sigma = 0.0, .vignetting = 0.25};
   auto renderer = CameraRenderer::create(k, photometric, 1);
   ASSERT_TRUE(renderer) << renderer.error().message;

@@ -4,7 +4,6 @@
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
 #include "core/sim/quadrotor.hpp"
@@ -33,30 +32,10 @@ Eigen::Vector2d bright_centroid(const cv::Mat& image, const Eigen::Vector2d& nea
   return sum > 0.0 ? Eigen::Vector2d(acc / sum) : Eigen::Vector2d(-1.0, -1.0);
 }
 
-TEST(CameraRenderer, ProjectionMatchesOpenCvFisheye) {
-  const CameraIntrinsics k = testing::shipped_fisheye();
-  const cv::Matx33d K(k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
-  const cv::Vec4d D(k.distortion[0], k.distortion[1], k.distortion[2], k.distortion[3]);
-  std::vector<cv::Point3d> points = {{0.1, 0.05, 1.0}, {-0.9, 0.4, 0.5}, {1.2, -1.1, 0.45}};
-  std::vector<cv::Point2d> expected;
-  cv::fisheye::projectPoints(points, expected, cv::Vec3d::all(0), cv::Vec3d::all(0), K, D);
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    Eigen::Vector2d px;
-    ASSERT_TRUE(project(k, {points[i].x, points[i].y, points[i].z}, px));
-    EXPECT_NEAR(px.x(), expected[i].x, 1e-6);
-    EXPECT_NEAR(px.y(), expected[i].y, 1e-6);
-    Eigen::Vector2d n;
-    ASSERT_TRUE(unproject(k, px, n));
-    EXPECT_NEAR(n.x(), points[i].x / points[i].z, 1e-7);
-    EXPECT_NEAR(n.y(), points[i].y / points[i].z, 1e-7);
-  }
-}
-
 TEST(CameraRenderer, HorizontalFieldOfViewIs120Degrees) {
-  const CameraIntrinsics k = testing::shipped_fisheye();
-  Eigen::Vector2d edge;
-  ASSERT_TRUE(project(k, {std::tan(60.0 * kDeg), 0.0, 1.0}, edge));
-  EXPECT_NEAR(edge.x(), k.cx + 360.0, 0.1);
+  const vision::CameraModel k = testing::shipped_fisheye();
+  const cv::Point2d edge = k.project({std::tan(60.0 * kDeg), 0.0, 1.0});
+  EXPECT_NEAR(edge.x, k.params().cx_px + 360.0, 0.1);
 }
 
 // A known floor point lands on the pixel the lens model predicts, for a tilted, yawed vehicle.
@@ -65,7 +44,7 @@ TEST(CameraRenderer, FloorPointLandsOnPredictedPixel) {
   const Arena arena = testing::marker_arena(markers, 0.012);
   auto floor = FloorMap::build(arena, {.margin_m = 0.6});
   ASSERT_TRUE(floor) << floor.error().message;
-  const CameraIntrinsics k = testing::shipped_fisheye();
+  const vision::CameraModel k = testing::shipped_fisheye();
   auto renderer =
       CameraRenderer::create(k, {.noise_sigma = 0.0, .vignetting = 0.0, .interlaced = false}, 1);
   ASSERT_TRUE(renderer) << renderer.error().message;
@@ -80,8 +59,8 @@ TEST(CameraRenderer, FloorPointLandsOnPredictedPixel) {
   for (const Vec2& m : markers) {
     const Eigen::Vector3d p_camera =
         pose.R_world_camera.transpose() * (Eigen::Vector3d(m.x(), m.y(), 0.0) - position);
-    Eigen::Vector2d predicted;
-    ASSERT_TRUE(project(k, p_camera, predicted));
+    const cv::Point2d projected = k.project({p_camera.x(), p_camera.y(), p_camera.z()});
+    const Eigen::Vector2d predicted(projected.x, projected.y);
     ASSERT_GT(predicted.x(), 20.0);
     ASSERT_LT(predicted.x(), 700.0);
     ASSERT_GT(predicted.y(), 20.0);
@@ -153,35 +132,44 @@ TEST(CameraRenderer, InterlacedOddRowsComeFromTheSecondPose) {
   EXPECT_LT(image.at<std::uint8_t>(241, 360), 100);
 }
 
-// Renderers of one calibration share its per-pixel tables; other lenses or exposures must not
-// be served from them.
-TEST(CameraRenderer, SharedTablesFollowLensAndExposure) {
+// Renderers built on one shared geometry render what renderers with their own geometry render;
+// another lens or exposure gives other tables, and a renderer refuses a geometry built for
+// another exposure.
+TEST(CameraRenderer, SharedGeometryFollowsLensAndExposure) {
   const Arena arena = testing::marker_arena({{2.0, 1.5}, {2.3, 1.2}}, 0.05);
   auto floor = FloorMap::build(arena, {.margin_m = 0.6});
   ASSERT_TRUE(floor);
   const CameraPose pose = camera_pose({2.1, 1.4, 0.45}, Mat3::Identity(), downward_mounting());
-  const auto render = [&](const CameraIntrinsics& k, double vignetting, double gain) {
+  const auto image_of = [&](CameraRenderer& renderer) {
+    cv::Mat image;
+    renderer.render(*floor, pose, pose, image);
+    return image;
+  };
+  const auto render = [&](const vision::CameraModel& k, double vignetting, double gain) {
     auto renderer =
         CameraRenderer::create(k, {.noise_sigma = 0.0, .gain = gain, .vignetting = vignetting}, 1);
-    cv::Mat image;
-    renderer->render(*floor, pose, pose, image);
-    return image;
+    return image_of(*renderer);
   };
   const auto differ = [](const cv::Mat& a, const cv::Mat& b) {
     return cv::norm(a, b, cv::NORM_INF);
   };
-  CameraIntrinsics other_lens = testing::shipped_fisheye();
-  other_lens.fx *= 1.1;
-  auto held = CameraRenderer::create(testing::shipped_fisheye(), {.noise_sigma = 0.0}, 1);
-  ASSERT_TRUE(held);  // keeps the shipped lens's tables alive while the others are made
+  vision::CameraParams other_lens = testing::shipped_fisheye_params();
+  other_lens.fx_px *= 1.1;
+  const PhotometricOptions photometric{.noise_sigma = 0.0};
+  auto shared = RenderGeometry::create(testing::shipped_fisheye(), photometric);
+  ASSERT_TRUE(shared);
+  auto first = CameraRenderer::create(*shared, photometric, 1);
+  auto second = CameraRenderer::create(*shared, photometric, 2);
+  ASSERT_TRUE(first && second);
   const cv::Mat base = render(testing::shipped_fisheye(), 0.25, 1.0);
-  EXPECT_EQ(differ(base, render(testing::shipped_fisheye(), 0.25, 1.0)), 0.0);
-  EXPECT_GT(differ(base, render(other_lens, 0.25, 1.0)), 100.0);
+  EXPECT_EQ(differ(base, image_of(*first)), 0.0);
+  EXPECT_EQ(differ(base, image_of(*second)), 0.0);
+  EXPECT_GT(differ(base, render(testing::camera_of(other_lens), 0.25, 1.0)), 100.0);
   EXPECT_GT(differ(base, render(testing::shipped_fisheye(), 0.0, 1.0)), 5.0);
   EXPECT_GT(differ(base, render(testing::shipped_fisheye(), 0.25, 0.8)), 5.0);
-  cv::Mat again;
-  held->render(*floor, pose, pose, again);
-  EXPECT_EQ(differ(base, again), 0.0);
+  EXPECT_FALSE(CameraRenderer::create(*shared, {.noise_sigma = 0.0, .gain = 0.8}, 1));
+  EXPECT_FALSE(CameraRenderer::create(*shared, {.noise_sigma = 0.0, .vignetting = 0.1}, 1));
+  EXPECT_FALSE(CameraRenderer::create(std::shared_ptr<const RenderGeometry>(), photometric, 1));
 }
 
 // The AVX2 rows are the portable rows bit for bit: over texture, the horizon (a tilted camera)
@@ -192,10 +180,10 @@ TEST(CameraRenderer, SamePixelsWithAndWithoutAvx2) {
   arena.floor = {.kind = TextureKind::kGravel, .mean = 120.0, .contrast = 30.0, .scale_m = 0.01};
   auto floor = FloorMap::build(arena, {.margin_m = 0.3});
   ASSERT_TRUE(floor);
-  CameraIntrinsics odd_width = testing::shipped_fisheye();
+  vision::CameraParams odd_width = testing::shipped_fisheye_params();
   odd_width.width_px = 701;
-  odd_width.cx = 350.0;
-  for (const CameraIntrinsics& k : {testing::shipped_fisheye(), odd_width}) {
+  odd_width.cx_px = 350.0;
+  for (const vision::CameraModel& k : {testing::shipped_fisheye(), testing::camera_of(odd_width)}) {
     for (const bool interlaced : {false, true}) {
       const PhotometricOptions photometric{.noise_sigma = 0.0, .interlaced = interlaced};
       auto fast = CameraRenderer::create(k, photometric, 1);
@@ -211,7 +199,7 @@ TEST(CameraRenderer, SamePixelsWithAndWithoutAvx2) {
         cv::Mat b;
         fast->render(*floor, pose, odd, a);
         portable->render(*floor, pose, odd, b);
-        EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << k.width_px << ' ' << tilt_deg;
+        EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << k.width_px() << ' ' << tilt_deg;
         EXPECT_GT(cv::countNonZero(a), a.total() / 4);
       }
     }
@@ -221,9 +209,12 @@ TEST(CameraRenderer, SamePixelsWithAndWithoutAvx2) {
 TEST(CameraRenderer, RejectsBadOptions) {
   EXPECT_FALSE(CameraRenderer::create(testing::shipped_fisheye(), {.noise_sigma = -1.0}, 1));
   EXPECT_FALSE(CameraRenderer::create(testing::shipped_fisheye(), {.vignetting = 1.0}, 1));
-  CameraIntrinsics bad = testing::shipped_fisheye();
-  bad.fx = 0.0;
-  EXPECT_FALSE(CameraRenderer::create(bad, {}, 1));
+  EXPECT_FALSE(CameraRenderer::create(testing::shipped_fisheye(), {.gain = 0.0}, 1));
+  EXPECT_FALSE(CameraRenderer::create(testing::shipped_fisheye(), {.blur_sigma_px = 11.0}, 1));
+  vision::CameraParams huge = testing::shipped_fisheye_params();
+  huge.width_px = 5000;
+  huge.cx_px = 2500.0;
+  EXPECT_FALSE(RenderGeometry::create(testing::camera_of(huge), {}));
 }
 
 }  // namespace

@@ -7,15 +7,25 @@
 namespace fbpf::core::sim::testing {
 
 // The lens of config/calibration/sim_fisheye_120.yaml.
-inline CameraIntrinsics shipped_fisheye() {
-  CameraIntrinsics k;
-  k.model = LensModel::kFisheye;
-  k.fx = 348.67;
-  k.fy = 316.97;
-  k.cx = 359.5;
-  k.cy = 239.5;
+inline vision::CameraParams shipped_fisheye_params() {
+  vision::CameraParams k;
+  k.lens = vision::LensModel::kFisheyeKannalaBrandt;
+  k.fx_px = 348.67;
+  k.fy_px = 316.97;
+  k.cx_px = 359.5;
+  k.cy_px = 239.5;
   k.distortion = {-0.015, 0.002, 0.0, 0.0};
+  k.distortion_count = 4;
   return k;
+}
+
+// The camera model of valid parameters.
+inline vision::CameraModel camera_of(const vision::CameraParams& params) {
+  return *vision::CameraModel::create(params);
+}
+
+inline vision::CameraModel shipped_fisheye() {
+  return camera_of(shipped_fisheye_params());
 }
 
 // The mounting of fbpf's vehicle (core/fbpf downward_camera_rotation(): image u = −y body,
