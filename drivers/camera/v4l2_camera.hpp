@@ -25,6 +25,7 @@
 #include "drivers/camera/options.hpp"
 
 struct v4l2_buffer;
+struct v4l2_capability;
 
 namespace fbpf::drivers::camera {
 
@@ -32,6 +33,16 @@ class V4l2Camera final : public Camera {
  public:
   static constexpr std::int64_t kPollFallbackNs = 1'000'000;
   static constexpr std::size_t kMaxBuffers = 32;
+
+  // The steps of opening the device, in order. start() (and a reopen) fails with the error of
+  // the first step that fails: the message names the device and the ioctl, Error::field the
+  // step.
+  static constexpr const char* kStepOpen = "open";                 // open, VIDIOC_QUERYCAP
+  static constexpr const char* kStepInput = "input";               // VIDIOC_S_INPUT, VIDIOC_S_STD
+  static constexpr const char* kStepPixelFormat = "pixel_format";  // VIDIOC_ENUM_FMT
+  static constexpr const char* kStepFormat = "format";             // VIDIOC_S_FMT and its answer
+  static constexpr const char* kStepBuffers = "buffers";           // REQBUFS, QUERYBUF, mmap
+  static constexpr const char* kStepStream = "stream";             // VIDIOC_QBUF, VIDIOC_STREAMON
 
   V4l2Camera(std::string device_path, const Options& options);
   ~V4l2Camera() override;
@@ -62,7 +73,22 @@ class V4l2Camera final : public Camera {
   };
   struct MjpegDecoder;
 
+  // Opens and configures the device and starts streaming: the steps below in order; the
+  // device is closed again when one fails.
   Expected<void> open_device() noexcept;
+  Expected<void> open_and_query(v4l2_capability& cap) noexcept;
+  Expected<void> select_input(std::uint64_t& standard) noexcept;  // the TV standard, 0: none
+  Expected<void> choose_pixel_format(std::uint32_t& want_fourcc) noexcept;
+  Expected<void> set_format(std::uint32_t want_fourcc, int& width, int& height) noexcept;
+  double frame_rate(std::uint64_t standard, int height) noexcept;  // and the field order
+  Expected<void> settle_format(const v4l2_capability& cap, int width, int height,
+                               double rate_hz) noexcept;
+  Expected<void> map_buffers() noexcept;
+  Expected<void> stream_on() noexcept;
+  // A step's failure with error_ as its message (closes the device); ioctl_failed() first says
+  // which request failed and errno.
+  Expected<void> step_failed(const char* step) noexcept;
+  Expected<void> ioctl_failed(const char* step, const char* request) noexcept;
   void close_device() noexcept;
   void lose_device() noexcept;
   bool try_reopen() noexcept;

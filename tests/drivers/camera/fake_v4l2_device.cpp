@@ -421,7 +421,9 @@ gboolean FakeV4l2Device::State::handle(UMockdevIoctlClient* client) {
         } else if (r->count == 0) {
           free_buffers();
         } else {
-          const std::uint32_t n = std::clamp<std::uint32_t>(r->count, 2, config.max_buffers);
+          // At least 2 (as drivers do), unless the card has fewer to give.
+          const std::uint32_t n =
+              std::min(std::max<std::uint32_t>(r->count, 2), config.max_buffers);
           if (!allocate(n)) {
             fail(ENOMEM);
           } else {

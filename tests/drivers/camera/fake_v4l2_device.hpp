@@ -35,8 +35,8 @@ struct FakeV4l2Config {
   double rate_hz = 30000.0 / 1001.0;   // frames (fields when alternate) per second; 0: on demand
   std::uint32_t timestamp_flags = 0x2000;  // V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC | TSTAMP_SRC_EOF
   bool analog = true;                      // inputs list NTSC and PAL
-  std::uint32_t max_buffers = 8;
-  bool fill_content = true;  // false: frames keep whatever the buffer held (benchmarks)
+  std::uint32_t max_buffers = 8;  // REQBUFS grants at most this many (below 2: a short card)
+  bool fill_content = true;       // false: frames keep whatever the buffer held (benchmarks)
 };
 
 struct FakeFrameRecord {

@@ -411,6 +411,7 @@ TEST(V4l2Camera, FieldModeOnAProgressiveCardIsRefused) {
   auto started = (*camera)->start();
   ASSERT_FALSE(started);
   EXPECT_NE(started.error().message.find("progressive"), std::string::npos);
+  EXPECT_EQ(started.error().field, V4l2Camera::kStepFormat);
   EXPECT_EQ(fake->standard_set(), 0U) << "no TV standard on a non-analog input";
 }
 
@@ -487,6 +488,36 @@ TEST(V4l2Camera, MissingDeviceIsAClearError) {
   auto started = (*camera)->start();
   ASSERT_FALSE(started);
   EXPECT_NE(started.error().message.find("/dev/video7"), std::string::npos);
+  EXPECT_EQ(started.error().field, V4l2Camera::kStepOpen);
+}
+
+// A later step's failure names the device, the ioctl and the step, and never streams: a card
+// without the pixel format asked for, and one that grants a single buffer.
+TEST(V4l2Camera, FailedStepIsNamedAndNeverStreams) {
+  SKIP_UNLESS_PRELOADED();
+  struct Case {
+    FakeV4l2Config config;
+    std::string query;
+    const char* ioctl;
+    const char* step;
+  };
+  FakeV4l2Config yuyv_only;
+  yuyv_only.formats = {V4L2_PIX_FMT_YUYV};
+  FakeV4l2Config short_card;
+  short_card.max_buffers = 1;
+  for (const Case& c :
+       {Case{yuyv_only, "?format=grey", "VIDIOC_ENUM_FMT", V4l2Camera::kStepPixelFormat},
+        Case{short_card, "", "VIDIOC_REQBUFS", V4l2Camera::kStepBuffers}}) {
+    auto fake = FakeV4l2Device::create(c.config);
+    auto camera = open_camera(fake->uri() + c.query);
+    ASSERT_TRUE(camera);
+    auto started = (*camera)->start();
+    ASSERT_FALSE(started) << c.step;
+    const std::string& message = started.error().message;
+    EXPECT_EQ(started.error().field, c.step) << message;
+    EXPECT_NE(message.find(fake->dev_path() + ": " + c.ioctl), std::string::npos) << message;
+    EXPECT_EQ(fake->stream_ons(), 0) << message;
+  }
 }
 
 // The tools run as child processes against the fake: they inherit the preload and the
