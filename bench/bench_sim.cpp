@@ -56,7 +56,11 @@ Mat3 downward() {
 // Args: interlaced (0/1), AVX2 (1, where the CPU has it) or the portable rows (0).
 void BM_render(benchmark::State& state) {
   const bool interlaced = state.range(0) != 0;
-  auto renderer = CameraRenderer::create(fisheye(), {.interlaced = interlaced}, 1);
+  auto renderer =
+      CameraRenderer::create(fisheye(),
+                             {.field = interlaced ? fbpf::core::vision::Field::kInterlaced
+                                                  : fbpf::core::vision::Field::kProgressive},
+                             1);
   if (state.range(1) == 0) {
     renderer->disable_avx2();
   } else if (!renderer->uses_avx2()) {
@@ -83,11 +87,13 @@ BENCHMARK(BM_render)
     ->ReportAggregatesOnly(true);
 
 // A renderer's set-up. Arg 0: with a geometry of its own (solving the nodes' rays, footprints,
-// vignetting, then the noise table); 1: on a geometry built once and shared, as an experiment's
-// trials are (the noise table alone).
+// vignetting, then the noise table); 1: on a geometry built once and shared by the renderers of
+// an experiment's trials (the noise table alone).
 void BM_renderer_create(benchmark::State& state) {
   const fbpf::core::vision::CameraModel camera = fisheye();
   const auto shared = *fbpf::core::sim::RenderGeometry::create(camera, {});
+  // Another trial's renderer on the geometry lives meanwhile, as in an experiment.
+  const auto other = CameraRenderer::create(shared, {}, 2);
   for (auto _ : state) {
     auto renderer = state.range(0) != 0 ? CameraRenderer::create(shared, {}, 1)
                                         : CameraRenderer::create(camera, {}, 1);

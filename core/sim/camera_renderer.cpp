@@ -336,6 +336,11 @@ Expected<void> validate(const PhotometricOptions& photometric) {
   if (!(photometric.blur_sigma_px >= 0.0 && photometric.blur_sigma_px <= 10.0)) {
     return make_error("blur_sigma_px must be in [0, 10]", "blur_sigma_px");
   }
+  if (photometric.field != vision::Field::kProgressive &&
+      photometric.field != vision::Field::kInterlaced) {
+    return make_error("field: the renderer renders whole frames, progressive or interlaced",
+                      "field");
+  }
   return {};
 }
 
@@ -526,7 +531,7 @@ void CameraRenderer::render_rows(const FloorMap& floor, const CameraPose& pose, 
 void CameraRenderer::render(const FloorMap& floor, const CameraPose& pose,
                             const CameraPose& odd_field, cv::Mat& out) {
   out.create(camera().height_px(), camera().width_px(), CV_8UC1);
-  if (photometric_.interlaced) {
+  if (photometric_.field == vision::Field::kInterlaced) {
     render_rows(floor, pose, 0, 2, out);
     render_rows(floor, odd_field, 1, 2, out);
   } else {

@@ -32,7 +32,9 @@ struct PhotometricOptions {
   double gain = 1.0;           // exposure gain on the floor's grey level
   double vignetting = 0.25;    // relative fall-off at the image corner (0 = none)
   double blur_sigma_px = 0.0;  // Gaussian defocus; 0 = off
-  bool interlaced = false;     // odd rows from the pose half a frame later
+  // kInterlaced: two fields woven, the odd rows from the pose half a frame later; else
+  // kProgressive (no other field).
+  vision::Field field = vision::Field::kProgressive;
 };
 
 // Checks every option's range; the error names the option ("noise_sigma").

@@ -364,40 +364,38 @@ void CameraModel::undistort_px(std::span<const cv::Point2f> raw_px,
   }
 }
 
-CameraModel CameraModel::field(FieldParity parity) const {
-  if (parity == FieldParity::kNone) {
+CameraModel CameraModel::field(Field field) const {
+  if (!is_one_field(field)) {
     return *this;
   }
   CameraParams p = params_;
-  const double offset = parity == FieldParity::kOdd ? 1.0 : 0.0;
+  const double offset = field == Field::kBottom ? 1.0 : 0.0;
   p.height_px = params_.height_px / 2;
   p.fy_px = params_.fy_px / 2.0;
   p.cy_px = (params_.cy_px - offset) / 2.0;
   return CameraModel(p);
 }
 
-double CameraModel::field_to_frame_v(double v_field_px, FieldParity parity) {
-  switch (parity) {
-    case FieldParity::kNone:
-      return v_field_px;
-    case FieldParity::kEven:
+double CameraModel::field_to_frame_v(double v_field_px, Field field) {
+  switch (field) {
+    case Field::kTop:
       return 2.0 * v_field_px;
-    case FieldParity::kOdd:
+    case Field::kBottom:
       return 2.0 * v_field_px + 1.0;
+    default:
+      return v_field_px;
   }
-  return v_field_px;
 }
 
-double CameraModel::frame_to_field_v(double v_frame_px, FieldParity parity) {
-  switch (parity) {
-    case FieldParity::kNone:
-      return v_frame_px;
-    case FieldParity::kEven:
+double CameraModel::frame_to_field_v(double v_frame_px, Field field) {
+  switch (field) {
+    case Field::kTop:
       return v_frame_px / 2.0;
-    case FieldParity::kOdd:
+    case Field::kBottom:
       return (v_frame_px - 1.0) / 2.0;
+    default:
+      return v_frame_px;
   }
-  return v_frame_px;
 }
 
 }  // namespace fbpf::core::vision

@@ -17,6 +17,7 @@
 #include <opencv2/core/types.hpp>
 
 #include "core/common/expected.hpp"
+#include "core/vision/field.hpp"
 
 namespace fbpf::core::vision {
 
@@ -24,9 +25,6 @@ enum class LensModel : std::uint8_t {
   kPinholeRadTan,         // OpenCV's default model, cv::undistortPoints
   kFisheyeKannalaBrandt,  // equidistant + k1..k4 polynomial, cv::fisheye
 };
-
-// Which field of an interlaced (woven) frame is tracked: kEven = rows 0, 2, 4, ...
-enum class FieldParity : std::uint8_t { kNone, kEven, kOdd };
 
 constexpr std::size_t kMaxDistortionCoefficients = 8;
 
@@ -89,11 +87,12 @@ class CameraModel {
 
   // The model of one field (height/2 rows) of an interlaced frame: a field pixel (u, v_f) is the
   // frame pixel (u, 2·v_f + parity), so fy_f = fy/2 and cy_f = (cy − parity)/2; fx, cx and the
-  // distortion are unchanged. kNone returns this model.
-  [[nodiscard]] CameraModel field(FieldParity parity) const;
-  // Field pixel row <-> frame pixel row for `parity` (identity for kNone).
-  [[nodiscard]] static double field_to_frame_v(double v_field_px, FieldParity parity);
-  [[nodiscard]] static double frame_to_field_v(double v_frame_px, FieldParity parity);
+  // distortion are unchanged (parity 0 for Field::kTop, 1 for kBottom). Any other field
+  // (whole frames) returns this model.
+  [[nodiscard]] CameraModel field(Field field) const;
+  // Field pixel row <-> frame pixel row for `field` (identity unless kTop or kBottom).
+  [[nodiscard]] static double field_to_frame_v(double v_field_px, Field field);
+  [[nodiscard]] static double frame_to_field_v(double v_frame_px, Field field);
 
  private:
   explicit CameraModel(const CameraParams& params) : params_(params) {}

@@ -43,7 +43,7 @@ Expected<void> check_open(const char* field, double value, double min, double ma
 
 // Window height in field mode: rows are twice as far apart.
 int window_height(const TrackerConfig& c) {
-  return c.field == FieldParity::kNone ? c.lk_window_px : ((c.lk_window_px / 2) | 1);
+  return is_one_field(c.field) ? ((c.lk_window_px / 2) | 1) : c.lk_window_px;
 }
 
 struct Active {
@@ -147,6 +147,11 @@ Expected<void> validate(const TrackerConfig& c) {
       c.homography_solver == HomographySolver::kOpenCvMagsac) {
     return make_error("homography_solver: opencv_magsac applies to model = homography only",
                       "homography_solver");
+  }
+  if (c.field != Field::kProgressive && !is_one_field(c.field)) {
+    return make_error(std::string("field: ") + to_string(c.field) +
+                          ": the tracker reads whole frames (none) or one field (even, odd)",
+                      "field");
   }
   return {};
 }
@@ -265,10 +270,10 @@ const TrackResult& Tracker::Impl::process(const cv::Mat& frame, std::int64_t sta
   cv::Mat view;
   if (frame.cols == track_size.width && frame.rows == track_size.height) {
     view = frame;
-  } else if (config.field != FieldParity::kNone && frame.cols == camera.width_px() &&
+  } else if (is_one_field(config.field) && frame.cols == camera.width_px() &&
              frame.rows == camera.height_px() && frame.rows / 2 == track_size.height) {
     // One field of the woven frame: every other row, starting at the parity's row.
-    const std::size_t offset = config.field == FieldParity::kOdd ? frame.step[0] : 0;
+    const std::size_t offset = config.field == Field::kBottom ? frame.step[0] : 0;
     view = cv::Mat(track_size.height, track_size.width, CV_8UC1,
                    const_cast<std::uint8_t*>(frame.data) + offset, frame.step[0] * 2);
   } else {
@@ -403,9 +408,8 @@ Expected<Tracker> Tracker::create(const TrackerConfig& config, const CameraModel
   Impl& s = *impl;
   s.config = config;
   s.clock = clock;
-  s.track_size =
-      cv::Size(camera.width_px(),
-               config.field == FieldParity::kNone ? camera.height_px() : camera.height_px() / 2);
+  s.track_size = cv::Size(camera.width_px(),
+                          is_one_field(config.field) ? camera.height_px() / 2 : camera.height_px());
   if (s.track_size.height < 1) {
     return make_error("field: the camera's image is too small to split into fields", "field");
   }

@@ -104,10 +104,11 @@ struct TrackerConfig {
   double auto_homography_ratio = 0.40;    // kAuto: R_H above this picks H (ORB-SLAM), [0, 1]
   std::uint64_t ransac_seed = 0x5eed;     // the samples are reproducible frame by frame
   // --- interlaced video ---
-  // kEven / kOdd: track one field. process() then takes either the woven frame (camera height)
-  // and reads that field's rows, or the field itself (camera height / 2). Positions in the
-  // result are frame pixels either way.
-  FieldParity field = FieldParity::kNone;
+  // kTop / kBottom: track one field (configuration "even" / "odd"). process() then takes
+  // either the woven frame (camera height) and reads that field's rows, or the field itself
+  // (camera height / 2). Positions in the result are frame pixels either way. kProgressive
+  // ("none"): whole frames. No other field.
+  Field field = Field::kProgressive;
   // --- loss signal ---
   int lost_below_inliers = 30;  // a frame with fewer inliers is "low" (ORB-SLAM's 30)
   int lost_after_frames = 3;    // this many low frames in a row: lost, [1, 1000]

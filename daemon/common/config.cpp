@@ -109,9 +109,9 @@ void read_camera(TableReader& t, drivers::camera::Options& o) {
   std::string text = cam::to_string(o.format);
   t.choice("format", text, {"auto", "yuyv", "grey", "mjpeg"});
   if (auto f = cam::parse_format_choice(text)) o.format = *f;
-  text = cam::to_string(o.field);
+  text = cam::field_option_name(o.field);
   t.choice("field", text, {"frame", "top", "bottom", "alternate"});
-  if (auto f = cam::parse_field_mode(text)) o.field = *f;
+  if (auto f = cam::parse_field_option(text)) o.field = *f;
   v = o.input;
   t.integer("input", v, -1, 255);
   o.input = static_cast<int>(v);
@@ -187,7 +187,10 @@ void read_vision(TableReader& t, VisionConfig& v) {
   read_int(t, "ransac_max_iterations", c.ransac_max_iterations, 1, 100000);
   t.number("auto_homography_ratio", c.auto_homography_ratio, {.min = 0.0, .max = 1.0});
   read_int(t, "ransac_seed", c.ransac_seed, 0, std::numeric_limits<std::int64_t>::max());
-  read_enum(t, "field", c.field, {"none", "even", "odd"});
+  const char* parity = parity_name(c.field);
+  std::string field = parity != nullptr ? parity : "none";
+  t.choice("field", field, {"none", "even", "odd"});
+  if (auto f = parse_parity(field)) c.field = *f;
   read_int(t, "lost_below_inliers", c.lost_below_inliers, 0, 2000);
   read_int(t, "lost_after_frames", c.lost_after_frames, 1, 1000);
   t.string("calibration", v.calibration_file);

@@ -146,7 +146,9 @@ Expected<ArenaFile> parse_arena(const std::string& text, const std::filesystem::
     camera.number("gain", p.gain, {.min = 0.0, .max = 4.0, .min_open = true});
     camera.number("vignetting", p.vignetting, {.min = 0.0, .max = 1.0, .max_open = true});
     camera.number("blur_sigma_px", p.blur_sigma_px, {.min = 0.0, .max = 10.0});
-    camera.boolean("interlaced", p.interlaced);
+    bool interlaced = p.field == core::vision::Field::kInterlaced;
+    camera.boolean("interlaced", interlaced);
+    p.field = interlaced ? core::vision::Field::kInterlaced : core::vision::Field::kProgressive;
     if (auto ok = camera.finish(); !ok) {
       return Unexpected(ok.error());
     }

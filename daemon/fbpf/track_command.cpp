@@ -254,16 +254,12 @@ int run_track(const TrackOptions& o) {
     return 2;
   }
   if (o.field) {
-    if (*o.field == "none") {
-      tc.field = core::vision::FieldParity::kNone;
-    } else if (*o.field == "even") {
-      tc.field = core::vision::FieldParity::kEven;
-    } else if (*o.field == "odd") {
-      tc.field = core::vision::FieldParity::kOdd;
-    } else {
+    const auto field = core::vision::parse_parity(*o.field);
+    if (!field) {
       std::cerr << "fbpf track: --field: expected none, even or odd\n";
       return 2;
     }
+    tc.field = *field;
   }
 
   auto source = FrameSource::open(o.input);

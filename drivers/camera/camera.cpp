@@ -1,51 +1,21 @@
 #include "drivers/camera/camera.hpp"
 
+#include <array>
+#include <cstdio>
+
+#include "core/common/enum_names.hpp"
+
 namespace fbpf::drivers::camera {
 
-const char* to_string(Field field) {
-  switch (field) {
-    case Field::kProgressive:
-      return "progressive";
-    case Field::kInterlaced:
-      return "interlaced";
-    case Field::kTop:
-      return "top";
-    case Field::kBottom:
-      return "bottom";
-  }
-  return "?";
-}
-
 const char* to_string(PixelFormat format) {
-  switch (format) {
-    case PixelFormat::kYuyv:
-      return "YUYV";
-    case PixelFormat::kGrey:
-      return "GREY";
-    case PixelFormat::kMjpeg:
-      return "MJPEG";
-    case PixelFormat::kDecoded:
-      return "decoded";
-  }
-  return "?";
+  constexpr std::array<const char*, 4> kNames = {"YUYV", "GREY", "MJPEG", "decoded"};
+  return enum_name(kNames, format);
 }
 
 const char* to_string(Status status) {
-  switch (status) {
-    case Status::kFrame:
-      return "frame";
-    case Status::kTimeout:
-      return "timeout";
-    case Status::kDeviceLost:
-      return "device lost";
-    case Status::kEndOfStream:
-      return "end of stream";
-    case Status::kPoolExhausted:
-      return "pool exhausted";
-    case Status::kError:
-      return "error";
-  }
-  return "?";
+  constexpr std::array<const char*, 6> kNames = {"frame",         "timeout",        "device lost",
+                                                 "end of stream", "pool exhausted", "error"};
+  return enum_name(kNames, status);
 }
 
 namespace {
@@ -71,6 +41,8 @@ std::uint32_t luma_fourcc(Field field) noexcept {
       return kGreyTop;
     case Field::kBottom:
       return kGreyBottom;
+    case Field::kAlternate:  // a request, never a frame's
+      break;
   }
   return kGrey;
 }
@@ -102,6 +74,11 @@ void Camera::publish(const FrameView& f) noexcept {
                                             .fourcc = luma_fourcc(f.field),
                                             .size_bytes = static_cast<std::size_t>(f.stride_bytes) *
                                                           static_cast<std::size_t>(f.height_px)});
+}
+
+Status Camera::refuse_before_start(const char* scheme, const char* path) noexcept {
+  std::snprintf(error_, sizeof error_, "%s%s: next() before start()", scheme, path);
+  return Status::kError;
 }
 
 Stats Camera::stats() const noexcept {

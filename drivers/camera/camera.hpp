@@ -20,27 +20,15 @@
 
 #include "core/common/expected.hpp"
 #include "core/rt/frame_pool.hpp"
+#include "core/vision/field.hpp"
 #include "drivers/camera/luma_pool.hpp"
 
 namespace fbpf::drivers::camera {
 
-// Which lines of the picture a frame holds, and for a field its parity.
-enum class Field : std::uint8_t {
-  kProgressive,  // a progressive frame (V4L2_FIELD_NONE)
-  kInterlaced,   // both fields woven line by line, as the card delivers them
-  kTop,          // one field: the frame's even lines 0, 2, 4... (V4L2's top field)
-  kBottom,       // one field: the frame's odd lines 1, 3, 5...
-};
-
-[[nodiscard]] const char* to_string(Field field);
-
-// What the caller asked for about interlaced video (configuration key camera.field).
-enum class FieldMode : std::uint8_t {
-  kFrame,      // whole frames as delivered (29.97 Hz for NTSC)
-  kTop,        // the top field of each frame: 720x240 at 29.97 Hz
-  kBottom,     // the bottom field of each frame
-  kAlternate,  // both fields as a 59.94 Hz stream of 720x240 fields, parity reported per frame
-};
+// Which lines of the picture a frame holds (kProgressive, kInterlaced, kTop, kBottom), and what
+// the caller asks for (Options::field): core/vision's one interlacing type.
+using core::vision::Field;
+using core::vision::to_string;
 
 // One frame, borrowed from the camera's pool until release(). The luma plane is `height_px`
 // rows of `width_px` bytes, rows `stride_bytes` apart.
@@ -56,7 +44,7 @@ struct FrameView {
   // CLOCK_MONOTONIC when this process got the frame (right after DQBUF / receive).
   std::int64_t received_t_ns = 0;
   // The source's frame counter. Gaps are frames the source dropped (counted in Stats::drops).
-  // In FieldMode::kAlternate it counts fields: 2 * frame sequence + (0 first field, 1 second).
+  // In Field::kAlternate it counts fields: 2 * frame sequence + (0 first field, 1 second).
   std::uint64_t sequence = 0;
   Field field = Field::kProgressive;
   // Pool slot that holds the luma; release() hands it back.
@@ -132,9 +120,9 @@ class Camera {
   virtual void stop() noexcept = 0;
 
   // Valid after start().
-  [[nodiscard]] virtual const Format& format() const = 0;
+  [[nodiscard]] const Format& format() const { return format_; }
   // The last failure, as static or preformatted text (no allocation on the capture thread).
-  [[nodiscard]] virtual const char* last_error() const noexcept = 0;
+  [[nodiscard]] const char* last_error() const noexcept { return error_; }
   // A snapshot of the counters. Any thread.
   [[nodiscard]] Stats stats() const noexcept;
 
@@ -151,6 +139,10 @@ class Camera {
   }
   Counters counters_;
   LumaPool pool_;
+  Format format_;         // what start() settled on; the backend fills it
+  char error_[256] = "";  // last_error(): the backend writes it in place
+  // next() before start(): says so in last_error(), naming the source (`scheme` + `path`).
+  Status refuse_before_start(const char* scheme, const char* path) noexcept;
 };
 
 // FramePool metadata carries no field: the luma fourcc says it. 'GREY' a progressive frame,

@@ -1,49 +1,27 @@
 #include "drivers/camera/options.hpp"
 
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <system_error>
 
+#include "core/common/enum_names.hpp"
+
 namespace fbpf::drivers::camera {
 
 const char* to_string(FormatChoice choice) {
-  switch (choice) {
-    case FormatChoice::kAuto:
-      return "auto";
-    case FormatChoice::kYuyv:
-      return "yuyv";
-    case FormatChoice::kGrey:
-      return "grey";
-    case FormatChoice::kMjpeg:
-      return "mjpeg";
-  }
-  return "?";
+  constexpr std::array<const char*, 4> kNames = {"auto", "yuyv", "grey", "mjpeg"};
+  return enum_name(kNames, choice);
 }
 
 const char* to_string(VideoStandard standard) {
-  switch (standard) {
-    case VideoStandard::kNone:
-      return "none";
-    case VideoStandard::kNtsc:
-      return "ntsc";
-    case VideoStandard::kPal:
-      return "pal";
-  }
-  return "?";
+  constexpr std::array<const char*, 3> kNames = {"none", "ntsc", "pal"};
+  return enum_name(kNames, standard);
 }
 
-const char* to_string(FieldMode mode) {
-  switch (mode) {
-    case FieldMode::kFrame:
-      return "frame";
-    case FieldMode::kTop:
-      return "top";
-    case FieldMode::kBottom:
-      return "bottom";
-    case FieldMode::kAlternate:
-      return "alternate";
-  }
-  return "?";
+const char* field_option_name(Field field) {
+  constexpr std::array<const char*, 5> kNames = {"frame", "?", "top", "bottom", "alternate"};
+  return enum_name(kNames, field);
 }
 
 Expected<FormatChoice> parse_format_choice(std::string_view text) {
@@ -63,9 +41,9 @@ Expected<VideoStandard> parse_standard(std::string_view text) {
                     "standard");
 }
 
-Expected<FieldMode> parse_field_mode(std::string_view text) {
-  for (auto m : {FieldMode::kFrame, FieldMode::kTop, FieldMode::kBottom, FieldMode::kAlternate}) {
-    if (text == to_string(m)) return m;
+Expected<Field> parse_field_option(std::string_view text) {
+  for (auto f : {Field::kProgressive, Field::kTop, Field::kBottom, Field::kAlternate}) {
+    if (text == field_option_name(f)) return f;
   }
   return make_error(
       "field: expected frame, top, bottom or alternate, got \"" + std::string(text) + "\"",
@@ -122,12 +100,13 @@ Expected<void> apply_pair(std::string_view key, std::string_view value, Options&
   if (key == "reopen_min_ms") return set_int(o.reopen_min_ms);
   if (key == "reopen_max_ms") return set_int(o.reopen_max_ms);
   if (key == "timeout_ms") return set_int(o.timeout_ms);
-  if (key == "rate") {
-    auto v = parse_number<double>(key, value);
-    if (!v) return Unexpected(v.error());
-    o.rate_hz = *v;
+  // A parsed value, or its parse error.
+  auto set = [](auto parsed, auto& field) -> Expected<void> {
+    if (!parsed) return Unexpected(parsed.error());
+    field = *parsed;
     return {};
-  }
+  };
+  if (key == "rate") return set(parse_number<double>(key, value), o.rate_hz);
   if (key == "loop") {
     if (value != "0" && value != "1") {
       return make_error("camera URI: loop=" + std::string(value) + ": expected 0 or 1", "loop");
@@ -135,24 +114,9 @@ Expected<void> apply_pair(std::string_view key, std::string_view value, Options&
     o.loop = value == "1";
     return {};
   }
-  if (key == "format") {
-    auto v = parse_format_choice(value);
-    if (!v) return Unexpected(v.error());
-    o.format = *v;
-    return {};
-  }
-  if (key == "std" || key == "standard") {
-    auto v = parse_standard(value);
-    if (!v) return Unexpected(v.error());
-    o.standard = *v;
-    return {};
-  }
-  if (key == "field") {
-    auto v = parse_field_mode(value);
-    if (!v) return Unexpected(v.error());
-    o.field = *v;
-    return {};
-  }
+  if (key == "format") return set(parse_format_choice(value), o.format);
+  if (key == "std" || key == "standard") return set(parse_standard(value), o.standard);
+  if (key == "field") return set(parse_field_option(value), o.field);
   return make_error("camera URI: unknown parameter \"" + std::string(key) +
                         "\" (width, height, format, field, input, std, buffers, slots, "
                         "reopen_min_ms, reopen_max_ms, timeout_ms, rate, loop)",
@@ -199,6 +163,9 @@ Expected<void> validate(const Options& o) {
   if (o.reopen_min_ms < 1 || o.reopen_max_ms < o.reopen_min_ms || o.reopen_max_ms > 600000) {
     return make_error("reopen_min_ms, reopen_max_ms: need 1 <= min <= max <= 600000",
                       "reopen_max_ms");
+  }
+  if (o.field == Field::kInterlaced) {
+    return make_error("field: expected frame, top, bottom or alternate", "field");
   }
   if (o.timeout_ms < 1 || o.timeout_ms > 60000) {
     return make_error("timeout_ms: must be in [1, 60000]", "timeout_ms");

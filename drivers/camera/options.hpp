@@ -23,7 +23,11 @@ struct Options {
   int height_px = 480;
   // V4L2 pixel format; auto takes GREY, else YUYV, else MJPEG, whichever the card lists first.
   FormatChoice format = FormatChoice::kAuto;
-  FieldMode field = FieldMode::kFrame;
+  // Interlaced video (configuration key camera.field): kProgressive ("frame") whole frames as
+  // delivered (29.97 Hz for NTSC); kTop / kBottom ("top", "bottom") that field of each frame,
+  // 720x240 at 29.97 Hz; kAlternate ("alternate") both fields as a 59.94 Hz stream of fields,
+  // parity reported per frame.
+  Field field = Field::kProgressive;
   // V4L2 input (composite, S-Video...) by index; -1 keeps the current one.
   int input = -1;
   // TV standard set on analog inputs (those that report standards); kNone leaves it.
@@ -45,10 +49,11 @@ struct Options {
 
 [[nodiscard]] const char* to_string(FormatChoice choice);
 [[nodiscard]] const char* to_string(VideoStandard standard);
-[[nodiscard]] const char* to_string(FieldMode mode);
+// The configuration's names of Options::field: frame, top, bottom, alternate ("?" otherwise).
+[[nodiscard]] const char* field_option_name(Field field);
 [[nodiscard]] Expected<FormatChoice> parse_format_choice(std::string_view text);
 [[nodiscard]] Expected<VideoStandard> parse_standard(std::string_view text);
-[[nodiscard]] Expected<FieldMode> parse_field_mode(std::string_view text);
+[[nodiscard]] Expected<Field> parse_field_option(std::string_view text);
 
 // A URI taken apart: `scheme://path?query`.
 struct Uri {

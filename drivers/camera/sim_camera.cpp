@@ -145,10 +145,7 @@ Expected<void> SimCamera::start() {
 }
 
 Status SimCamera::next(FrameView& out, std::int64_t timeout_ns) noexcept {
-  if (!started_) {
-    std::snprintf(error_, sizeof error_, "sim://%s: next() before start()", path_.c_str());
-    return Status::kError;
-  }
+  if (!started_) return refuse_before_start("sim://", path_.c_str());
   const std::int64_t deadline = monotonic_ns() + std::max<std::int64_t>(timeout_ns, 0);
   std::uint32_t held = LumaPool::kNoSlot;  // the newest complete frame so far
   FrameView newest{};

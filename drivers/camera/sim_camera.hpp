@@ -27,8 +27,6 @@ class SimCamera final : public Camera {
   Expected<void> start() override;
   Status next(FrameView& out, std::int64_t timeout_ns) noexcept override;
   void stop() noexcept override;
-  [[nodiscard]] const Format& format() const override { return format_; }
-  [[nodiscard]] const char* last_error() const noexcept override { return error_; }
 
  private:
   enum class Read : std::uint8_t { kDone, kNothing, kClosed, kTimeout };
@@ -41,7 +39,6 @@ class SimCamera final : public Camera {
 
   std::string path_;
   Options options_;
-  Format format_;
   std::vector<std::uint8_t> scratch_;  // payloads read past when the pool is exhausted
   Backoff backoff_;
   int fd_ = -1;
@@ -49,7 +46,6 @@ class SimCamera final : public Camera {
   bool lost_ = false;
   bool have_last_ = false;
   std::uint64_t last_sequence_ = 0;
-  char error_[256] = "";
 };
 
 }  // namespace fbpf::drivers::camera

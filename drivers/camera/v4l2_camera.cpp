@@ -5,6 +5,7 @@
 #include <cstdarg>
 #include <cstdio>
 #include <cstring>
+#include <optional>
 
 #include <fcntl.h>
 #include <linux/videodev2.h>
@@ -200,6 +201,27 @@ Expected<void> V4l2Camera::choose_pixel_format(std::uint32_t& want_fourcc) noexc
   return {};
 }
 
+std::optional<V4l2Camera::Layout> V4l2Camera::layout_of(std::uint32_t v4l2_field) noexcept {
+  switch (v4l2_field) {
+    case V4L2_FIELD_NONE:
+    case V4L2_FIELD_ANY:  // drivers should not return it; treat as progressive
+      return Layout::kProgressive;
+    case V4L2_FIELD_INTERLACED:
+    case V4L2_FIELD_INTERLACED_TB:
+    case V4L2_FIELD_INTERLACED_BT:
+      return Layout::kWoven;
+    case V4L2_FIELD_SEQ_TB:  // one field after the other in the buffer, in time order
+    case V4L2_FIELD_SEQ_BT:
+      return v4l2_field == V4L2_FIELD_SEQ_TB ? Layout::kSequentialTb : Layout::kSequentialBt;
+    case V4L2_FIELD_TOP:
+    case V4L2_FIELD_BOTTOM:
+    case V4L2_FIELD_ALTERNATE:
+      return Layout::kOneField;
+    default:
+      return std::nullopt;
+  }
+}
+
 Expected<void> V4l2Camera::set_format(std::uint32_t want_fourcc, int& width, int& height) noexcept {
   v4l2_format fmt{};
   fmt.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -207,7 +229,7 @@ Expected<void> V4l2Camera::set_format(std::uint32_t want_fourcc, int& width, int
   fmt.fmt.pix.height = static_cast<std::uint32_t>(options_.height_px);
   fmt.fmt.pix.pixelformat = want_fourcc;
   fmt.fmt.pix.field =
-      options_.field == FieldMode::kAlternate ? V4L2_FIELD_ALTERNATE : V4L2_FIELD_INTERLACED;
+      options_.field == Field::kAlternate ? V4L2_FIELD_ALTERNATE : V4L2_FIELD_INTERLACED;
   if (xioctl(VIDIOC_S_FMT, &fmt) < 0) {
     // MJPEG is also known as JPEG on some drivers.
     if (want_fourcc != V4L2_PIX_FMT_MJPEG) return ioctl_failed(kStepFormat, "VIDIOC_S_FMT");
@@ -238,35 +260,14 @@ Expected<void> V4l2Camera::set_format(std::uint32_t want_fourcc, int& width, int
               path_.c_str(), width, height, bytesperline_, sizeimage_);
     return step_failed(kStepFormat);
   }
-  switch (v4l2_field_) {
-    case V4L2_FIELD_NONE:
-      layout_ = Layout::kProgressive;
-      break;
-    case V4L2_FIELD_ANY:  // drivers should not return it; treat as progressive
-      layout_ = Layout::kProgressive;
-      break;
-    case V4L2_FIELD_INTERLACED:
-    case V4L2_FIELD_INTERLACED_TB:
-    case V4L2_FIELD_INTERLACED_BT:
-      layout_ = Layout::kWoven;
-      break;
-    case V4L2_FIELD_SEQ_TB:
-      layout_ = Layout::kSequentialTb;
-      break;
-    case V4L2_FIELD_SEQ_BT:
-      layout_ = Layout::kSequentialBt;
-      break;
-    case V4L2_FIELD_TOP:
-    case V4L2_FIELD_BOTTOM:
-    case V4L2_FIELD_ALTERNATE:
-      layout_ = Layout::kOneField;
-      break;
-    default:
-      set_error("%s: VIDIOC_S_FMT: the driver returned unknown field order %u", path_.c_str(),
-                v4l2_field_);
-      return step_failed(kStepFormat);
+  const std::optional<Layout> layout = layout_of(v4l2_field_);
+  if (!layout) {
+    set_error("%s: VIDIOC_S_FMT: the driver returned unknown field order %u", path_.c_str(),
+              v4l2_field_);
+    return step_failed(kStepFormat);
   }
-  if (options_.field != FieldMode::kFrame && layout_ == Layout::kProgressive) {
+  layout_ = *layout;
+  if (options_.field != Field::kProgressive && layout_ == Layout::kProgressive) {
     set_error(
         "%s: VIDIOC_S_FMT: field=%s needs interlaced video; the driver delivers progressive "
         "frames",
@@ -274,8 +275,8 @@ Expected<void> V4l2Camera::set_format(std::uint32_t want_fourcc, int& width, int
     return step_failed(kStepFormat);
   }
   if (layout_ == Layout::kOneField &&
-      ((options_.field == FieldMode::kTop && v4l2_field_ == V4L2_FIELD_BOTTOM) ||
-       (options_.field == FieldMode::kBottom && v4l2_field_ == V4L2_FIELD_TOP))) {
+      ((options_.field == Field::kTop && v4l2_field_ == V4L2_FIELD_BOTTOM) ||
+       (options_.field == Field::kBottom && v4l2_field_ == V4L2_FIELD_TOP))) {
     set_error("%s: VIDIOC_S_FMT: field=%s but the driver delivers %s fields only", path_.c_str(),
               to_string(options_.field), v4l2_field_ == V4L2_FIELD_TOP ? "top" : "bottom");
     return step_failed(kStepFormat);
@@ -315,7 +316,7 @@ double V4l2Camera::frame_rate(std::uint64_t standard, int height) noexcept {
 
 Expected<void> V4l2Camera::settle_format(const v4l2_capability& cap, int width, int height,
                                          double rate_hz) noexcept {
-  const bool split = options_.field != FieldMode::kFrame && layout_ != Layout::kOneField;
+  const bool split = options_.field != Field::kProgressive && layout_ != Layout::kOneField;
   Format f;
   f.width_px = width;
   f.height_px = split ? height / 2 : height;
@@ -331,9 +332,8 @@ Expected<void> V4l2Camera::settle_format(const v4l2_capability& cap, int width, 
                    : v4l2_field_ == V4L2_FIELD_TOP    ? Field::kTop
                    : v4l2_field_ == V4L2_FIELD_BOTTOM ? Field::kBottom
                                                       : Field::kInterlaced;
-  f.rate_hz = options_.field == FieldMode::kAlternate && layout_ != Layout::kOneField
-                  ? 2.0 * rate_hz
-                  : rate_hz;
+  f.rate_hz =
+      options_.field == Field::kAlternate && layout_ != Layout::kOneField ? 2.0 * rate_hz : rate_hz;
   if (started_) {
     // A reopen: the frame pool is sized for the first format.
     if (f.width_px != format_.width_px || f.height_px != format_.height_px) {
@@ -425,7 +425,7 @@ void V4l2Camera::close_device() noexcept {
 Expected<void> V4l2Camera::start() {
   if (started_) return {};
   if (auto ok = open_device(); !ok) return ok;
-  const bool two_slots = options_.field == FieldMode::kAlternate;
+  const bool two_slots = options_.field == Field::kAlternate;
   pool_.reset(
       static_cast<std::uint32_t>(options_.pool_slots + (two_slots ? 1 : 0)),
       static_cast<std::size_t>(format_.stride_bytes) * static_cast<std::size_t>(format_.height_px));
@@ -479,7 +479,7 @@ bool V4l2Camera::try_reopen() noexcept {
 }
 
 std::uint64_t V4l2Camera::unit_sequence(std::uint32_t sequence, Field buffer_field) const {
-  if (options_.field != FieldMode::kAlternate) return sequence;
+  if (options_.field != Field::kAlternate) return sequence;
   // Fields: both fields of a frame carry the frame's sequence number.
   const std::uint64_t second = layout_ == Layout::kOneField && buffer_field != first_field_ ? 1 : 0;
   return 2 * static_cast<std::uint64_t>(sequence) + second;
@@ -489,7 +489,7 @@ void V4l2Camera::account_sequence(std::uint32_t sequence, Field buffer_field) no
   const std::uint64_t unit = unit_sequence(sequence, buffer_field);
   // A woven buffer in alternate mode holds two fields: the next buffer starts two units on.
   const std::uint64_t step =
-      options_.field == FieldMode::kAlternate && layout_ != Layout::kOneField ? 2 : 1;
+      options_.field == Field::kAlternate && layout_ != Layout::kOneField ? 2 : 1;
   if (have_last_ && unit > last_unit_ && unit - last_unit_ <= kMaxPlausibleGap) {
     if (unit - last_unit_ > step) bump(counters_.drops, unit - last_unit_ - step);
   } else if (have_last_ && unit < last_unit_) {
@@ -528,8 +528,8 @@ V4l2Camera::Drain V4l2Camera::drain(v4l2_buffer& newest) noexcept {
         static_cast<std::uint64_t>(bytesperline_) * static_cast<unsigned>(format_.source_height_px);
     const bool wrong_parity =
         layout_ == Layout::kOneField &&
-        ((options_.field == FieldMode::kTop && buffer_field != Field::kTop) ||
-         (options_.field == FieldMode::kBottom && buffer_field != Field::kBottom));
+        ((options_.field == Field::kTop && buffer_field != Field::kTop) ||
+         (options_.field == Field::kBottom && buffer_field != Field::kBottom));
     if ((b.flags & V4L2_BUF_FLAG_ERROR) != 0) {
       bump(counters_.error_frames);
     } else if ((compressed && b.bytesused == 0) ||
@@ -623,8 +623,7 @@ Status V4l2Camera::deliver(const v4l2_buffer& b, FrameView& out) noexcept {
     base = mjpeg_->grey.data;
   }
 
-  const bool alternate_split =
-      options_.field == FieldMode::kAlternate && layout_ != Layout::kOneField;
+  const bool alternate_split = options_.field == Field::kAlternate && layout_ != Layout::kOneField;
   const std::uint32_t slot = pool_.acquire();
   if (slot == LumaPool::kNoSlot) {
     bump(counters_.pool_exhausted);
@@ -643,8 +642,8 @@ Status V4l2Camera::deliver(const v4l2_buffer& b, FrameView& out) noexcept {
   if (layout_ == Layout::kOneField) {
     which = Field::kProgressive;
     reported = field_of_buffer(b.field);
-  } else if (options_.field == FieldMode::kTop || options_.field == FieldMode::kBottom) {
-    which = options_.field == FieldMode::kTop ? Field::kTop : Field::kBottom;
+  } else if (options_.field == Field::kTop || options_.field == Field::kBottom) {
+    which = options_.field == Field::kTop ? Field::kTop : Field::kBottom;
     reported = which;
     t_ns = which == first_field_ ? first_t : second_t;
   } else if (alternate_split) {

@@ -18,6 +18,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "drivers/camera/backoff.hpp"
@@ -50,8 +51,6 @@ class V4l2Camera final : public Camera {
   Expected<void> start() override;
   Status next(FrameView& out, std::int64_t timeout_ns) noexcept override;
   void stop() noexcept override;
-  [[nodiscard]] const Format& format() const override { return format_; }
-  [[nodiscard]] const char* last_error() const noexcept override { return error_; }
 
   // Whether poll() on the node reports buffer completion (false for a plain file).
   [[nodiscard]] bool poll_reliable() const noexcept { return poll_reliable_; }
@@ -80,6 +79,8 @@ class V4l2Camera final : public Camera {
   Expected<void> select_input(std::uint64_t& standard) noexcept;  // the TV standard, 0: none
   Expected<void> choose_pixel_format(std::uint32_t& want_fourcc) noexcept;
   Expected<void> set_format(std::uint32_t want_fourcc, int& width, int& height) noexcept;
+  // The line layout of a V4L2 field order; none for a code this build does not know.
+  static std::optional<Layout> layout_of(std::uint32_t v4l2_field) noexcept;
   double frame_rate(std::uint64_t standard, int height) noexcept;  // and the field order
   Expected<void> settle_format(const v4l2_capability& cap, int width, int height,
                                double rate_hz) noexcept;
@@ -105,7 +106,6 @@ class V4l2Camera final : public Camera {
 
   std::string path_;
   Options options_;
-  Format format_;
   std::unique_ptr<MjpegDecoder> mjpeg_;
 
   int fd_ = -1;
@@ -124,21 +124,19 @@ class V4l2Camera final : public Camera {
   bool stamp_start_of_exposure_ = false;
   const char* timestamp_source_ = "unknown";
 
-  // Sequence bookkeeping: units are frames, or fields in FieldMode::kAlternate.
+  // Sequence bookkeeping: units are frames, or fields in Field::kAlternate.
   bool have_last_ = false;
   std::uint64_t last_unit_ = 0;      // of the device's numbering since the last (re)open
   std::uint64_t sequence_base_ = 0;  // added to it so that numbers continue across reopens
   std::uint64_t last_delivered_ = 0;
   bool delivered_any_ = false;
 
-  // FieldMode::kAlternate from a woven buffer: its second field waits here for the next call.
+  // Field::kAlternate from a woven buffer: its second field waits here for the next call.
   bool has_pending_ = false;
   FrameView pending_{};
 
   bool lost_ = false;
   Backoff backoff_;
-
-  char error_[256] = "";
 };
 
 }  // namespace fbpf::drivers::camera

@@ -146,10 +146,7 @@ Expected<void> VideoFileCamera::start() {
 }
 
 Status VideoFileCamera::next(FrameView& out, std::int64_t timeout_ns) noexcept {
-  if (!started_) {
-    std::snprintf(error_, sizeof error_, "%s: next() before start()", path_.c_str());
-    return Status::kError;
-  }
+  if (!started_) return refuse_before_start("", path_.c_str());
   if (ended_) return Status::kEndOfStream;
   const std::int64_t now = monotonic_ns();
   if (pace_hz_ > 0.0) {

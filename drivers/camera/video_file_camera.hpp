@@ -30,8 +30,6 @@ class VideoFileCamera final : public Camera {
   Expected<void> start() override;
   Status next(FrameView& out, std::int64_t timeout_ns) noexcept override;
   void stop() noexcept override;
-  [[nodiscard]] const Format& format() const override { return format_; }
-  [[nodiscard]] const char* last_error() const noexcept override { return error_; }
 
   // The image files an images:// URI names, sorted (empty for a clip).
   [[nodiscard]] const std::vector<std::string>& files() const noexcept { return files_; }
@@ -46,7 +44,6 @@ class VideoFileCamera final : public Camera {
   Kind kind_;
   std::string path_;
   Options options_;
-  Format format_;
   std::unique_ptr<Decoder> decoder_;
   std::vector<std::string> files_;
   std::size_t file_index_ = 0;
@@ -57,7 +54,6 @@ class VideoFileCamera final : public Camera {
   std::int64_t period_ns_ = 0;       // nominal frame period, for timestamps
   std::int64_t start_t_ns_ = 0;
   std::uint64_t sequence_ = 0;  // of the next frame
-  char error_[256] = "";
 };
 
 }  // namespace fbpf::drivers::camera

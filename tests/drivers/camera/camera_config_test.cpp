@@ -36,7 +36,7 @@ loop = true
                         "t.toml");
   ASSERT_TRUE(c) << c.error().message;
   EXPECT_EQ(c->camera.uri, "sim:///tmp/x.sock");
-  EXPECT_EQ(c->camera.field, drivers::camera::FieldMode::kAlternate);
+  EXPECT_EQ(c->camera.field, drivers::camera::Field::kAlternate);
   EXPECT_EQ(c->camera.format, drivers::camera::FormatChoice::kGrey);
   EXPECT_EQ(c->camera.standard, drivers::camera::VideoStandard::kPal);
   EXPECT_EQ(c->camera.input, 1);

@@ -24,7 +24,7 @@ TEST(CameraUri, QueryOverridesOptions) {
   Options o;
   ASSERT_TRUE(
       apply_query("field=alternate&buffers=6&std=pal&input=1&format=grey&rate=0&loop=1", o));
-  EXPECT_EQ(o.field, FieldMode::kAlternate);
+  EXPECT_EQ(o.field, Field::kAlternate);
   EXPECT_EQ(o.buffers, 6);
   EXPECT_EQ(o.standard, VideoStandard::kPal);
   EXPECT_EQ(o.input, 1);

@@ -316,7 +316,7 @@ TEST(V4l2Camera, MjpegIsDecodedWhenItIsAllTheCardOffers) {
 
 TEST(V4l2Camera, OneFieldPerFrameWithItsParityAndTime) {
   SKIP_UNLESS_PRELOADED();
-  for (const FieldMode mode : {FieldMode::kTop, FieldMode::kBottom}) {
+  for (const Field mode : {Field::kTop, Field::kBottom}) {
     auto fake = FakeV4l2Device::create({});
     Options options;
     options.field = mode;
@@ -326,7 +326,7 @@ TEST(V4l2Camera, OneFieldPerFrameWithItsParityAndTime) {
     EXPECT_NEAR(camera->format().rate_hz, 29.97, 0.01);
     FrameView frame;
     ASSERT_EQ(camera->next(frame, kTimeoutNs), Status::kFrame) << camera->last_error();
-    const bool top = mode == FieldMode::kTop;
+    const bool top = mode == Field::kTop;
     EXPECT_EQ(frame.field, top ? Field::kTop : Field::kBottom);
     EXPECT_EQ(frame.height_px, 240);
     EXPECT_EQ(mismatches(frame, static_cast<std::uint32_t>(frame.sequence), top ? 0 : 1, 2), 0);
@@ -348,7 +348,7 @@ TEST(V4l2Camera, BothFieldsAsAFieldRateStreamFromWovenFrames) {
   config.rate_hz = 2.0;
   auto fake = FakeV4l2Device::create(config);
   Options options;
-  options.field = FieldMode::kAlternate;
+  options.field = Field::kAlternate;
   auto camera = open_started(fake->uri(), options);
   ASSERT_TRUE(camera);
   EXPECT_NEAR(camera->format().rate_hz, 59.94, 0.01);
@@ -375,7 +375,7 @@ TEST(V4l2Camera, BothFieldsFromADriverThatDeliversAlternateFields) {
   config.alternate_supported = true;
   auto fake = FakeV4l2Device::create(config);
   Options options;
-  options.field = FieldMode::kAlternate;
+  options.field = Field::kAlternate;
   auto camera = open_started(fake->uri(), options);
   ASSERT_TRUE(camera);
   EXPECT_EQ(camera->format().source_height_px, 240);
@@ -405,7 +405,7 @@ TEST(V4l2Camera, FieldModeOnAProgressiveCardIsRefused) {
   config.analog = false;
   auto fake = FakeV4l2Device::create(config);
   Options options;
-  options.field = FieldMode::kTop;
+  options.field = Field::kTop;
   auto camera = open_camera(fake->uri(), options);
   ASSERT_TRUE(camera);
   auto started = (*camera)->start();
@@ -430,7 +430,7 @@ TEST(V4l2Camera, NoAllocationPerFrameAfterStart) {
   config.rate_hz = 0.0;
   auto fake = FakeV4l2Device::create(config);
   Options options;
-  options.field = FieldMode::kAlternate;  // the most bookkeeping
+  options.field = Field::kAlternate;  // the most bookkeeping
   auto camera = open_started(fake->uri(), options);
   ASSERT_TRUE(camera);
   FrameView frame;

@@ -66,7 +66,7 @@ rect_m = [0.0, 0.0, 1.0, 1.0]
   EXPECT_EQ(a->arena.size_m, core::sim::Vec2(3.0, 2.0));
   EXPECT_NEAR(a->arena.start_yaw_rad, M_PI / 2.0, 1e-12);
   EXPECT_EQ(a->arena.floor.seed, 5U);
-  EXPECT_TRUE(a->photometric.interlaced);
+  EXPECT_EQ(a->photometric.field, core::vision::Field::kInterlaced);
   EXPECT_DOUBLE_EQ(a->photometric.noise_sigma, 3.0);
   ASSERT_EQ(a->arena.regions.size(), 2U);
   EXPECT_EQ(a->arena.regions[0].name, "b");  // file order, not name order

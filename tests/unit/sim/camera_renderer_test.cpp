@@ -45,8 +45,8 @@ TEST(CameraRenderer, FloorPointLandsOnPredictedPixel) {
   auto floor = FloorMap::build(arena, {.margin_m = 0.6});
   ASSERT_TRUE(floor) << floor.error().message;
   const vision::CameraModel k = testing::shipped_fisheye();
-  auto renderer =
-      CameraRenderer::create(k, {.noise_sigma = 0.0, .vignetting = 0.0, .interlaced = false}, 1);
+  auto renderer = CameraRenderer::create(
+      k, {.noise_sigma = 0.0, .vignetting = 0.0, .field = vision::Field::kProgressive}, 1);
   ASSERT_TRUE(renderer) << renderer.error().message;
 
   const Eigen::Vector3d position(2.0, 1.5, 0.45);
@@ -121,7 +121,8 @@ TEST(CameraRenderer, InterlacedOddRowsComeFromTheSecondPose) {
   auto floor = FloorMap::build(arena, {.margin_m = 0.6});
   ASSERT_TRUE(floor);
   auto renderer = CameraRenderer::create(
-      testing::shipped_fisheye(), {.noise_sigma = 0.0, .vignetting = 0.0, .interlaced = true}, 1);
+      testing::shipped_fisheye(),
+      {.noise_sigma = 0.0, .vignetting = 0.0, .field = vision::Field::kInterlaced}, 1);
   ASSERT_TRUE(renderer);
   const CameraPose even = camera_pose({2.0, 1.5, 0.45}, Mat3::Identity(), downward_mounting());
   const CameraPose odd = camera_pose({2.0, 1.55, 0.45}, Mat3::Identity(), downward_mounting());
@@ -185,7 +186,9 @@ TEST(CameraRenderer, SamePixelsWithAndWithoutAvx2) {
   odd_width.cx_px = 350.0;
   for (const vision::CameraModel& k : {testing::shipped_fisheye(), testing::camera_of(odd_width)}) {
     for (const bool interlaced : {false, true}) {
-      const PhotometricOptions photometric{.noise_sigma = 0.0, .interlaced = interlaced};
+      const PhotometricOptions photometric{
+          .noise_sigma = 0.0,
+          .field = interlaced ? vision::Field::kInterlaced : vision::Field::kProgressive};
       auto fast = CameraRenderer::create(k, photometric, 1);
       auto portable = CameraRenderer::create(k, photometric, 1);
       ASSERT_TRUE(fast && portable);

@@ -146,7 +146,7 @@ TEST(CameraModel, BatchUndistortAgreesWithSingle) {
 TEST(CameraModel, FieldModelMatchesFrameRows) {
   for (const CameraParams& p : {radtan_params(5), fisheye_params()}) {
     const auto frame = CameraModel::create(p).value();
-    for (FieldParity parity : {FieldParity::kEven, FieldParity::kOdd}) {
+    for (Field parity : {Field::kTop, Field::kBottom}) {
       const CameraModel field = frame.field(parity);
       EXPECT_EQ(field.height_px(), 240);
       EXPECT_DOUBLE_EQ(field.params().fy_px, p.fy_px / 2.0);

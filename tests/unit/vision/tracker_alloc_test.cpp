@@ -16,7 +16,7 @@ struct Case {
   FeaturePolicy policy;
   FeatureSelection selection;
   InlierModel model;
-  FieldParity field;
+  Field field;
 };
 
 TEST(TrackerAllocations, SteadyStateAllocatesNothing) {
@@ -31,13 +31,12 @@ TEST(TrackerAllocations, SteadyStateAllocatesNothing) {
   const CameraModel camera = CameraModel::ideal(kImage.width, kImage.height);
   for (const Case c : {
            Case{FeaturePolicy::kPaper, FeatureSelection::kStrongest, InlierModel::kHomography,
-                FieldParity::kNone},
+                Field::kProgressive},
            Case{FeaturePolicy::kRefresh, FeatureSelection::kGrid, InlierModel::kFundamental,
-                FieldParity::kNone},
+                Field::kProgressive},
            Case{FeaturePolicy::kPersistent, FeatureSelection::kStrongest, InlierModel::kAuto,
-                FieldParity::kNone},
-           Case{FeaturePolicy::kPaper, FeatureSelection::kGrid, InlierModel::kAuto,
-                FieldParity::kEven},
+                Field::kProgressive},
+           Case{FeaturePolicy::kPaper, FeatureSelection::kGrid, InlierModel::kAuto, Field::kTop},
        }) {
     TrackerConfig config;
     config.policy = c.policy;

@@ -334,14 +334,14 @@ TEST(Tracker, InterlacedFieldModeBeatsWovenFrames) {
     woven.push_back(w);
     h.push_back(even);
   }
-  auto run_mode = [&](FieldParity field) {
+  auto run_mode = [&](Field field) {
     TrackerConfig config;
     config.field = field;
     Tracker tracker = make_tracker(config);
     return run(tracker, woven, h);
   };
-  const SequenceStats field = run_mode(FieldParity::kEven);
-  const SequenceStats frame = run_mode(FieldParity::kNone);
+  const SequenceStats field = run_mode(Field::kTop);
+  const SequenceStats frame = run_mode(Field::kProgressive);
   const double field_error = median(field.errors_px);
   const double frame_error = median(frame.errors_px);
   std::printf("interlaced: field %.3f px (%d..%d inliers), woven %.3f px (%d..%d)\n", field_error,
@@ -356,7 +356,7 @@ TEST(Tracker, FieldModeTakesTheFieldItself) {
   std::vector<cv::Matx33d> h;
   const auto frames = test::render_sequence(texture(), {}, 3, kImage, 2.0, &h);
   TrackerConfig config;
-  config.field = FieldParity::kOdd;
+  config.field = Field::kBottom;
   Tracker woven = make_tracker(config);
   Tracker fields = make_tracker(config);
   for (const cv::Mat& f : frames) {

@@ -12,7 +12,7 @@ namespace fbpf::config {
 namespace {
 
 using core::vision::FeaturePolicy;
-using core::vision::FieldParity;
+using core::vision::Field;
 using core::vision::InlierModel;
 
 TEST(VisionConfig, ShippedFileParsesToTheDefaults) {
@@ -65,7 +65,7 @@ k4 = -0.002
   EXPECT_EQ(t.refresh_every_frames, 5);
   EXPECT_EQ(t.selection, core::vision::FeatureSelection::kGrid);
   EXPECT_EQ(t.model, InlierModel::kAuto);
-  EXPECT_EQ(t.field, FieldParity::kOdd);
+  EXPECT_EQ(t.field, Field::kBottom);
   EXPECT_DOUBLE_EQ(t.fb_max_error_px, 0.0);
   EXPECT_EQ(c->vision.calibration_file, "cam.yaml");
   ASSERT_TRUE(c->vision.camera.has_value());
