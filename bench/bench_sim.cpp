@@ -3,7 +3,6 @@
 // repetitions interleaved) over a textured arena, a renderer's set-up, and one simulated second
 // of the quadrotor's dynamics. Ends with `summary: render_ms=... ...`.
 #include <cstdio>
-#include <optional>
 #include <string>
 
 #include <benchmark/benchmark.h>
@@ -30,12 +29,16 @@ const FloorMap& textured_floor() {
   return floor;
 }
 
-CameraIntrinsics fisheye() {
-  CameraIntrinsics k;
-  k.fx = 348.67;
-  k.fy = 316.97;
+fbpf::core::vision::CameraModel fisheye() {
+  fbpf::core::vision::CameraParams k;
+  k.lens = fbpf::core::vision::LensModel::kFisheyeKannalaBrandt;
+  k.fx_px = 348.67;
+  k.fy_px = 316.97;
+  k.cx_px = 359.5;
+  k.cy_px = 239.5;
   k.distortion = {-0.015, 0.002, 0.0, 0.0};
-  return k;
+  k.distortion_count = 4;
+  return *fbpf::core::vision::CameraModel::create(k);
 }
 
 Mat3 downward() {
@@ -47,7 +50,11 @@ Mat3 downward() {
 // Args: interlaced (0/1), AVX2 (1, where the CPU has it) or the portable rows (0).
 void BM_render(benchmark::State& state) {
   const bool interlaced = state.range(0) != 0;
-  auto renderer = CameraRenderer::create(fisheye(), {.interlaced = interlaced}, 1);
+  auto renderer =
+      CameraRenderer::create(fisheye(),
+                             {.field = interlaced ? fbpf::core::vision::Field::kInterlaced
+                                                  : fbpf::core::vision::Field::kProgressive},
+                             1);
   if (state.range(1) == 0) {
     renderer->disable_avx2();
   } else if (!renderer->uses_avx2()) {
@@ -73,17 +80,18 @@ BENCHMARK(BM_render)
     ->Repetitions(5)
     ->ReportAggregatesOnly(true);
 
-// A renderer's set-up. Arg 0: the first of its camera (solving every pixel's ray, footprints,
-// vignetting, then the noise table); 1: while another renderer of that camera lives, as an
-// experiment's trials are (the tables shared: the noise table alone).
+// A renderer's set-up. Arg 0: with a geometry of its own (solving the nodes' rays, footprints,
+// vignetting, then the noise table); 1: on a geometry built once and shared by the renderers of
+// an experiment's trials (the noise table alone).
 void BM_renderer_create(benchmark::State& state) {
-  std::optional<CameraRenderer> holder;
-  if (state.range(0) != 0) {
-    holder.emplace(*CameraRenderer::create(fisheye(), {}, 2));
-  }
+  const fbpf::core::vision::CameraModel camera = fisheye();
+  const auto shared = *fbpf::core::sim::RenderGeometry::create(camera, {});
+  // Another trial's renderer on the geometry lives meanwhile, as in an experiment.
+  const auto other = CameraRenderer::create(shared, {}, 2);
   for (auto _ : state) {
-    auto renderer = CameraRenderer::create(fisheye(), {}, 1);
-    benchmark::DoNotOptimize(renderer->intrinsics().width_px);
+    auto renderer = state.range(0) != 0 ? CameraRenderer::create(shared, {}, 1)
+                                        : CameraRenderer::create(camera, {}, 1);
+    benchmark::DoNotOptimize(renderer->camera().width_px());
   }
 }
 BENCHMARK(BM_renderer_create)

@@ -122,9 +122,9 @@ void read_camera(TableReader& t, drivers::camera::Options& o) {
   std::string text = cam::to_string(o.format);
   t.choice("format", text, {"auto", "yuyv", "grey", "mjpeg"});
   if (auto f = cam::parse_format_choice(text)) o.format = *f;
-  text = cam::to_string(o.field);
+  text = cam::field_option_name(o.field);
   t.choice("field", text, {"frame", "top", "bottom", "alternate"});
-  if (auto f = cam::parse_field_mode(text)) o.field = *f;
+  if (auto f = cam::parse_field_option(text)) o.field = *f;
   read_int(t, "input", o.input);
   text = cam::to_string(o.standard);
   t.choice("standard", text, {"none", "ntsc", "pal"});
@@ -180,7 +180,10 @@ void read_vision(TableReader& t, VisionConfig& v) {
   std::int64_t seed = static_cast<std::int64_t>(c.ransac_seed);
   t.integer("ransac_seed", seed, 0);
   c.ransac_seed = static_cast<std::uint64_t>(seed);
-  read_enum(t, "field", c.field, {"none", "even", "odd"});
+  const char* parity = parity_name(c.field);
+  std::string field = parity != nullptr ? parity : "none";
+  t.choice("field", field, {"none", "even", "odd"});
+  if (auto f = parse_parity(field)) c.field = *f;
   t.string("calibration", v.calibration_file);
   t.check(validate(c));
 }

@@ -1,5 +1,6 @@
 #include "drivers/camera/options.hpp"
 
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <system_error>
@@ -9,46 +10,23 @@
 
 #include "core/common/range_error.hpp"
 
+#include "core/common/enum_names.hpp"
+
 namespace fbpf::drivers::camera {
 
 const char* to_string(FormatChoice choice) {
-  switch (choice) {
-    case FormatChoice::kAuto:
-      return "auto";
-    case FormatChoice::kYuyv:
-      return "yuyv";
-    case FormatChoice::kGrey:
-      return "grey";
-    case FormatChoice::kMjpeg:
-      return "mjpeg";
-  }
-  return "?";
+  constexpr std::array<const char*, 4> kNames = {"auto", "yuyv", "grey", "mjpeg"};
+  return enum_name(kNames, choice);
 }
 
 const char* to_string(VideoStandard standard) {
-  switch (standard) {
-    case VideoStandard::kNone:
-      return "none";
-    case VideoStandard::kNtsc:
-      return "ntsc";
-    case VideoStandard::kPal:
-      return "pal";
-  }
-  return "?";
+  constexpr std::array<const char*, 3> kNames = {"none", "ntsc", "pal"};
+  return enum_name(kNames, standard);
 }
 
-const char* to_string(FieldMode mode) {
-  switch (mode) {
-    case FieldMode::kFrame:
-      return "frame";
-    case FieldMode::kTop:
-      return "top";
-    case FieldMode::kBottom:
-      return "bottom";
-    case FieldMode::kAlternate:
-      return "alternate";
-  }
-  return "?";
+const char* field_option_name(Field field) {
+  constexpr std::array<const char*, 5> kNames = {"frame", "?", "top", "bottom", "alternate"};
+  return enum_name(kNames, field);
 }
 
 Expected<FormatChoice> parse_format_choice(std::string_view text) {
@@ -68,9 +46,9 @@ Expected<VideoStandard> parse_standard(std::string_view text) {
                     "standard");
 }
 
-Expected<FieldMode> parse_field_mode(std::string_view text) {
-  for (auto m : {FieldMode::kFrame, FieldMode::kTop, FieldMode::kBottom, FieldMode::kAlternate}) {
-    if (text == to_string(m)) return m;
+Expected<Field> parse_field_option(std::string_view text) {
+  for (auto f : {Field::kProgressive, Field::kTop, Field::kBottom, Field::kAlternate}) {
+    if (text == field_option_name(f)) return f;
   }
   return make_error(
       "field: expected frame, top, bottom or alternate, got \"" + std::string(text) + "\"",
@@ -138,7 +116,7 @@ Expected<void> apply_pair(std::string_view key, std::string_view value, Options&
   }
   if (key == "format") return set(o.format, parse_format_choice(value));
   if (key == "std" || key == "standard") return set(o.standard, parse_standard(value));
-  if (key == "field") return set(o.field, parse_field_mode(value));
+  if (key == "field") return set(o.field, parse_field_option(value));
   return make_error("camera URI: unknown parameter \"" + std::string(key) +
                         "\" (width, height, format, field, input, std, buffers, slots, "
                         "reopen_min_ms, reopen_max_ms, timeout_ms, rate, loop)",
@@ -174,6 +152,9 @@ Expected<void> validate(const Options& o) {
   if (o.reopen_min_ms < 1 || o.reopen_max_ms < o.reopen_min_ms || o.reopen_max_ms > 600000) {
     return make_error("reopen_min_ms, reopen_max_ms: need 1 <= min <= max <= 600000",
                       "reopen_max_ms");
+  }
+  if (o.field == Field::kInterlaced) {
+    return make_error("field: expected frame, top, bottom or alternate", "field");
   }
   if (auto ok = check_range("timeout_ms", static_cast<double>(o.timeout_ms),
                             {.min = 1.0, .max = 60000.0});

@@ -18,6 +18,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "core/common/units.hpp"
@@ -26,6 +27,7 @@
 #include "drivers/camera/options.hpp"
 
 struct v4l2_buffer;
+struct v4l2_capability;
 
 namespace fbpf::drivers::camera {
 
@@ -34,14 +36,22 @@ class V4l2Camera final : public Camera {
   static constexpr std::int64_t kPollFallbackNs = core::kNsPerMs;
   static constexpr std::size_t kMaxBuffers = 32;
 
+  // The steps of opening the device, in order. start() (and a reopen) fails with the error of
+  // the first step that fails: the message names the device and the ioctl, Error::field the
+  // step.
+  static constexpr const char* kStepOpen = "open";                 // open, VIDIOC_QUERYCAP
+  static constexpr const char* kStepInput = "input";               // VIDIOC_S_INPUT, VIDIOC_S_STD
+  static constexpr const char* kStepPixelFormat = "pixel_format";  // VIDIOC_ENUM_FMT
+  static constexpr const char* kStepFormat = "format";             // VIDIOC_S_FMT and its answer
+  static constexpr const char* kStepBuffers = "buffers";           // REQBUFS, QUERYBUF, mmap
+  static constexpr const char* kStepStream = "stream";             // VIDIOC_QBUF, VIDIOC_STREAMON
+
   V4l2Camera(std::string device_path, const Options& options);
   ~V4l2Camera() override;
 
   Expected<void> start() override;
   Status next(FrameView& out, std::int64_t timeout_ns) noexcept override;
   void stop() noexcept override;
-  [[nodiscard]] const Format& format() const override { return format_; }
-  [[nodiscard]] const char* last_error() const noexcept override { return error_; }
 
   // Whether poll() on the node reports buffer completion (false for a plain file).
   [[nodiscard]] bool poll_reliable() const noexcept { return poll_reliable_; }
@@ -63,7 +73,24 @@ class V4l2Camera final : public Camera {
   };
   struct MjpegDecoder;
 
+  // Opens and configures the device and starts streaming: the steps below in order; the
+  // device is closed again when one fails.
   Expected<void> open_device() noexcept;
+  Expected<void> open_and_query(v4l2_capability& cap) noexcept;
+  Expected<void> select_input(std::uint64_t& standard) noexcept;  // the TV standard, 0: none
+  Expected<void> choose_pixel_format(std::uint32_t& want_fourcc) noexcept;
+  Expected<void> set_format(std::uint32_t want_fourcc, int& width, int& height) noexcept;
+  // The line layout of a V4L2 field order; none for a code this build does not know.
+  static std::optional<Layout> layout_of(std::uint32_t v4l2_field) noexcept;
+  double frame_rate(std::uint64_t standard, int height) noexcept;  // and the field order
+  Expected<void> settle_format(const v4l2_capability& cap, int width, int height,
+                               double rate_hz) noexcept;
+  Expected<void> map_buffers() noexcept;
+  Expected<void> stream_on() noexcept;
+  // A step's failure with error_ as its message (closes the device); ioctl_failed() first says
+  // which request failed and errno.
+  Expected<void> step_failed(const char* step) noexcept;
+  Expected<void> ioctl_failed(const char* step, const char* request) noexcept;
   void close_device() noexcept;
   void lose_device() noexcept;
   bool try_reopen() noexcept;
@@ -80,7 +107,6 @@ class V4l2Camera final : public Camera {
 
   std::string path_;
   Options options_;
-  Format format_;
   std::unique_ptr<MjpegDecoder> mjpeg_;
 
   int fd_ = -1;
@@ -99,21 +125,19 @@ class V4l2Camera final : public Camera {
   bool stamp_start_of_exposure_ = false;
   const char* timestamp_source_ = "unknown";
 
-  // Sequence bookkeeping: units are frames, or fields in FieldMode::kAlternate.
+  // Sequence bookkeeping: units are frames, or fields in Field::kAlternate.
   bool have_last_ = false;
   std::uint64_t last_unit_ = 0;      // of the device's numbering since the last (re)open
   std::uint64_t sequence_base_ = 0;  // added to it so that numbers continue across reopens
   std::uint64_t last_delivered_ = 0;
   bool delivered_any_ = false;
 
-  // FieldMode::kAlternate from a woven buffer: its second field waits here for the next call.
+  // Field::kAlternate from a woven buffer: its second field waits here for the next call.
   bool has_pending_ = false;
   FrameView pending_{};
 
   bool lost_ = false;
   Backoff backoff_;
-
-  char error_[256] = "";
 };
 
 }  // namespace fbpf::drivers::camera

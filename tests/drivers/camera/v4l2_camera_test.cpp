@@ -318,7 +318,7 @@ TEST(V4l2Camera, MjpegIsDecodedWhenItIsAllTheCardOffers) {
 
 TEST(V4l2Camera, OneFieldPerFrameWithItsParityAndTime) {
   SKIP_UNLESS_PRELOADED();
-  for (const FieldMode mode : {FieldMode::kTop, FieldMode::kBottom}) {
+  for (const Field mode : {Field::kTop, Field::kBottom}) {
     auto fake = FakeV4l2Device::create({});
     Options options;
     options.field = mode;
@@ -328,7 +328,7 @@ TEST(V4l2Camera, OneFieldPerFrameWithItsParityAndTime) {
     EXPECT_NEAR(camera->format().rate_hz, 29.97, 0.01);
     FrameView frame;
     ASSERT_EQ(camera->next(frame, kTimeoutNs), Status::kFrame) << camera->last_error();
-    const bool top = mode == FieldMode::kTop;
+    const bool top = mode == Field::kTop;
     EXPECT_EQ(frame.field, top ? Field::kTop : Field::kBottom);
     EXPECT_EQ(frame.height_px, 240);
     EXPECT_EQ(mismatches(frame, static_cast<std::uint32_t>(frame.sequence), top ? 0 : 1, 2), 0);
@@ -350,7 +350,7 @@ TEST(V4l2Camera, BothFieldsAsAFieldRateStreamFromWovenFrames) {
   config.rate_hz = 2.0;
   auto fake = FakeV4l2Device::create(config);
   Options options;
-  options.field = FieldMode::kAlternate;
+  options.field = Field::kAlternate;
   auto camera = open_started(fake->uri(), options);
   ASSERT_TRUE(camera);
   EXPECT_NEAR(camera->format().rate_hz, 59.94, 0.01);
@@ -377,7 +377,7 @@ TEST(V4l2Camera, BothFieldsFromADriverThatDeliversAlternateFields) {
   config.alternate_supported = true;
   auto fake = FakeV4l2Device::create(config);
   Options options;
-  options.field = FieldMode::kAlternate;
+  options.field = Field::kAlternate;
   auto camera = open_started(fake->uri(), options);
   ASSERT_TRUE(camera);
   EXPECT_EQ(camera->format().source_height_px, 240);
@@ -407,12 +407,13 @@ TEST(V4l2Camera, FieldModeOnAProgressiveCardIsRefused) {
   config.analog = false;
   auto fake = FakeV4l2Device::create(config);
   Options options;
-  options.field = FieldMode::kTop;
+  options.field = Field::kTop;
   auto camera = open_camera(fake->uri(), options);
   ASSERT_TRUE(camera);
   auto started = (*camera)->start();
   ASSERT_FALSE(started);
   EXPECT_NE(started.error().message.find("progressive"), std::string::npos);
+  EXPECT_EQ(started.error().field, V4l2Camera::kStepFormat);
   EXPECT_EQ(fake->standard_set(), 0U) << "no TV standard on a non-analog input";
 }
 
@@ -431,7 +432,7 @@ TEST(V4l2Camera, NoAllocationPerFrameAfterStart) {
   config.rate_hz = 0.0;
   auto fake = FakeV4l2Device::create(config);
   Options options;
-  options.field = FieldMode::kAlternate;  // the most bookkeeping
+  options.field = Field::kAlternate;  // the most bookkeeping
   auto camera = open_started(fake->uri(), options);
   ASSERT_TRUE(camera);
   FrameView frame;
@@ -489,6 +490,36 @@ TEST(V4l2Camera, MissingDeviceIsAClearError) {
   auto started = (*camera)->start();
   ASSERT_FALSE(started);
   EXPECT_NE(started.error().message.find("/dev/video7"), std::string::npos);
+  EXPECT_EQ(started.error().field, V4l2Camera::kStepOpen);
+}
+
+// A later step's failure names the device, the ioctl and the step, and never streams: a card
+// without the pixel format asked for, and one that grants a single buffer.
+TEST(V4l2Camera, FailedStepIsNamedAndNeverStreams) {
+  SKIP_UNLESS_PRELOADED();
+  struct Case {
+    FakeV4l2Config config;
+    std::string query;
+    const char* ioctl;
+    const char* step;
+  };
+  FakeV4l2Config yuyv_only;
+  yuyv_only.formats = {V4L2_PIX_FMT_YUYV};
+  FakeV4l2Config short_card;
+  short_card.max_buffers = 1;
+  for (const Case& c :
+       {Case{yuyv_only, "?format=grey", "VIDIOC_ENUM_FMT", V4l2Camera::kStepPixelFormat},
+        Case{short_card, "", "VIDIOC_REQBUFS", V4l2Camera::kStepBuffers}}) {
+    auto fake = FakeV4l2Device::create(c.config);
+    auto camera = open_camera(fake->uri() + c.query);
+    ASSERT_TRUE(camera);
+    auto started = (*camera)->start();
+    ASSERT_FALSE(started) << c.step;
+    const std::string& message = started.error().message;
+    EXPECT_EQ(started.error().field, c.step) << message;
+    EXPECT_NE(message.find(fake->dev_path() + ": " + c.ioctl), std::string::npos) << message;
+    EXPECT_EQ(fake->stream_ons(), 0) << message;
+  }
 }
 
 // The tools run as child processes against the fake: they inherit the preload and the
