@@ -388,9 +388,14 @@ void read_control(TableReader& t, core::control::ControlParams& p) {
 }
 
 // [daemon.NAME]: one thread's priority and CPU.
+// ThreadOptions has no validate(): the reader's ranges are the one check.
 void read_thread(TableReader& t, drivers::platform::ThreadOptions& o) {
-  read_int(t, "priority", o.fifo_priority, 0, 99);
-  read_int(t, "cpu", o.cpu, -1, CPU_SETSIZE - 1);
+  std::int64_t priority = o.fifo_priority;
+  t.integer("priority", priority, 0, 99);
+  o.fifo_priority = static_cast<int>(priority);
+  std::int64_t cpu = o.cpu;
+  t.integer("cpu", cpu, -1, CPU_SETSIZE - 1);
+  o.cpu = static_cast<int>(cpu);
 }
 
 void read_daemon(TableReader& t, DaemonConfig& d) {
