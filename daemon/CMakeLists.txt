@@ -1,4 +1,4 @@
-foreach(part common fbpfd fbpfctl fbpf)
+foreach(part common world fbpfd fbpfctl fbpf)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

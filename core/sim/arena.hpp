@@ -1,6 +1,6 @@
 // The simulated world's layout: an arena's floor (a plain base and textured regions), start, goal
 // and the camera height the experiment flies at. Loaded from config/arenas/*.toml by the tools
-// (daemon/fbpf/arena_file.hpp); here only the plain description. World frame: x, y on the floor
+// (daemon/world/arena_file.hpp); here only the plain description. World frame: x, y on the floor
 // in metres from the arena's corner, z up.
 // Thread context: plain data.
 #pragma once

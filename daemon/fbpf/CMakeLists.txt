@@ -1,7 +1,7 @@
-# `fbpf experiment`: arena files, the trials, the report (also linked by its tests).
+# `fbpf experiment`: the trials and the report (also linked by its tests).
 fbpf_library(NAME experiment
-  SOURCES arena_file.cpp experiment.cpp experiment_report.cpp
-  PUBLIC fbpf::core_sim_loop fbpf::app_config fbpf::opencv)
+  SOURCES experiment.cpp experiment_report.cpp
+  PUBLIC fbpf::world)
 
 fbpf_executable(NAME fbpf
   SOURCES main.cpp field_command.cpp field_figure.cpp demo_frame.cpp

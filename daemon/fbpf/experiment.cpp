@@ -3,21 +3,16 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <cmath>
 #include <condition_variable>
-#include <fstream>
 #include <memory>
 #include <mutex>
 #include <numeric>
-#include <random>
-#include <sstream>
 #include <thread>
 
 #include <time.h>
 
-#include "core/fbpf/image_body_map.hpp"
-#include "core/sim/camera_renderer.hpp"
-#include "core/sim/quadrotor.hpp"
+#include "daemon/world/modes.hpp"
+#include "daemon/world/paper_setup.hpp"
 
 namespace fbpf::tool {
 
@@ -35,115 +30,6 @@ std::int64_t thread_cpu_ns(void*) {
 
 }  // namespace
 
-const std::vector<Mode>& experiment_modes() {
-  static const std::vector<Mode> modes = {
-      {"straight", "λ = 1: the goal direction alone (the paper's baseline)",
-       [](TrialSetup& s) { s.field.lambda = 1.0; }},
-      {"fbpf", "the paper's flight settings: λ = 0.45, θ̂_cs = 30°, p_c = p_o; homography inliers",
-       [](TrialSetup&) {}},
-      {"fbpf-fmodel", "fbpf with the paper's fundamental-matrix (8-point RANSAC) inlier test",
-       [](TrialSetup& s) { s.tracker.model = vision::InlierModel::kFundamental; }},
-      {"fbpf-repulsive", "fbpf with repulsive outliers (q = −0.25)",
-       [](TrialSetup& s) { s.field.repulsive_weight = kRepulsiveWeight; }},
-      {"fbpf-adaptive", "fbpf with λ adapted while flying (core/control's rule)",
-       [](TrialSetup& s) { s.control.shaping.lambda_adapt.enabled = true; }},
-      {"fbpf-grid", "fbpf with the tracker's grid selection (best corner per cell)",
-       [](TrialSetup& s) { s.tracker.selection = vision::FeatureSelection::kGrid; }},
-  };
-  return modes;
-}
-
-const Mode* find_mode(const std::string& name) {
-  for (const Mode& m : experiment_modes()) {
-    if (m.name == name) {
-      return &m;
-    }
-  }
-  return nullptr;
-}
-
-core::sim::TrialInput trial_input(std::uint64_t experiment_seed, int trial) {
-  std::seed_seq seq{static_cast<std::uint32_t>(experiment_seed),
-                    static_cast<std::uint32_t>(experiment_seed >> 32),
-                    static_cast<std::uint32_t>(trial)};
-  std::mt19937_64 rng(seq);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  core::sim::TrialInput input;
-  input.seed = rng();
-  input.start_offset_m = {kStartSigmaM * normal(rng), kStartSigmaM * normal(rng)};
-  input.yaw_offset_rad = kStartYawSigmaDeg * M_PI / 180.0 * normal(rng);
-  return input;
-}
-
-Expected<std::vector<ProbeSample>> probe_straight_line(const TrialSetup& setup, double speed_mps) {
-  auto camera = vision::CameraModel::create(setup.camera);
-  if (!camera) {
-    return Unexpected(camera.error());
-  }
-  auto renderer = core::sim::CameraRenderer::create(core::sim::intrinsics_of(setup.camera),
-                                                    setup.photometric, 1);
-  if (!renderer) {
-    return Unexpected(renderer.error());
-  }
-  auto tracker = vision::Tracker::create(setup.tracker, *camera);
-  if (!tracker) {
-    return Unexpected(tracker.error());
-  }
-  const core::sim::Arena& arena = *setup.arena;
-  const core::sim::Vec2 line = arena.goal_m - arena.start_m;
-  const double length = line.norm();
-  const double yaw = std::atan2(line.y(), line.x());
-  const Eigen::Matrix3d r_world_body = core::sim::rotation_from_euler(0.0, 0.0, yaw);
-  const double step_m = speed_mps / setup.camera_rate_hz;
-  std::vector<ProbeSample> out;
-  cv::Mat frame;
-  std::int64_t t_ns = 0;
-  for (double along = 0.0; along <= length; along += step_m) {
-    const core::sim::Vec2 xy = arena.start_m + line * (along / length);
-    const auto pose = core::sim::camera_pose({xy.x(), xy.y(), arena.flight_height_m}, r_world_body,
-                                             core::pf::downward_camera_rotation());
-    renderer->render(*setup.floor, pose, pose, frame);
-    const vision::TrackResult& r = tracker->process(frame, t_ns);
-    t_ns += static_cast<std::int64_t>(1e9 / setup.camera_rate_hz);
-    if (r.frame_index > 0) {
-      out.push_back({along, r.inlier_count});
-    }
-  }
-  return out;
-}
-
-Expected<vision::CameraParams> load_calibration(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) {
-    return make_error(path.string() + ": cannot read calibration file");
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  return vision::parse_opencv_calibration(text.str(), path.string());
-}
-
-Expected<TrialSetup> paper_setup(const ArenaFile& arena, const core::sim::FloorMap& floor,
-                                 const vision::CameraParams& camera, double timeout_s) {
-  TrialSetup s;
-  s.arena = &arena.arena;
-  s.floor = &floor;
-  s.camera = camera;
-  s.photometric = arena.photometric;
-  s.timeout_s = timeout_s;
-  // The loss rule is the tracker's and the controller's too.
-  s.tracker.lost_below_inliers = s.loss.inliers;
-  s.tracker.lost_after_frames = s.loss.frames;
-  // The fence around the arena (the controller's default is sized for the paper's 4 m × 3 m).
-  s.control.geofence.x_min_m = -0.3;
-  s.control.geofence.y_min_m = -0.3;
-  s.control.geofence.x_max_m = arena.arena.size_m.x() + 0.3;
-  s.control.geofence.y_max_m = arena.arena.size_m.y() + 0.3;
-  if (auto ok = core::pf::validate(s.field); !ok) {
-    return Unexpected(ok.error());
-  }
-  return s;
-}
-
 Expected<ExperimentResult> run_experiment(
     const ExperimentOptions& options, std::unique_ptr<core::sim::FloorMap>& floor,
     const std::function<void(int done, int total)>& progress) {
@@ -151,42 +37,27 @@ Expected<ExperimentResult> run_experiment(
     return make_error("--trials must be in [1, 10000]");
   }
   ExperimentResult out;
-  auto arena = load_arena(options.arena);
-  if (!arena) {
-    return Unexpected(arena.error());
+  auto loaded = world::load_world(options.arena, options.calibration, options.timeout_s);
+  if (!loaded) {
+    return Unexpected(loaded.error());
   }
-  out.arena = std::make_unique<ArenaFile>(std::move(*arena));
-  auto camera = load_calibration(options.calibration);
-  if (!camera) {
-    return Unexpected(camera.error());
-  }
-  auto built = core::sim::FloorMap::build(out.arena->arena);
-  if (!built) {
-    return make_error(options.arena.string() + ": " + built.error().message);
-  }
-  floor = std::make_unique<core::sim::FloorMap>(std::move(*built));
-  auto base = paper_setup(*out.arena, *floor, *camera, options.timeout_s);
-  if (!base) {
-    return Unexpected(base.error());
-  }
-  out.base = *base;
+  // The setup points into the arena and the floor, which move here without moving in memory.
+  out.arena = std::move(loaded->arena);
+  floor = std::move(loaded->floor);
+  out.base = loaded->setup;
   out.modes = options.modes;
   if (out.modes.empty()) {
-    for (const Mode& m : experiment_modes()) {
+    for (const world::Mode& m : world::experiment_modes()) {
       out.modes.push_back(m.name);
     }
   }
   std::vector<TrialSetup> setups;
   for (const std::string& name : out.modes) {
-    const Mode* mode = find_mode(name);
+    const world::Mode* mode = world::find_mode(name);
     if (!mode) {
-      std::string list;
-      for (const Mode& m : experiment_modes()) {
-        list += (list.empty() ? "" : ", ") + m.name;
-      }
-      return make_error("unknown mode \"" + name + "\" (modes: " + list + ")");
+      return make_error("unknown mode \"" + name + "\" (modes: " + world::mode_names() + ")");
     }
-    TrialSetup s = *base;
+    TrialSetup s = out.base;
     mode->apply(s);
     setups.push_back(s);
   }
@@ -195,7 +66,7 @@ Expected<ExperimentResult> run_experiment(
       TrialRecord r;
       r.mode = out.modes[m];
       r.trial = i;
-      r.input = trial_input(options.seed, i);
+      r.input = world::trial_input(options.seed, i);
       r.seed = r.input.seed;
       out.trials.push_back(std::move(r));
     }

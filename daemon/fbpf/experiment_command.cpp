@@ -15,6 +15,8 @@
 #include "daemon/fbpf/commands.hpp"
 #include "daemon/fbpf/experiment.hpp"
 #include "daemon/fbpf/experiment_report.hpp"
+#include "daemon/world/paper_setup.hpp"
+#include "daemon/world/premise_probe.hpp"
 
 namespace fbpf::tool {
 
@@ -70,32 +72,21 @@ void progress_bar(int done, int total) {
 
 // --probe: inliers along the straight line (does the arena make the premise hold?).
 int run_probe(const ExperimentCli& cli) {
-  auto arena = load_arena(resolve(cli.arena));
-  auto camera = load_calibration(resolve(cli.calibration));
-  if (!arena || !camera) {
-    std::cerr << "fbpf experiment: " << (!arena ? arena.error() : camera.error()).message << '\n';
+  auto loaded = world::load_world(resolve(cli.arena), resolve(cli.calibration), cli.timeout_s);
+  if (!loaded) {
+    std::cerr << "fbpf experiment: " << loaded.error().message << '\n';
     return 2;
   }
-  auto floor = core::sim::FloorMap::build(arena->arena);
-  if (!floor) {
-    std::cerr << "fbpf experiment: " << floor.error().message << '\n';
-    return 2;
-  }
-  auto setup = paper_setup(*arena, *floor, *camera, cli.timeout_s);
-  if (!setup) {
-    std::cerr << "fbpf experiment: " << setup.error().message << '\n';
-    return 2;
-  }
-  auto samples = probe_straight_line(*setup, 0.3);
+  auto samples = world::probe_straight_line(loaded->setup, 0.3);
   if (!samples) {
     std::cerr << "fbpf experiment: " << samples.error().message << '\n';
     return 2;
   }
-  std::cout << "along_m min_inliers (per 0.1 m, camera level at " << arena->arena.flight_height_m
-            << " m)\n";
+  std::cout << "along_m min_inliers (per 0.1 m, camera level at "
+            << loaded->arena->arena.flight_height_m << " m)\n";
   int bin = -1;
   int low = 0;
-  for (const ProbeSample& s : *samples) {
+  for (const world::ProbeSample& s : *samples) {
     const int b = static_cast<int>(s.along_m / 0.1);
     if (b != bin) {
       if (bin >= 0) std::cout << bin * 0.1 << ' ' << low << '\n';

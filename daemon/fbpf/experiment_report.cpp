@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/vision/corners.hpp"
+#include "daemon/world/modes.hpp"
 
 namespace fbpf::tool {
 
@@ -355,7 +356,7 @@ std::string summary_markdown(const ExperimentResult& result, const FloorMap& flo
      << fixed(base.reversal_speed_mps, 2) << " m/s).\n\n";
   md << "## Modes\n\n";
   for (const std::string& name : result.modes) {
-    if (const Mode* m = find_mode(name)) {
+    if (const world::Mode* m = world::find_mode(name)) {
       md << "- `" << m->name << "`: " << m->description << "\n";
     }
   }

@@ -11,33 +11,18 @@
 
 #include <gtest/gtest.h>
 
-#include "daemon/fbpf/experiment.hpp"
+#include "daemon/world/modes.hpp"
+#include "daemon/world/paper_setup.hpp"
 
-namespace fbpf::tool {
+namespace fbpf::world {
 namespace {
 
 const std::filesystem::path kSource(FBPF_SOURCE_DIR);
 
-struct World {
-  ArenaFile arena;
-  std::unique_ptr<core::sim::FloorMap> floor;
-  core::sim::TrialSetup setup;
-};
-
 World load(const std::filesystem::path& arena_path) {
-  World w;
-  auto arena = load_arena(arena_path);
-  EXPECT_TRUE(arena) << arena.error().message;
-  w.arena = std::move(*arena);
-  auto floor = core::sim::FloorMap::build(w.arena.arena);
-  EXPECT_TRUE(floor) << floor.error().message;
-  w.floor = std::make_unique<core::sim::FloorMap>(std::move(*floor));
-  auto camera = load_calibration(kSource / "config/calibration/sim_fisheye_120.yaml");
-  EXPECT_TRUE(camera) << camera.error().message;
-  auto setup = paper_setup(w.arena, *w.floor, *camera, 40.0);
-  EXPECT_TRUE(setup) << setup.error().message;
-  w.setup = *setup;
-  return w;
+  auto w = load_world(arena_path, kSource / "config/calibration/sim_fisheye_120.yaml", 40.0);
+  EXPECT_TRUE(w) << w.error().message;
+  return std::move(*w);
 }
 
 TEST(ClosedLoop, SameSeedSameFlightOtherSeedOtherFlight) {
@@ -90,7 +75,7 @@ TEST(ClosedLoop, PaperArenaFbpfReachesLocalizedStraightLosesLocalization) {
   EXPECT_GT(f->metrics.path_m, 3.2);
   double farthest = 0.0;
   for (const auto& sample : f->samples) {
-    farthest = std::max(farthest, sample.position_m.y() - w.arena.arena.start_m.y());
+    farthest = std::max(farthest, sample.position_m.y() - w.arena->arena.start_m.y());
   }
   EXPECT_GT(farthest, 0.6);
 }
@@ -123,4 +108,4 @@ TEST(ClosedLoop, ExperimentToolIsDeterministicPerSeed) {
 }
 
 }  // namespace
-}  // namespace fbpf::tool
+}  // namespace fbpf::world

@@ -1,3 +1,3 @@
 fbpf_test(NAME test_experiment
-  SOURCES arena_file_test.cpp surface_strength_test.cpp
+  SOURCES surface_strength_test.cpp
   LIBS fbpf::experiment)

@@ -1,4 +1,4 @@
-#include "daemon/fbpf/arena_file.hpp"
+#include "daemon/world/arena_file.hpp"
 
 #include <filesystem>
 #include <string>
@@ -7,7 +7,7 @@
 
 #include "core/sim/floor_map.hpp"
 
-namespace fbpf::tool {
+namespace fbpf::world {
 namespace {
 
 const std::filesystem::path kArenas = std::filesystem::path(FBPF_SOURCE_DIR) / "config/arenas";
@@ -103,4 +103,4 @@ TEST(ArenaFile, ShippedDefaultArenaBuildsItsFloor) {
 }
 
 }  // namespace
-}  // namespace fbpf::tool
+}  // namespace fbpf::world

@@ -1,4 +1,4 @@
-#include "daemon/fbpf/arena_file.hpp"
+#include "daemon/world/arena_file.hpp"
 
 #include <algorithm>
 #include <fstream>
@@ -12,7 +12,7 @@
 
 #include "daemon/common/toml_reader.hpp"
 
-namespace fbpf::tool {
+namespace fbpf::world {
 
 namespace {
 
@@ -205,4 +205,4 @@ Expected<ArenaFile> load_arena(const std::filesystem::path& path) {
   return parse_arena(text.str(), path);
 }
 
-}  // namespace fbpf::tool
+}  // namespace fbpf::world

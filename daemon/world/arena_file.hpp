@@ -12,7 +12,7 @@
 #include "core/sim/arena.hpp"
 #include "core/sim/camera_renderer.hpp"
 
-namespace fbpf::tool {
+namespace fbpf::world {
 
 struct ArenaFile {
   core::sim::Arena arena;
@@ -25,4 +25,4 @@ struct ArenaFile {
                                               const std::filesystem::path& path);
 [[nodiscard]] Expected<ArenaFile> load_arena(const std::filesystem::path& path);
 
-}  // namespace fbpf::tool
+}  // namespace fbpf::world

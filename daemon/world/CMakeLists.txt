@@ -1,0 +1,5 @@
+# The simulated world of the paper's experiment: arena files, the paper's setup, the modes, the
+# trial inputs and the camera calibration. `fbpf experiment` and a live simulator fly it.
+fbpf_library(NAME world
+  SOURCES arena_file.cpp modes.cpp paper_setup.cpp premise_probe.cpp
+  PUBLIC fbpf::core_sim_loop fbpf::app_config fbpf::opencv)
