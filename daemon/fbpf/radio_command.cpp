@@ -1,25 +1,23 @@
 // `fbpf radio scan|ping|version|setpoint`: bench checks of the link to a Crazyflie (a real one
 // through a Crazyradio, or a simulated one over UDP). Results on stdout, logs on stderr.
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
-#include <functional>
 #include <memory>
-#include <optional>
 #include <string>
 #include <vector>
 
 #include <spdlog/spdlog.h>
 #include <time.h>
 
+#include "core/common/units.hpp"
 #include "core/proto/crtp/commander.hpp"
 #include "core/proto/crtp/downlink.hpp"
 #include "core/proto/crtp/service.hpp"
 #include "daemon/common/config.hpp"
 #include "daemon/fbpf/commands.hpp"
 #include "drivers/radio/crazyradio.hpp"
+#include "drivers/radio/link_tools.hpp"
 #include "drivers/radio/open_link.hpp"
 #include "drivers/radio/radio_config.hpp"
 #include "drivers/radio/radio_worker.hpp"
@@ -32,14 +30,11 @@ namespace {
 namespace crtp = core::proto::crtp;
 namespace radio = drivers::radio;
 
-constexpr std::int64_t kNsPerMs = 1'000'000;
-constexpr std::int64_t kNsPerS = 1'000'000'000;
-// Without safelink a request may be lost silently: resend it this often (cflib: 0.2 s).
-constexpr std::int64_t kResendPeriodNs = 200 * kNsPerMs;
+using core::kNsPerMs;
+using core::kNsPerS;
 constexpr std::uint16_t kUdpScanFirstPort = 19850;
 constexpr int kUdpScanPorts = 10;
 constexpr int kUdpScanTimeoutMs = 100;
-constexpr std::uint8_t kMaxScanChannel = 125;
 // The zero-thrust packets that unlock the RPYT commander, streamed for this long first, and
 // longer until one was delivered (at most kUnlockMaxS: then the tool gives up before any thrust).
 constexpr double kUnlockS = 0.1;
@@ -65,53 +60,35 @@ Expected<radio::RadioConfig> radio_config(const CommonOptions& o) {
   return c;
 }
 
-Expected<std::unique_ptr<radio::Link>> open_from(const CommonOptions& o) {
+// The link the options name, and in `config` the [radio] settings it was opened with; null
+// (after logging why) when the configuration or the link cannot be opened.
+std::unique_ptr<radio::Link> open_from(const CommonOptions& o, radio::RadioConfig& config) {
   auto c = radio_config(o);
   if (!c) {
-    return Unexpected(c.error());
+    spdlog::error("{}", c.error().message);
+    return nullptr;
   }
-  return radio::open_link(c->uri, radio::link_options(*c), radio::monotonic_ns());
+  config = *c;
+  auto link = radio::open_link(c->uri, radio::link_options(*c), radio::monotonic_ns());
+  if (!link) {
+    spdlog::error("{}", link.error().message);
+    return nullptr;
+  }
+  return std::move(*link);
 }
 
-// Sends `request` and waits for a downlink packet that `match` accepts, polling with null
-// packets on radio links. Returns the packet, or nothing after `timeout_ns`.
-std::optional<crtp::Packet> request_reply(radio::Link& link, const crtp::Packet& request,
-                                          const std::function<bool(const crtp::Packet&)>& match,
-                                          std::int64_t timeout_ns) {
-  const std::int64_t start_ns = radio::monotonic_ns();
-  std::int64_t sent_ns = 0;
-  bool delivered = false;
-  const bool safelink = link.counters().safelink;
-  for (std::int64_t now = start_ns; now - start_ns < timeout_ns; now = radio::monotonic_ns()) {
-    radio::Exchange e;
-    crtp::Packet down;
-    bool got = false;
-    if (!delivered || (!safelink && now - sent_ns >= kResendPeriodNs)) {
-      e = link.exchange(request, now);
-      delivered = e.error == radio::LinkError::kNone;
-      sent_ns = now;
-      got = e.has_downlink;
-      down = e.downlink;
-    } else if (link.needs_polling()) {
-      e = link.exchange(crtp::null_packet(), now);
-      got = e.has_downlink;
-      down = e.downlink;
-    } else {
-      got = link.receive(down, 10 * kNsPerMs);
-    }
-    if (e.error == radio::LinkError::kDisconnected) {
-      timespec pause{0, 10 * kNsPerMs};
-      nanosleep(&pause, nullptr);
-    }
-    if (got && match(down)) {
-      return down;
-    }
-    if (got && down.is(crtp::Port::kConsole, 0)) {
-      const auto text = crtp::decode_console(down);
-      spdlog::debug("console: {}", std::string(*text));
-    }
-  }
-  return std::nullopt;
+std::unique_ptr<radio::Link> open_from(const CommonOptions& o) {
+  radio::RadioConfig config;
+  return open_from(o, config);
+}
+
+// Console text that came while waiting for a reply, at debug level.
+radio::RequestOptions request_options(int timeout_ms) {
+  return {.timeout_ns = std::int64_t{timeout_ms} * kNsPerMs, .on_other = [](const crtp::Packet& p) {
+            if (p.is(crtp::Port::kConsole, 0)) {
+              spdlog::debug("console: {}", std::string(*crtp::decode_console(p)));
+            }
+          }};
 }
 
 void print_counters(const radio::LinkCounters& c) {
@@ -138,12 +115,26 @@ struct ScanOptions {
 int run_scan(const ScanOptions& o) {
   int found = 0;
   if (o.radio) {
+    auto address = radio::parse_link_uri("radio://0/0/2M/" + o.address);
+    if (!address) {
+      spdlog::error("--address: {}", address.error().message);
+      return 2;
+    }
+    radio::ChannelScanOptions scan{.rates = {},
+                                   .address = std::get<radio::RadioUri>(*address).address};
+    for (auto [name, rate] :
+         {std::pair{"250K", radio::Datarate::k250K}, std::pair{"1M", radio::Datarate::k1M},
+          std::pair{"2M", radio::Datarate::k2M}}) {
+      if (o.rate == "all" || o.rate == name) {
+        scan.rates.push_back(rate);
+      }
+    }
     auto usb = radio::UsbContext::create();
     if (!usb) {
       spdlog::error("{}", usb.error().message);
       return 1;
     }
-    auto dongles = radio::Crazyradio::list(**usb);
+    auto dongles = radio::scan_radios(**usb, scan);
     if (!dongles) {
       spdlog::error("{}", dongles.error().message);
       return 1;
@@ -151,48 +142,19 @@ int run_scan(const ScanOptions& o) {
     if (dongles->empty()) {
       spdlog::info("no Crazyradio (1915:7777) found");
     }
-    auto address = radio::parse_link_uri("radio://0/0/2M/" + o.address);
-    if (!address) {
-      spdlog::error("--address: {}", address.error().message);
-      return 2;
-    }
-    std::vector<radio::Datarate> rates;
-    for (auto [name, rate] :
-         {std::pair{"250K", radio::Datarate::k250K}, std::pair{"1M", radio::Datarate::k1M},
-          std::pair{"2M", radio::Datarate::k2M}}) {
-      if (o.rate == "all" || o.rate == name) {
-        rates.push_back(rate);
-      }
-    }
-    for (const radio::DongleInfo& d : *dongles) {
+    for (const radio::DongleScan& s : *dongles) {
+      const radio::DongleInfo& d = s.info;
       std::printf("dongle %d: %s serial=%s firmware=%d.%02d bcdDevice=0x%04x inline=%s%s%s\n",
                   d.index, radio::to_string(d.version.kind), d.serial.c_str(), d.version.major,
                   d.version.minor, d.bcd_device, d.version.inline_mode ? "yes" : "no",
                   d.open_error.empty() ? "" : " error=", d.open_error.c_str());
-      radio::RadioUri select;
-      select.dongle_index = d.index;
-      auto dongle = radio::Crazyradio::open(**usb, select);
-      if (!dongle) {
-        spdlog::warn("dongle {}: {}", d.index, dongle.error().message);
-        continue;
+      if (!s.open_error.empty()) {
+        spdlog::warn("dongle {}: {}", d.index, s.open_error);
       }
-      radio::RadioSettings s;
-      s.address = std::get<radio::RadioUri>(*address).address;
-      const crtp::Packet null = crtp::null_packet();
-      std::array<std::uint8_t, crtp::kMaxFrameBytes> frame{};
-      const std::size_t size = null.write_frame(frame);
-      for (radio::Datarate rate : rates) {
-        s.datarate = rate;
-        for (int ch = 0; ch <= kMaxScanChannel; ++ch) {
-          s.channel = static_cast<std::uint8_t>(ch);
-          crtp::Ack ack;
-          if ((*dongle)->configure(s) == radio::LinkError::kNone &&
-              (*dongle)->send({frame.data(), size}, ack) == radio::LinkError::kNone) {
-            std::printf("radio://%d/%d/%s/%s\n", d.index, ch, radio::to_string(rate),
-                        o.address.c_str());
-            ++found;
-          }
-        }
+      for (const radio::RadioUri& uri : s.found) {
+        std::printf("radio://%d/%d/%s/%s\n", d.index, uri.channel, radio::to_string(uri.datarate),
+                    o.address.c_str());
+        ++found;
       }
     }
   }
@@ -216,31 +178,16 @@ struct PingOptions {
 };
 
 int run_ping(const PingOptions& o) {
-  auto link = open_from(o.common);
+  const auto link = open_from(o.common);
   if (!link) {
-    spdlog::error("{}", link.error().message);
     return 1;
   }
   std::vector<double> rtts_ms;
   for (int id = 0; id < o.count; ++id) {
-    // Crazyswarm's layout: u32 id, u64 microseconds.
-    std::array<std::uint8_t, 12> payload{};
-    const auto id32 = static_cast<std::uint32_t>(id);
-    const std::int64_t start_ns = radio::monotonic_ns();
-    const auto start_us = static_cast<std::uint64_t>(start_ns / 1000);
-    std::memcpy(payload.data(), &id32, sizeof id32);
-    std::memcpy(payload.data() + 4, &start_us, sizeof start_us);
-    const auto reply = request_reply(
-        **link, crtp::encode_echo(payload),
-        [&](const crtp::Packet& p) {
-          const auto echoed = crtp::decode_echo(p);
-          return echoed && echoed->size() == payload.size() &&
-                 std::equal(echoed->begin(), echoed->end(), payload.begin());
-        },
-        std::int64_t{o.timeout_ms} * kNsPerMs);
-    if (reply) {
-      const double rtt_ms =
-          static_cast<double>(radio::monotonic_ns() - start_ns) / static_cast<double>(kNsPerMs);
+    const auto rtt_ns = radio::echo_round_trip(*link, static_cast<std::uint32_t>(id),
+                                               request_options(o.timeout_ms));
+    if (rtt_ns) {
+      const double rtt_ms = static_cast<double>(*rtt_ns) / static_cast<double>(kNsPerMs);
       rtts_ms.push_back(rtt_ms);
       std::printf("echo id=%d rtt_ms=%.3f\n", id, rtt_ms);
     } else {
@@ -261,7 +208,7 @@ int run_ping(const PingOptions& o) {
                 *std::max_element(rtts_ms.begin(), rtts_ms.end()));
   }
   std::printf("\n");
-  print_counters((*link)->counters());
+  print_counters(link->counters());
   return received == static_cast<std::size_t>(o.count) ? 0 : 1;
 }
 
@@ -273,42 +220,23 @@ struct VersionOptions {
 };
 
 int run_version(const VersionOptions& o) {
-  auto link = open_from(o.common);
+  const auto link = open_from(o.common);
   if (!link) {
-    spdlog::error("{}", link.error().message);
     return 1;
   }
-  const std::int64_t timeout_ns = std::int64_t{o.timeout_ms} * kNsPerMs;
-  // cflib asks for the link source first and only trusts a Crazyflie banner.
-  const auto banner = request_reply(**link, crtp::encode_link_source(),
-                                    crtp::is_crazyflie_source_reply, timeout_ns);
-  if (!banner) {
+  const radio::CrazyflieIdentity id = radio::probe_protocol(*link, request_options(o.timeout_ms));
+  if (!id.crazyflie_banner) {
     spdlog::warn("no \"Bitcraze Crazyflie\" answer on the link source channel");
   }
-  const auto protocol = request_reply(
-      **link, crtp::encode_version_request(crtp::VersionCommand::kProtocol),
-      [](const crtp::Packet& p) { return static_cast<bool>(crtp::decode_protocol_version(p)); },
-      timeout_ns);
-  if (!protocol) {
+  if (!id.protocol_version) {
     spdlog::error("no protocol version reply within {} ms", o.timeout_ms);
-    print_counters((*link)->counters());
+    print_counters(link->counters());
     return 1;
   }
-  std::printf("protocol_version=%d\n", *crtp::decode_protocol_version(*protocol));
-  const auto firmware = request_reply(
-      **link, crtp::encode_version_request(crtp::VersionCommand::kFirmware),
-      [](const crtp::Packet& p) { return static_cast<bool>(crtp::decode_firmware_version(p)); },
-      timeout_ns);
-  std::printf("firmware=%s\n", firmware
-                                   ? std::string(*crtp::decode_firmware_version(*firmware)).c_str()
-                                   : "unknown");
-  const auto device = request_reply(
-      **link, crtp::encode_version_request(crtp::VersionCommand::kDeviceType),
-      [](const crtp::Packet& p) { return static_cast<bool>(crtp::decode_device_type(p)); },
-      timeout_ns);
-  std::printf("device_type=%s\n",
-              device ? std::string(*crtp::decode_device_type(*device)).c_str() : "unknown");
-  print_counters((*link)->counters());
+  std::printf("protocol_version=%d\n", *id.protocol_version);
+  std::printf("firmware=%s\n", id.firmware.value_or("unknown").c_str());
+  std::printf("device_type=%s\n", id.device_type.value_or("unknown").c_str());
+  print_counters(link->counters());
   return 0;
 }
 
@@ -330,17 +258,12 @@ void sleep_until(std::int64_t t_ns) {
 }
 
 int run_setpoint(const SetpointOptions& o) {
-  auto c = radio_config(o.common);
-  if (!c) {
-    spdlog::error("{}", c.error().message);
-    return 1;
-  }
-  auto link = open_from(o.common);
+  radio::RadioConfig config;
+  auto link = open_from(o.common, config);
   if (!link) {
-    spdlog::error("{}", link.error().message);
     return 1;
   }
-  radio::RadioWorker worker(std::move(*link), radio::worker_options(*c));
+  radio::RadioWorker worker(std::move(link), radio::worker_options(config));
   worker.start();
   const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / o.rate_hz));
   const crtp::Packet unlock = crtp::encode_legacy_setpoint({.thrust = 0});

@@ -3,6 +3,10 @@
 fbpf_test(NAME test_radio_udp SOURCES uri_test.cpp udp_link_test.cpp
   LIBS fbpf::drivers_radio LABELS unit threads)
 fbpf_test(NAME test_radio_udev_rules SOURCES udev_rules_test.cpp)
+# A simulated Crazyflie over UDP on loopback, for the link tools and `fbpf radio` tests.
+add_library(fbpf_udp_crazyflie STATIC udp_crazyflie.cpp)
+target_include_directories(fbpf_udp_crazyflie PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(fbpf_udp_crazyflie PUBLIC fbpf::core_proto_crtp PRIVATE fbpf::build_flags)
 
 pkg_check_modules(UMOCKDEV IMPORTED_TARGET umockdev-1.0)
 if(UMOCKDEV_FOUND)
@@ -23,12 +27,16 @@ if(UMOCKDEV_FOUND)
   fbpf_test(NAME test_crazyradio SOURCES crazyradio_test.cpp
     LIBS fbpf::drivers_radio fbpf_fake_crazyradio fbpf_radio_traffic
     LABELS umockdev unit WRAPPER ${umockdev_wrapper} TIMEOUT 120)
+  # request-reply, the protocol probe and the echo over UDP, the probe and the scan on the fake.
+  fbpf_test(NAME test_radio_link_tools SOURCES link_tools_test.cpp
+    LIBS fbpf::drivers_radio fbpf_fake_crazyradio fbpf_udp_crazyflie
+    LABELS umockdev unit WRAPPER ${umockdev_wrapper} TIMEOUT 120)
 else()
   message(STATUS "umockdev-1.0 not found: the fake-Crazyradio tests are not built "
                  "(scripts/deps/radio.txt lists the packages)")
 endif()
 if(UMOCKDEV_FOUND)
   fbpf_test(NAME test_radio_tool SOURCES radio_tool_test.cpp
-    LIBS fbpf::core_proto_crtp fbpf_fake_crazyradio
+    LIBS fbpf::core_proto_crtp fbpf_fake_crazyradio fbpf_udp_crazyflie
     LABELS umockdev integration WRAPPER ${umockdev_wrapper} TIMEOUT 120 DEPENDS fbpf)
 endif()

@@ -1,26 +1,17 @@
 // `fbpf radio ...` as a user runs it: against a simulated Crazyflie over UDP on loopback, and
 // against the fake Crazyradio (the child process inherits the umockdev testbed).
 #include <array>
-#include <atomic>
 #include <cstdio>
-#include <cstring>
-#include <mutex>
 #include <string>
-#include <thread>
 
-#include <arpa/inet.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
-#include <poll.h>
-#include <sys/socket.h>
-#include <unistd.h>
+#include <sys/wait.h>
 
-#include "core/proto/crtp/commander.hpp"
-#include "core/proto/crtp/packet.hpp"
 #include "tests/drivers/radio/fake_crazyradio.hpp"
+#include "tests/drivers/radio/udp_crazyflie.hpp"
 
-namespace crtp = fbpf::core::proto::crtp;
 using fbpf::tests::FakeCrazyradio;
+using fbpf::tests::UdpCrazyflie;
 
 namespace {
 
@@ -44,100 +35,6 @@ std::string run(const std::string& command, int& status) {
   status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
   return out;
 }
-
-// A minimal simulated Crazyflie over UDP: link source, version replies, echo.
-class UdpCrazyflie {
- public:
-  UdpCrazyflie() {
-    fd_ = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a);
-    socklen_t n = sizeof a;
-    getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &n);
-    port_ = ntohs(a.sin_port);
-    thread_ = std::thread([this] { serve(); });
-  }
-  ~UdpCrazyflie() {
-    running_.store(false, std::memory_order_release);
-    thread_.join();
-    close(fd_);
-  }
-  [[nodiscard]] std::uint16_t port() const { return port_; }
-  [[nodiscard]] int setpoints() const { return setpoints_.load(std::memory_order_acquire); }
-  [[nodiscard]] int stops() const { return stops_.load(std::memory_order_acquire); }
-  // What the commander got, in order: U unlock (legacy, thrust 0), S legacy with thrust,
-  // X stop setpoint, N notify-setpoints-stop (runs of U and S collapsed to one letter).
-  [[nodiscard]] std::string commander_log() const {
-    std::lock_guard lock(mutex_);
-    return log_;
-  }
-
- private:
-  void serve() {
-    while (running_.load(std::memory_order_acquire)) {
-      pollfd p{fd_, POLLIN, 0};
-      if (poll(&p, 1, 20) <= 0) {
-        continue;
-      }
-      std::array<std::uint8_t, 64> in{};
-      sockaddr_in from{};
-      socklen_t n = sizeof from;
-      const ssize_t got =
-          recvfrom(fd_, in.data(), in.size(), 0, reinterpret_cast<sockaddr*>(&from), &n);
-      auto packet =
-          crtp::packet_from_frame({in.data(), got > 0 ? static_cast<std::size_t>(got) : 0});
-      if (!packet) {
-        continue;
-      }
-      std::vector<std::uint8_t> reply;
-      const crtp::Packet& q = *packet;
-      if (q.is(crtp::Port::kLink, 0)) {
-        reply.assign(in.begin(), in.begin() + got);
-      } else if (q.is(crtp::Port::kLink, 1)) {
-        reply = {0xFD};
-        const char banner[] = "Bitcraze Crazyflie";
-        reply.insert(reply.end(), banner, banner + 18);
-      } else if (q.is(crtp::Port::kPlatform, 1) && q.size == 1) {
-        if (q.data[0] == 0) {
-          reply = {0xDD, 0x00, 12, 0, 0, 0};
-        } else if (q.data[0] == 1) {
-          reply = {0xDD, 0x01, '2', '0', '2', '6', '.', '0', '4'};
-        } else {
-          reply = {0xDD, 0x02, 'C', 'F', '2', '.', '1'};
-        }
-      } else if (auto legacy = crtp::decode_legacy_setpoint(q)) {
-        setpoints_.fetch_add(1, std::memory_order_acq_rel);
-        note(legacy->thrust == 0 ? 'U' : 'S');
-      } else if (q.is(crtp::Port::kGenericSetpoint, 0) && q.size == 1 && q.data[0] == 0) {
-        stops_.fetch_add(1, std::memory_order_acq_rel);
-        note('X');
-      } else if (q.is(crtp::Port::kGenericSetpoint, 1)) {
-        note('N');
-      }
-      if (!reply.empty()) {
-        sendto(fd_, reply.data(), reply.size(), 0, reinterpret_cast<sockaddr*>(&from), n);
-      }
-    }
-  }
-
-  void note(char kind) {
-    std::lock_guard lock(mutex_);
-    if (log_.empty() || log_.back() != kind || (kind != 'U' && kind != 'S')) {
-      log_ += kind;
-    }
-  }
-
-  int fd_ = -1;
-  std::uint16_t port_ = 0;
-  mutable std::mutex mutex_;
-  std::string log_;
-  std::atomic<bool> running_{true};
-  std::atomic<int> setpoints_{0};
-  std::atomic<int> stops_{0};
-  std::thread thread_;
-};
 
 }  // namespace
 

@@ -1,0 +1,120 @@
+#include "tests/drivers/radio/udp_crazyflie.hpp"
+
+#include <array>
+#include <vector>
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "core/proto/crtp/commander.hpp"
+#include "core/proto/crtp/packet.hpp"
+
+namespace fbpf::tests {
+
+namespace crtp = core::proto::crtp;
+
+UdpCrazyflie::UdpCrazyflie() {
+  fd_ = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  socklen_t n = sizeof a;
+  getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &n);
+  port_ = ntohs(a.sin_port);
+  thread_ = std::thread([this] { serve(); });
+}
+
+UdpCrazyflie::~UdpCrazyflie() {
+  running_.store(false, std::memory_order_release);
+  thread_.join();
+  close(fd_);
+}
+
+std::string UdpCrazyflie::commander_log() const {
+  std::lock_guard lock(mutex_);
+  return log_;
+}
+
+void UdpCrazyflie::console_before_answers(const std::string& text) {
+  std::lock_guard lock(mutex_);
+  console_ = text;
+}
+
+void UdpCrazyflie::serve() {
+  while (running_.load(std::memory_order_acquire)) {
+    pollfd p{fd_, POLLIN, 0};
+    if (poll(&p, 1, 20) <= 0) {
+      continue;
+    }
+    std::array<std::uint8_t, 64> in{};
+    sockaddr_in from{};
+    socklen_t n = sizeof from;
+    const ssize_t got =
+        recvfrom(fd_, in.data(), in.size(), 0, reinterpret_cast<sockaddr*>(&from), &n);
+    auto packet = crtp::packet_from_frame({in.data(), got > 0 ? static_cast<std::size_t>(got) : 0});
+    if (!packet) {
+      continue;
+    }
+    std::vector<std::uint8_t> reply;
+    const crtp::Packet& q = *packet;
+    const bool request = q.is(crtp::Port::kLink, 0) || q.is(crtp::Port::kLink, 1) ||
+                         (q.is(crtp::Port::kPlatform, 1) && q.size == 1);
+    if (request) {
+      requests_.fetch_add(1, std::memory_order_acq_rel);
+      int left = ignore_.load(std::memory_order_acquire);
+      if (left > 0 && ignore_.compare_exchange_strong(left, left - 1, std::memory_order_acq_rel)) {
+        continue;
+      }
+    }
+    if (q.is(crtp::Port::kLink, 0)) {
+      reply.assign(in.begin(), in.begin() + got);
+    } else if (q.is(crtp::Port::kLink, 1)) {
+      reply = {0xFD};
+      const char banner[] = "Bitcraze Crazyflie";
+      reply.insert(reply.end(), banner, banner + 18);
+    } else if (q.is(crtp::Port::kPlatform, 1) && q.size == 1) {
+      if (q.data[0] == 0) {
+        reply = {0xDD, 0x00, 12, 0, 0, 0};
+      } else if (q.data[0] == 1) {
+        reply = {0xDD, 0x01, '2', '0', '2', '6', '.', '0', '4'};
+      } else {
+        reply = {0xDD, 0x02, 'C', 'F', '2', '.', '1'};
+      }
+    } else if (auto legacy = crtp::decode_legacy_setpoint(q)) {
+      setpoints_.fetch_add(1, std::memory_order_acq_rel);
+      note(legacy->thrust == 0 ? 'U' : 'S');
+    } else if (q.is(crtp::Port::kGenericSetpoint, 0) && q.size == 1 && q.data[0] == 0) {
+      stops_.fetch_add(1, std::memory_order_acq_rel);
+      note('X');
+    } else if (q.is(crtp::Port::kGenericSetpoint, 1)) {
+      note('N');
+    }
+    if (reply.empty()) {
+      continue;
+    }
+    std::string console;
+    {
+      std::lock_guard lock(mutex_);
+      console = console_;
+    }
+    if (!console.empty()) {
+      std::vector<std::uint8_t> text{0x00};  // port 0 (console), channel 0
+      text.insert(text.end(), console.begin(), console.end());
+      sendto(fd_, text.data(), text.size(), 0, reinterpret_cast<sockaddr*>(&from), n);
+    }
+    sendto(fd_, reply.data(), reply.size(), 0, reinterpret_cast<sockaddr*>(&from), n);
+  }
+}
+
+void UdpCrazyflie::note(char kind) {
+  std::lock_guard lock(mutex_);
+  if (log_.empty() || log_.back() != kind || (kind != 'U' && kind != 'S')) {
+    log_ += kind;
+  }
+}
+
+}  // namespace fbpf::tests

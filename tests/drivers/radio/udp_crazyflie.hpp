@@ -1,0 +1,54 @@
+// A minimal simulated Crazyflie over UDP on loopback (CRTP over UDP, one packet per datagram):
+// it answers the link source (15:1), the platform version queries (13:1: protocol 12, firmware
+// "2026.04", device "CF2.1") and echoes (15:0), and records what the commander got. Tests can
+// make it ignore requests (lost datagrams) and send console text before each answer.
+// Thread context: the test thread calls the public functions; the server runs on its own
+// thread; atomics and a mutex join them (test code: locks are fine here).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <mutex>
+#include <string>
+#include <thread>
+
+namespace fbpf::tests {
+
+class UdpCrazyflie {
+ public:
+  UdpCrazyflie();
+  ~UdpCrazyflie();  // stops and joins the server thread
+
+  [[nodiscard]] std::uint16_t port() const { return port_; }
+  [[nodiscard]] std::string uri() const { return "udp://127.0.0.1:" + std::to_string(port_); }
+  [[nodiscard]] int setpoints() const { return setpoints_.load(std::memory_order_acquire); }
+  [[nodiscard]] int stops() const { return stops_.load(std::memory_order_acquire); }
+  // Requests (link, platform and echo packets) that reached it, answered or not.
+  [[nodiscard]] int requests() const { return requests_.load(std::memory_order_acquire); }
+  // What the commander got, in order: U unlock (legacy, thrust 0), S legacy with thrust,
+  // X stop setpoint, N notify-setpoints-stop (runs of U and S collapsed to one letter).
+  [[nodiscard]] std::string commander_log() const;
+
+  // The next `n` requests get no answer.
+  void ignore_requests(int n) { ignore_.store(n, std::memory_order_release); }
+  // Each answer is preceded by a console packet with this text (empty: none).
+  void console_before_answers(const std::string& text);
+
+ private:
+  void serve();
+  void note(char kind);
+
+  int fd_ = -1;
+  std::uint16_t port_ = 0;
+  mutable std::mutex mutex_;
+  std::string log_;      // guarded by mutex_
+  std::string console_;  // guarded by mutex_
+  std::atomic<bool> running_{true};
+  std::atomic<int> setpoints_{0};
+  std::atomic<int> stops_{0};
+  std::atomic<int> requests_{0};
+  std::atomic<int> ignore_{0};
+  std::thread thread_;
+};
+
+}  // namespace fbpf::tests
