@@ -1,5 +1,5 @@
-# Shared by the executables: configuration loading, logging set-up.
+# Shared by the executables: configuration loading, logging set-up, stopping on SIGINT/SIGTERM.
 fbpf_library(NAME app_config
-  SOURCES config.cpp toml_reader.cpp camera_calibration.cpp
+  SOURCES config.cpp toml_reader.cpp camera_calibration.cpp stop_signals.cpp
   PUBLIC fbpf::core_fbpf fbpf::core_vision fbpf::core_control fbpf::tomlpp
          fbpf::drivers_mocap_natnet fbpf::drivers_radio fbpf::drivers_camera)

@@ -1,6 +1,5 @@
 // `fbpf natnet decode|listen|serve`: decode datagrams and captures, follow a live stream, and
 // stand in for Motive on this machine.
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -11,13 +10,12 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
-#include <signal.h>
 #include <spdlog/spdlog.h>
-#include <time.h>
 
 #include "core/proto/natnet/decode.hpp"
 #include "core/proto/natnet/latency.hpp"
 #include "core/rt/latest_cell.hpp"
+#include "daemon/common/stop_signals.hpp"
 #include "daemon/fbpf/commands.hpp"
 #include "drivers/mocap/natnet/capture_file.hpp"
 #include "drivers/mocap/natnet/natnet_client.hpp"
@@ -30,19 +28,6 @@ namespace {
 namespace proto = core::proto::natnet;
 namespace nn = drivers::mocap::natnet;
 using json = nlohmann::ordered_json;
-
-std::atomic<bool> g_stop{false};  // set by SIGINT/SIGTERM; read by the listen/serve loops
-
-void on_signal(int) {
-  g_stop.store(true, std::memory_order_relaxed);
-}
-
-void install_stop_handler() {
-  struct sigaction action {};
-  action.sa_handler = on_signal;
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-}
 
 json vec(const proto::Vec3& v) {
   return json::array({v.x, v.y, v.z});
@@ -373,6 +358,7 @@ void log_event(void*, const nn::NatNetEvent& event) {
 }
 
 int run_listen(const ListenOptions& o) {
+  const common::StopSignals stop;
   nn::NatNetOptions options;
   if (auto ok = nn::apply_natnet_uri(o.uri, options); !ok) {
     spdlog::error("{}", ok.error().message);
@@ -396,13 +382,12 @@ int run_listen(const ListenOptions& o) {
                options.unicast ? "unicast" : "multicast",
                options.unicast ? options.server_ip : s.multicast_group, s.data_port,
                s.clock_frequency_hz);
-  install_stop_handler();
   const nn::NatNetStats& stats = (*client)->stats();
   core::rt::LatestReader<drivers::mocap::MocapPose> reader(cell);
   long printed = 0;
   std::int64_t next_status_ns = nn::monotonic_now_ns() + 1'000'000'000;
   std::uint64_t frames_at_status = 0;
-  while (!g_stop.load(std::memory_order_relaxed) && (o.count <= 0 || printed < o.count)) {
+  while (!stop.token().stop_requested() && (o.count <= 0 || printed < o.count)) {
     (*client)->poll(100'000'000);
     drivers::mocap::MocapPose pose;
     if (reader.read(pose).status == core::rt::ReadStatus::kFresh) {
@@ -460,21 +445,21 @@ int run_listen(const ListenOptions& o) {
 
 struct ServeOptions {
   nn::NatNetServerOptions server;
+  nn::ServeFramesOptions frames;
   std::string version = "4.2";
-  double rate_hz = 120.0;
-  long count = 0;
   std::string body = "Crazyflie";
   int body_id = 1;
   bool unicast = false;
 };
 
 int run_serve(ServeOptions o) {
+  const common::StopSignals stop;
   if (!proto::parse_version(o.version, o.server.version) || !o.server.version.at_least(2, 0)) {
     spdlog::error("--natnet-version: expected a version from 2.0, got \"{}\"", o.version);
     return EXIT_FAILURE;
   }
-  if (!(o.rate_hz > 0.0 && o.rate_hz <= 1000.0)) {
-    spdlog::error("--rate-hz: expected (0, 1000], got {}", o.rate_hz);
+  if (!(o.frames.rate_hz > 0.0 && o.frames.rate_hz <= 1000.0)) {
+    spdlog::error("--rate-hz: expected (0, 1000], got {}", o.frames.rate_hz);
     return EXIT_FAILURE;
   }
   o.server.multicast = !o.unicast;
@@ -499,22 +484,9 @@ int run_serve(ServeOptions o) {
       o.unicast ? std::string("by unicast to connected clients")
                 : "to " + o.server.multicast_group + ":" + std::to_string(o.server.data_port) +
                       " via " + o.server.multicast_interface,
-      o.rate_hz, o.body, o.body_id);
-  install_stop_handler();
-  const auto period_ns = static_cast<std::int64_t>(1e9 / o.rate_hz);
-  std::int64_t next_ns = nn::monotonic_now_ns();
-  proto::FrameOfData frame;
-  const double ticks_per_ns = static_cast<double>(o.server.clock_frequency_hz) * 1e-9;
-  for (std::int32_t number = 1;
-       !g_stop.load(std::memory_order_relaxed) && (o.count <= 0 || number <= o.count); ++number) {
-    // Poll commands until the frame is due.
-    for (std::int64_t now = nn::monotonic_now_ns(); now < next_ns; now = nn::monotonic_now_ns()) {
-      (*server)->poll_commands(next_ns - now);
-    }
-    frame.clear();
-    frame.frame_number = number;
-    const double t_s = static_cast<double>(number) / o.rate_hz;
-    // A circle of 1 m radius at 1 m height, in Motive's Y-up frame, yawing with its heading.
+      o.frames.rate_hz, o.body, o.body_id);
+  // A circle of 1 m radius at 1 m height, in Motive's Y-up frame, yawing with its heading.
+  const auto circle = [&](std::int32_t, double t_s, proto::FrameOfData& frame) {
     proto::RigidBody body;
     body.id = o.body_id;
     body.position_m = proto::Vec3{static_cast<float>(std::cos(0.5 * t_s)), 1.0F,
@@ -524,19 +496,10 @@ int run_serve(ServeOptions o) {
     body.mean_error_m = 0.0003F;
     body.params = proto::kRigidBodyTrackingValid;
     frame.rigid_bodies.push_back(body);
-    frame.timestamp_s = t_s;
-    const std::uint64_t ticks = (*server)->ticks_now();
-    // Pretend the cameras exposed 4 ms before sending and Motive got their data 1 ms before.
-    frame.has_high_res_stamps = true;
-    frame.transmit_ticks = ticks;
-    frame.data_received_ticks = ticks - static_cast<std::uint64_t>(1e6 * ticks_per_ns);
-    frame.mid_exposure_ticks = ticks - static_cast<std::uint64_t>(4e6 * ticks_per_ns);
-    frame.has_precision_stamp = o.server.version.at_least(4, 1);
-    if (auto ok = (*server)->send_frame(frame); !ok) {
-      spdlog::error("{}", ok.error().message);
-      return EXIT_FAILURE;
-    }
-    next_ns += period_ns;
+  };
+  if (auto ok = nn::serve_frames(**server, o.frames, circle, stop.token()); !ok) {
+    spdlog::error("{}", ok.error().message);
+    return EXIT_FAILURE;
   }
   const nn::NatNetServerStats& s = (*server)->stats();
   spdlog::info("natnet serve: {} frames; {} connects, {} model requests, {} keep-alives, {} echoes",
@@ -587,8 +550,8 @@ void add_natnet_command(CLI::App& app, int& exit_code) {
   s->add_flag("--unicast", serve->unicast, "Send frames to connected clients instead");
   s->add_option("--natnet-version", serve->version, "Bitstream version to speak")
       ->capture_default_str();
-  s->add_option("--rate-hz", serve->rate_hz, "Frame rate")->capture_default_str();
-  s->add_option("--count", serve->count, "Frames to send (0: until interrupted)");
+  s->add_option("--rate-hz", serve->frames.rate_hz, "Frame rate")->capture_default_str();
+  s->add_option("--count", serve->frames.count, "Frames to send (0: until interrupted)");
   s->add_option("--body", serve->body, "Rigid body name")->capture_default_str();
   s->add_option("--body-id", serve->body_id, "Rigid body Streaming ID")->capture_default_str();
   s->callback([serve, &exit_code] { exit_code = run_serve(*serve); });

@@ -174,4 +174,47 @@ void NatNetServer::send_raw(std::span<const std::uint8_t> datagram) {
   }
 }
 
+Expected<void> serve_frames(NatNetServer& server, const ServeFramesOptions& options,
+                            const FrameFill& fill, std::stop_token stop) {
+  if (!(options.rate_hz > 0.0 && options.rate_hz <= 1000.0)) {
+    return make_error("natnet server: frame rate must be in (0, 1000] Hz");
+  }
+  const auto period_ns = static_cast<std::int64_t>(1e9 / options.rate_hz);
+  const double ticks_per_ns = static_cast<double>(server.options().clock_frequency_hz) * 1e-9;
+  const auto exposure_ticks = static_cast<std::uint64_t>(
+      static_cast<double>(options.exposure_before_send_ns) * ticks_per_ns);
+  const auto received_ticks = static_cast<std::uint64_t>(
+      static_cast<double>(options.received_before_send_ns) * ticks_per_ns);
+  const bool precision_stamp = server.options().version.at_least(4, 1);
+  std::int64_t next_ns = monotonic_now_ns();
+  proto::FrameOfData frame;
+  for (std::int32_t number = 1;
+       !stop.stop_requested() && (options.count <= 0 || number <= options.count); ++number) {
+    // Answer commands until the frame is due.
+    for (std::int64_t now = monotonic_now_ns(); now < next_ns && !stop.stop_requested();
+         now = monotonic_now_ns()) {
+      server.poll_commands(std::min(next_ns - now, options.stop_check_ns));
+    }
+    if (stop.stop_requested()) {
+      break;
+    }
+    frame.clear();
+    frame.frame_number = number;
+    const double t_s = static_cast<double>(number) / options.rate_hz;
+    frame.timestamp_s = t_s;
+    fill(number, t_s, frame);
+    const std::uint64_t ticks = server.ticks_now();
+    frame.has_high_res_stamps = true;
+    frame.transmit_ticks = ticks;
+    frame.data_received_ticks = ticks - received_ticks;
+    frame.mid_exposure_ticks = ticks - exposure_ticks;
+    frame.has_precision_stamp = precision_stamp;
+    if (auto ok = server.send_frame(frame); !ok) {
+      return ok;
+    }
+    next_ns += period_ns;
+  }
+  return {};
+}
+
 }  // namespace fbpf::drivers::mocap::natnet

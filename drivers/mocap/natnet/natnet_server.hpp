@@ -7,7 +7,9 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -82,5 +84,28 @@ class NatNetServer {
       std::vector<std::uint8_t>(core::proto::natnet::kReceiveBufferBytes);
   NatNetServerStats stats_;
 };
+
+// How serve_frames() paces and stamps the frames it sends.
+struct ServeFramesOptions {
+  double rate_hz = 120.0;  // (0, 1000]
+  std::int64_t count = 0;  // frames to send; 0: until stop is requested
+  // Each frame's high-resolution stamps say the cameras exposed this long before it was sent,
+  // and Motive got their data this long before (as Motive's own stamps would).
+  std::int64_t exposure_before_send_ns = 4'000'000;
+  std::int64_t received_before_send_ns = 1'000'000;
+  // The longest wait for commands before stop is looked at again.
+  std::int64_t stop_check_ns = 100'000'000;
+};
+
+// Fills frame `number` (1, 2, ...) at `t_s` = number / rate_hz: rigid bodies, markers. The frame
+// comes cleared, with its number and timestamp set; the stamps are set after.
+using FrameFill =
+    std::function<void(std::int32_t number, double t_s, core::proto::natnet::FrameOfData& frame)>;
+
+// The server's loop (`fbpf natnet serve`, the simulator): from now, one frame every 1/rate_hz,
+// answering commands while it waits for the next; returns after `count` frames, when `stop` is
+// requested (within stop_check_ns), or with the error of a frame that could not be encoded.
+[[nodiscard]] Expected<void> serve_frames(NatNetServer& server, const ServeFramesOptions& options,
+                                          const FrameFill& fill, std::stop_token stop);
 
 }  // namespace fbpf::drivers::mocap::natnet

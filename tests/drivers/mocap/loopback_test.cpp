@@ -8,6 +8,7 @@
 // arrives). Tests use a pid-derived data port and their own group, so that parallel runs and
 // other programs do not see each other's frames.
 #include <atomic>
+#include <stop_token>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -274,6 +275,85 @@ TEST(NatNetLoopback, ForcedVersionWhenTheServerNeverAnswers) {
   ASSERT_TRUE(client) << client.error().message;
   EXPECT_FALSE((*client)->session().server_answered);
   EXPECT_EQ((*client)->session().version, o.forced_version);
+}
+
+// The server's own loop: paced frames numbered from 1, stamped, answering the client's commands
+// between frames; it ends when stop is requested.
+TEST(NatNetLoopback, ServeFramesStreamsUntilStopAndAnswersCommandsMeanwhile) {
+  NatNetServerOptions so;
+  so.multicast = false;
+  so.data_port = test_port(4);
+  const Names names;
+  auto server = open_server(so, names);
+  ASSERT_NE(server, nullptr);
+  std::stop_source stop;
+  std::atomic<int> filled{0};
+  Expected<void> served;
+  std::thread serving([&] {
+    served = serve_frames(
+        *server, {.rate_hz = 200.0},
+        [&](std::int32_t number, double t_s, proto::FrameOfData& f) {
+          EXPECT_EQ(f.frame_number, number);
+          EXPECT_DOUBLE_EQ(f.timestamp_s, t_s);
+          EXPECT_DOUBLE_EQ(t_s, number / 200.0);
+          EXPECT_TRUE(f.rigid_bodies.empty());  // cleared for each frame
+          proto::RigidBody quad;
+          quad.id = 7;
+          quad.position_m = proto::Vec3{0.5F, 1.2F, -0.3F};
+          quad.orientation = proto::Quat{0.0F, 0.0F, 0.0F, 1.0F};
+          quad.params = proto::kRigidBodyTrackingValid;
+          f.rigid_bodies.push_back(quad);
+          filled.fetch_add(1, std::memory_order_relaxed);
+        },
+        stop.get_token());
+  });
+  // The client's connect is answered by serve_frames() between frames (no other thread polls).
+  core::rt::LatestCell<MocapPose> cell;
+  EventLog log;
+  NatNetOptions o = client_options(*server, "Crazyflie");
+  o.unicast = true;
+  auto client = NatNetClient::connect(o, cell, &record, &log);
+  ASSERT_TRUE(client) << client.error().message;
+  for (int i = 0;
+       i < kMaxIterations && (*client)->stats().published.load(std::memory_order_relaxed) < 10;
+       ++i) {
+    (*client)->poll(1 * kMs);
+  }
+  stop.request_stop();
+  serving.join();
+  EXPECT_TRUE(served) << served.error().message;
+  EXPECT_GE((*client)->stats().published.load(std::memory_order_relaxed), 10U);
+  MocapPose pose;
+  ASSERT_NE(cell.read(pose), 0U);
+  EXPECT_GT(pose.frame_number, 1);
+  EXPECT_NEAR(pose.p_world_m[0], 0.5, 1e-6);
+  // The stamps say the cameras exposed 4 ms and Motive received 1 ms before sending.
+  ASSERT_TRUE(pose.has_system_latency);
+  EXPECT_NEAR(pose.system_latency_s, 0.004, 1e-6);
+  ASSERT_TRUE(pose.has_software_latency);
+  EXPECT_NEAR(pose.software_latency_s, 0.001, 1e-6);
+  EXPECT_EQ(server->stats().frames_sent, static_cast<std::uint64_t>(filled.load()));
+  EXPECT_GE(server->stats().connects, 1U);
+}
+
+TEST(NatNetLoopback, ServeFramesSendsCountFramesOrNoneWhenStoppedOrBadRate) {
+  NatNetServerOptions so;
+  so.data_port = test_port(5);
+  so.multicast_group = "239.255.42.98";
+  const Names names;
+  auto server = open_server(so, names);
+  ASSERT_NE(server, nullptr);
+  std::int32_t last = 0;
+  const FrameFill note = [&](std::int32_t number, double, proto::FrameOfData&) { last = number; };
+  ASSERT_TRUE(serve_frames(*server, {.rate_hz = 1000.0, .count = 5}, note, {}));
+  EXPECT_EQ(last, 5);
+  EXPECT_EQ(server->stats().frames_sent, 5U);
+  std::stop_source stopped;
+  stopped.request_stop();
+  ASSERT_TRUE(serve_frames(*server, {.rate_hz = 1000.0, .count = 5}, note, stopped.get_token()));
+  EXPECT_EQ(server->stats().frames_sent, 5U);
+  EXPECT_FALSE(serve_frames(*server, {.rate_hz = 0.0}, note, {}));
+  EXPECT_FALSE(serve_frames(*server, {.rate_hz = 2000.0}, note, {}));
 }
 
 }  // namespace

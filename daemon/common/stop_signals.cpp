@@ -1,0 +1,50 @@
+#include "daemon/common/stop_signals.hpp"
+
+#include <pthread.h>
+#include <time.h>
+
+namespace fbpf::common {
+
+namespace {
+
+// How long the waiter sleeps in sigtimedwait() before it looks whether it should end.
+constexpr long kWaitSliceNs = 50'000'000;
+
+sigset_t stop_set() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  return set;
+}
+
+}  // namespace
+
+StopSignals::StopSignals() {
+  const sigset_t set = stop_set();
+  pthread_sigmask(SIG_BLOCK, &set, &previous_mask_);
+  waiter_ = std::jthread([this, set](std::stop_token own) {
+    while (!own.stop_requested()) {
+      const timespec slice{0, kWaitSliceNs};
+      const int got = sigtimedwait(&set, nullptr, &slice);
+      if (got > 0) {
+        signal_.store(got, std::memory_order_release);
+        source_.request_stop();
+        return;
+      }
+    }
+  });
+}
+
+StopSignals::~StopSignals() {
+  waiter_.request_stop();
+  waiter_.join();
+  // A second Ctrl-C still pending would kill the process once unblocked: take it here.
+  const sigset_t set = stop_set();
+  const timespec now{0, 0};
+  while (sigtimedwait(&set, nullptr, &now) > 0) {
+  }
+  pthread_sigmask(SIG_SETMASK, &previous_mask_, nullptr);
+}
+
+}  // namespace fbpf::common

@@ -1,0 +1,38 @@
+// Ctrl-C for the executables: SIGINT and SIGTERM become a std::stop_token that loops check (and
+// that RtThread bodies and driver loops take), instead of a handler writing a global flag.
+// Construction blocks both signals in the calling thread, so threads it starts afterwards inherit
+// the block; one waiting thread of this object takes them with sigtimedwait() and requests stop.
+// While a StopSignals lives, SIGINT and SIGTERM no longer terminate the process: create it
+// before starting other threads, and let its owner (the command's run function) return.
+// Thread context: construct and destroy on one thread (the main thread); token() from any.
+#pragma once
+
+#include <atomic>
+#include <stop_token>
+#include <thread>
+
+#include <signal.h>
+
+namespace fbpf::common {
+
+class StopSignals {
+ public:
+  StopSignals();
+  // Stops the waiting thread and restores the signal mask the constructor found.
+  ~StopSignals();
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+  // Stop is requested at the first SIGINT or SIGTERM.
+  [[nodiscard]] std::stop_token token() const noexcept { return source_.get_token(); }
+  // The signal that requested stop, or 0.
+  [[nodiscard]] int signal() const noexcept { return signal_.load(std::memory_order_acquire); }
+
+ private:
+  sigset_t previous_mask_{};
+  std::stop_source source_;
+  std::atomic<int> signal_{0};
+  std::jthread waiter_;  // last: started after everything it reads
+};
+
+}  // namespace fbpf::common
