@@ -22,6 +22,7 @@
 #include "daemon/common/config.hpp"
 #include "daemon/fbpf/commands.hpp"
 #include "drivers/camera/open_camera.hpp"
+#include "drivers/camera/video_file_camera.hpp"
 
 namespace fbpf::tool {
 
@@ -40,95 +41,63 @@ struct TrackOptions {
   long max_frames = -1;
 };
 
-// Frames from a video file, a directory of images (sorted by name), or any camera URI
-// (drivers/camera/open_camera.hpp: v4l2://, file://, images://, sim://).
-class FrameSource {
- public:
-  static Expected<FrameSource> open(const std::string& input) {
-    FrameSource s;
-    namespace fs = std::filesystem;
-    if (input.find("://") != std::string::npos) {
-      auto camera = drivers::camera::open_camera(input);
-      if (!camera) return Unexpected(camera.error());
-      if (auto started = (*camera)->start(); !started) return Unexpected(started.error());
-      s.fps_ = (*camera)->format().rate_hz;
-      s.camera_ = std::move(*camera);
-      return s;
-    }
-    if (fs::is_directory(input)) {
-      for (const auto& entry : fs::directory_iterator(input)) {
-        std::string ext = entry.path().extension().string();
-        std::transform(ext.begin(), ext.end(), ext.begin(),
-                       [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-        if (entry.is_regular_file() &&
-            (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".tif" ||
-             ext == ".tiff" || ext == ".pgm" || ext == ".ppm")) {
-          s.files_.push_back(entry.path().string());
-        }
-      }
-      std::sort(s.files_.begin(), s.files_.end());
-      if (s.files_.empty()) {
-        return make_error(input + ": no images (png, jpg, bmp, tif, pgm, ppm) in the directory");
-      }
-      return s;
-    }
-    s.video_ = std::make_unique<cv::VideoCapture>(input);
-    if (!s.video_->isOpened()) {
-      return make_error(input + ": cannot open as a video (or image directory)");
-    }
-    s.fps_ = s.video_->get(cv::CAP_PROP_FPS);
-    return s;
+// The camera CLIP names: a camera URI as given (drivers/camera/open_camera.hpp: v4l2://,
+// file://, images://, sim://, paced as the URI says), or a plain path, read as fast as the
+// tracker takes it: a directory as an image sequence (every image in it, sorted by name), a file
+// as a video.
+Expected<std::unique_ptr<drivers::camera::Camera>> open_input(const std::string& input) {
+  namespace cam = drivers::camera;
+  std::unique_ptr<cam::Camera> camera;
+  if (input.find("://") != std::string::npos) {
+    auto opened = cam::open_camera(input);
+    if (!opened) return Unexpected(opened.error());
+    camera = std::move(*opened);
+  } else {
+    cam::Options options;
+    options.rate_hz = 0.0;  // as fast as next() is called
+    const auto kind = std::filesystem::is_directory(input) ? cam::VideoFileCamera::Kind::kImages
+                                                           : cam::VideoFileCamera::Kind::kClip;
+    camera = std::make_unique<cam::VideoFileCamera>(kind, input, options);
   }
+  if (auto started = camera->start(); !started) return Unexpected(started.error());
+  return camera;
+}
 
-  // The next frame as 8-bit grey; empty at the end. `error` is set for an unreadable image.
-  cv::Mat next(std::string& error) {
-    cv::Mat frame;
-    if (camera_) {
-      constexpr std::int64_t kCameraTimeoutNs = 2'000'000'000;
-      drivers::camera::FrameView view;
-      const auto status = camera_->next(view, kCameraTimeoutNs);
-      if (status == drivers::camera::Status::kEndOfStream) return {};
-      if (status != drivers::camera::Status::kFrame) {
-        error = std::string(drivers::camera::to_string(status)) + ": " + camera_->last_error();
-        return {};
-      }
-      frame = cv::Mat(view.height_px, view.width_px, CV_8U, const_cast<std::uint8_t*>(view.luma),
-                      static_cast<std::size_t>(view.stride_bytes))
-                  .clone();
-      camera_->release(view);
-      return frame;
-    }
-    if (video_) {
-      if (!video_->read(frame)) return {};
-    } else {
-      if (index_ >= files_.size()) return {};
-      const std::string& path = files_[index_++];
-      frame = cv::imread(path, cv::IMREAD_UNCHANGED);
-      if (frame.empty()) {
-        error = path + ": cannot read image";
-        return {};
-      }
-    }
-    if (frame.depth() != CV_8U) {
-      frame.convertTo(frame, CV_8U, frame.depth() == CV_16U ? 1.0 / 256.0 : 1.0);
-    }
-    if (frame.channels() == 3) {
-      cv::cvtColor(frame, frame, cv::COLOR_BGR2GRAY);
-    } else if (frame.channels() == 4) {
-      cv::cvtColor(frame, frame, cv::COLOR_BGRA2GRAY);
-    }
-    return frame;
-  }
-
-  [[nodiscard]] double fps() const { return fps_ > 0.0 ? fps_ : 30.0; }
-
- private:
-  std::vector<std::string> files_;
-  std::size_t index_ = 0;
-  std::unique_ptr<cv::VideoCapture> video_;
-  std::shared_ptr<drivers::camera::Camera> camera_;
-  double fps_ = 0.0;
+// One frame borrowed from the camera (no copy) as the tracker reads it.
+struct Frame {
+  drivers::camera::FrameView view;
+  cv::Mat luma;  // a header over view.luma
 };
+
+// The next frame, or false at the end of the stream. `error` is set when the source failed, and
+// with `strict` also when it skipped a frame it could not read (an unreadable image, a frame of
+// another size): a plain path is the user's data, where that is an error.
+bool next_frame(drivers::camera::Camera& camera, bool strict, Frame& frame, std::string& error) {
+  namespace cam = drivers::camera;
+  constexpr std::int64_t kCameraTimeoutNs = 2'000'000'000;
+  const std::uint64_t bad_before = camera.stats().bad_frames;
+  const cam::Status status = camera.next(frame.view, kCameraTimeoutNs);
+  if (strict && camera.stats().bad_frames != bad_before) {
+    error = camera.last_error();
+    if (status == cam::Status::kFrame) camera.release(frame.view);
+    return false;
+  }
+  if (status == cam::Status::kEndOfStream) return false;
+  if (status != cam::Status::kFrame) {
+    error = std::string(cam::to_string(status)) + ": " + camera.last_error();
+    return false;
+  }
+  frame.luma = cv::Mat(frame.view.height_px, frame.view.width_px, CV_8U,
+                       const_cast<std::uint8_t*>(frame.view.luma),
+                       static_cast<std::size_t>(frame.view.stride_bytes));
+  return true;
+}
+
+// Frames per second for the overlay video: the source's own rate, else the paced one, else 30.
+double overlay_fps(const drivers::camera::Format& format) {
+  if (format.source_rate_hz > 0.0) return format.source_rate_hz;
+  return format.rate_hz > 0.0 ? format.rate_hz : 30.0;
+}
 
 // Frames drawn with their features: inliers green, tracked outliers red, new corners blue.
 class Overlay {
@@ -266,26 +235,31 @@ int run_track(const TrackOptions& o) {
     }
   }
 
-  auto source = FrameSource::open(o.input);
+  auto source = open_input(o.input);
   if (!source) {
     std::cerr << "fbpf track: " << source.error().message << '\n';
     return 2;
   }
+  drivers::camera::Camera& input = **source;
+  const bool strict = o.input.find("://") == std::string::npos;
+  const double fps = overlay_fps(input.format());
   std::string read_error;
-  cv::Mat frame = source->next(read_error);
-  if (frame.empty()) {
+  Frame frame;
+  bool have = next_frame(input, strict, frame, read_error);
+  if (!have) {
     std::cerr << "fbpf track: " << (read_error.empty() ? o.input + ": no frames" : read_error)
               << '\n';
     return 2;
   }
-  auto camera = o.calib.empty() ? config::camera_model_from(cfg.vision, frame.cols, frame.rows)
+  const cv::Mat& first = frame.luma;
+  auto camera = o.calib.empty() ? config::camera_model_from(cfg.vision, first.cols, first.rows)
                                 : config::load_camera_model(o.calib);
   if (!camera) {
     std::cerr << "fbpf track: " << camera.error().message << '\n';
     return 2;
   }
-  if (camera->width_px() != frame.cols || camera->height_px() != frame.rows) {
-    std::cerr << "fbpf track: frames are " << frame.cols << "x" << frame.rows
+  if (camera->width_px() != first.cols || camera->height_px() != first.rows) {
+    std::cerr << "fbpf track: frames are " << first.cols << "x" << first.rows
               << " but the camera model is " << camera->width_px() << "x" << camera->height_px()
               << '\n';
     return 2;
@@ -304,16 +278,16 @@ int run_track(const TrackOptions& o) {
   long frames = 0;
   long lost_frames = 0;
   double detect_ms = 0.0, track_ms = 0.0, model_ms = 0.0;
-  for (; !frame.empty() && (o.max_frames < 0 || frames < o.max_frames);
-       frame = source->next(read_error)) {
-    const TrackResult& r = tracker->process(frame, monotonic_ns(nullptr));
+  for (; have && (o.max_frames < 0 || frames < o.max_frames);
+       input.release(frame.view), have = next_frame(input, strict, frame, read_error)) {
+    const TrackResult& r = tracker->process(frame.luma, monotonic_ns(nullptr));
     if (r.status != core::vision::FrameStatus::kOk) {
       spdlog::warn("frame {}: {}", frames, core::vision::to_string(r.status));
       ++frames;
       continue;
     }
     if (o.json) std::cout << frame_json(r).dump() << '\n';
-    if (overlay && !overlay->write(frame, r, source->fps())) {
+    if (overlay && !overlay->write(frame.luma, r, fps)) {
       std::cerr << "fbpf track: " << o.overlay << ": cannot write the overlay\n";
       return 1;
     }

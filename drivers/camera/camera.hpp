@@ -79,7 +79,10 @@ struct Format {
   int source_stride_bytes = 0;          // V4L2 bytesperline
   std::uint32_t source_size_bytes = 0;  // V4L2 sizeimage
   Field source_field = Field::kProgressive;
-  double rate_hz = 0.0;     // nominal frames (or fields) per second; 0 when unknown
+  double rate_hz = 0.0;  // nominal frames (or fields) per second; 0 when unknown
+  // The source's own rate where it has one apart from the pacing (a clip's fps, 30 for images;
+  // file:// and images:// set it), else 0.
+  double source_rate_hz = 0.0;
   std::string description;  // human-readable: driver, card, file name...
 };
 

@@ -22,6 +22,30 @@ constexpr double kMaxPlausibleFps = 1000.0;
 // FFmpeg reads every file format that matters; CAP_ANY would also try camera backends
 // (gphoto2 enumerates USB devices, and leaks doing it).
 constexpr int kBackend = cv::CAP_FFMPEG;
+
+// The image files a directory holds: what OpenCV's codecs here read, by extension in any case.
+bool is_image_file(const std::filesystem::directory_entry& entry) {
+  std::string ext = entry.path().extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return entry.is_regular_file() &&
+         (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".tif" ||
+          ext == ".tiff" || ext == ".pgm" || ext == ".ppm");
+}
+
+// Any decoded picture as 8-bit grey: 16-bit samples scaled down, colour by OpenCV's BGR weights.
+void to_grey(cv::Mat& decoded, cv::Mat& grey) {
+  if (decoded.depth() != CV_8U) {
+    decoded.convertTo(decoded, CV_8U, decoded.depth() == CV_16U ? 1.0 / 256.0 : 1.0);
+  }
+  if (decoded.channels() == 1) {
+    decoded.copyTo(grey);
+  } else if (decoded.channels() == 4) {
+    cv::cvtColor(decoded, grey, cv::COLOR_BGRA2GRAY);
+  } else {
+    cv::cvtColor(decoded, grey, cv::COLOR_BGR2GRAY);
+  }
+}
 }  // namespace
 
 struct VideoFileCamera::Decoder {
@@ -58,20 +82,20 @@ bool VideoFileCamera::decode_next() noexcept {
   try {
     if (kind_ == Kind::kImages) {
       while (file_index_ < files_.size()) {
-        decoder_->grey = cv::imread(files_[file_index_++], cv::IMREAD_GRAYSCALE);
-        if (!decoder_->grey.empty()) return true;
-        bump(counters_.bad_frames);  // unreadable file: counted, skipped
+        const std::string& file = files_[file_index_++];
+        decoder_->decoded = cv::imread(file, cv::IMREAD_UNCHANGED);
+        if (!decoder_->decoded.empty()) {
+          to_grey(decoder_->decoded, decoder_->grey);
+          return true;
+        }
+        // Unreadable file: counted, skipped, named in last_error().
+        std::snprintf(error_, sizeof error_, "%s: cannot read image", file.c_str());
+        bump(counters_.bad_frames);
       }
       return false;
     }
     if (!decoder_->capture.read(decoder_->decoded) || decoder_->decoded.empty()) return false;
-    if (decoder_->decoded.channels() == 1) {
-      decoder_->decoded.copyTo(decoder_->grey);
-    } else if (decoder_->decoded.channels() == 4) {
-      cv::cvtColor(decoder_->decoded, decoder_->grey, cv::COLOR_BGRA2GRAY);
-    } else {
-      cv::cvtColor(decoder_->decoded, decoder_->grey, cv::COLOR_BGR2GRAY);
-    }
+    to_grey(decoder_->decoded, decoder_->grey);
     return true;
   } catch (...) {
     bump(counters_.bad_frames);
@@ -96,14 +120,19 @@ Expected<void> VideoFileCamera::start() {
   if (started_) return {};
   double native_hz = kImagesRateHz;
   if (kind_ == Kind::kImages) {
-    std::string pattern = path_;
     std::error_code ec;
-    if (std::filesystem::is_directory(pattern, ec)) pattern += "/*.png";
-    glob_t g{};
-    const int r = ::glob(pattern.c_str(), 0, nullptr, &g);
-    for (std::size_t i = 0; r == 0 && i < g.gl_pathc; ++i)
-      files_.emplace_back(g.gl_pathv[i]);
-    ::globfree(&g);
+    if (std::filesystem::is_directory(path_, ec)) {
+      for (const auto& entry : std::filesystem::directory_iterator(path_, ec)) {
+        if (is_image_file(entry)) files_.push_back(entry.path().string());
+      }
+      std::sort(files_.begin(), files_.end());
+    } else {
+      glob_t g{};
+      const int r = ::glob(path_.c_str(), 0, nullptr, &g);
+      for (std::size_t i = 0; r == 0 && i < g.gl_pathc; ++i)
+        files_.emplace_back(g.gl_pathv[i]);
+      ::globfree(&g);
+    }
     if (files_.empty()) return make_error("images://" + path_ + ": no files match");
   } else {
     bool opened = false;
@@ -134,6 +163,7 @@ Expected<void> VideoFileCamera::start() {
       .source_size_bytes = static_cast<std::uint32_t>(g.cols * g.rows),
       .source_field = Field::kProgressive,
       .rate_hz = pace_hz_,
+      .source_rate_hz = native_hz,
       .description = (kind_ == Kind::kImages ? std::to_string(files_.size()) + " images " + path_
                                              : "video file " + path_)};
   pool_.reset(static_cast<std::uint32_t>(options_.pool_slots),
@@ -184,7 +214,11 @@ Status VideoFileCamera::next(FrameView& out, std::int64_t timeout_ns) noexcept {
     }
     const cv::Mat& g = decoder_->grey;
     if (g.cols == format_.width_px && g.rows == format_.height_px && g.type() == CV_8UC1) break;
-    bump(counters_.bad_frames);  // a frame of another size: counted, skipped
+    // A frame of another size: counted, skipped, said in last_error().
+    std::snprintf(error_, sizeof error_, "%s: frame %llu is %dx%d, not %dx%d as the first",
+                  path_.c_str(), static_cast<unsigned long long>(sequence_), g.cols, g.rows,
+                  format_.width_px, format_.height_px);
+    bump(counters_.bad_frames);
     ++sequence_;
   }
   const std::uint32_t slot = pool_.acquire();

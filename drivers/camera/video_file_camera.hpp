@@ -1,5 +1,7 @@
 // The recorded sources: `file://clip.mp4` (any video OpenCV's videoio reads) and
-// `images:///dir/*.png` (a sorted glob; a directory means every PNG in it). Frames are paced at
+// `images:///dir/*.png` (a sorted glob; a directory means every image in it, sorted by name:
+// png, jpg, jpeg, bmp, tif, tiff, pgm, ppm). Every picture becomes 8-bit grey the same way
+// (16-bit samples scaled by 1/256, colour by OpenCV's BGR-to-grey weights). Frames are paced at
 // the source's own rate (the clip's fps, 30 Hz for images), at `rate_hz`, or as fast as next()
 // is called (`rate=0`). When paced, a slow consumer gets the frame that is due now and the ones
 // it missed count as superseded, exactly as with a live camera. Timestamps are start time plus
@@ -33,7 +35,9 @@ class VideoFileCamera final : public Camera {
   [[nodiscard]] const Format& format() const override { return format_; }
   [[nodiscard]] const char* last_error() const noexcept override { return error_; }
 
-  // The image files an images:// URI names, sorted (empty for a clip).
+  // The image files an images:// URI names, sorted (empty for a clip). An unreadable one, or a
+  // frame of another size than the first, is skipped, counted in Stats::bad_frames and named in
+  // last_error().
   [[nodiscard]] const std::vector<std::string>& files() const noexcept { return files_; }
 
  private:

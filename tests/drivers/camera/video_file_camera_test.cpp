@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <unistd.h>
 
@@ -126,6 +127,59 @@ TEST_F(Files, UnreadableAndMisSizedImagesAreCountedAndSkipped) {
   EXPECT_EQ(camera->stats().bad_frames, 2U);
 }
 
+TEST_F(Files, ADirectoryHoldsEveryImageKindAndColourBecomesGreyByOpenCvsWeights) {
+  cv::Mat colour(48, 64, CV_8UC3);
+  for (int y = 0; y < colour.rows; ++y) {
+    for (int x = 0; x < colour.cols; ++x)
+      colour.at<cv::Vec3b>(y, x) =
+          cv::Vec3b(static_cast<std::uint8_t>(3 * x), static_cast<std::uint8_t>(4 * y),
+                    static_cast<std::uint8_t>(x + y));
+  }
+  cv::Mat deep;
+  picture(1).convertTo(deep, CV_16U, 256.0);
+  ASSERT_TRUE(cv::imwrite((dir_ / "a.png").string(), colour));
+  ASSERT_TRUE(cv::imwrite((dir_ / "b.PGM").string(), picture(2)));
+  ASSERT_TRUE(cv::imwrite((dir_ / "c.tif").string(), deep));
+  std::FILE* text = std::fopen((dir_ / "d.txt").c_str(), "w");
+  std::fputs("not an image", text);
+  std::fclose(text);
+  auto camera = started("images://" + dir_.string() + "?rate=0");
+  ASSERT_TRUE(camera);
+  auto* files = dynamic_cast<VideoFileCamera*>(camera.get());
+  ASSERT_NE(files, nullptr);
+  ASSERT_EQ(files->files().size(), 3U);  // not d.txt
+  EXPECT_EQ(fs::path(files->files()[1]).filename(), "b.PGM");
+  EXPECT_DOUBLE_EQ(camera->format().source_rate_hz, VideoFileCamera::kImagesRateHz);
+  cv::Mat expected;
+  cv::cvtColor(colour, expected, cv::COLOR_BGR2GRAY);
+  for (const cv::Mat& want : {expected, picture(2), picture(1)}) {
+    FrameView v;
+    ASSERT_EQ(camera->next(v, kTimeoutNs), Status::kFrame);
+    const cv::Mat got(v.height_px, v.width_px, CV_8U, const_cast<std::uint8_t*>(v.luma),
+                      static_cast<std::size_t>(v.stride_bytes));
+    EXPECT_EQ(cv::norm(got, want, cv::NORM_INF), 0.0) << v.sequence;
+    camera->release(v);
+  }
+  EXPECT_EQ(camera->stats().bad_frames, 0U);
+}
+
+TEST_F(Files, ASkippedImageIsNamedInTheLastError) {
+  write_images(1);
+  std::FILE* junk = std::fopen((dir_ / "frame_001.png").c_str(), "w");
+  std::fputs("not a png", junk);
+  std::fclose(junk);
+  auto camera = started("images://" + dir_.string() + "?rate=0");
+  ASSERT_TRUE(camera);
+  FrameView v;
+  ASSERT_EQ(camera->next(v, kTimeoutNs), Status::kFrame);
+  camera->release(v);
+  EXPECT_EQ(camera->next(v, kTimeoutNs), Status::kEndOfStream);
+  EXPECT_EQ(camera->stats().bad_frames, 1U);
+  EXPECT_NE(std::string(camera->last_error()).find("frame_001.png: cannot read image"),
+            std::string::npos)
+      << camera->last_error();
+}
+
 TEST_F(Files, VideoClipThroughOpenCv) {
   const std::string clip = (dir_ / "clip.avi").string();
   {
@@ -138,6 +192,7 @@ TEST_F(Files, VideoClipThroughOpenCv) {
   auto camera = started("file://" + clip + "?rate=0");
   ASSERT_TRUE(camera);
   EXPECT_DOUBLE_EQ(camera->format().rate_hz, 0.0);
+  EXPECT_DOUBLE_EQ(camera->format().source_rate_hz, 25.0);  // the clip's own, though not paced
   int frames = 0;
   FrameView v;
   while (camera->next(v, kTimeoutNs) == Status::kFrame) {
