@@ -135,6 +135,24 @@ void print_probe_text(const cam::V4l2Probe& p) {
   std::cout << "timestamps: " << p.timestamp_clock << ", " << p.timestamp_source << '\n';
 }
 
+// Opens and starts the camera `uri` names; null after printing why, with the exit code in
+// `exit_code` (2: the URI or its options are wrong, 1: the camera would not start).
+std::unique_ptr<cam::Camera> open_started(const std::string& uri, const cam::Options& options,
+                                          const char* subcommand, int& exit_code) {
+  auto camera = cam::open_camera(uri, options);
+  if (!camera) {
+    std::cerr << "fbpf camera " << subcommand << ": " << camera.error().message << '\n';
+    exit_code = 2;
+    return nullptr;
+  }
+  if (auto started = (*camera)->start(); !started) {
+    std::cerr << "fbpf camera " << subcommand << ": " << started.error().message << '\n';
+    exit_code = 1;
+    return nullptr;
+  }
+  return std::move(*camera);
+}
+
 int run_probe(const CameraOptions& o) {
   auto options = base_options(o);
   if (!options) {
@@ -160,18 +178,12 @@ int run_probe(const CameraOptions& o) {
     }
   }
   // What streaming actually gives: the settled format and one frame.
-  auto camera = cam::open_camera(o.uri, *options);
-  if (!camera) {
-    std::cerr << "fbpf camera probe: " << camera.error().message << '\n';
-    return 2;
-  }
-  if (auto started = (*camera)->start(); !started) {
-    std::cerr << "fbpf camera probe: " << started.error().message << '\n';
-    return 1;
-  }
-  const cam::Format& f = (*camera)->format();
+  int exit_code = 0;
+  const auto camera = open_started(o.uri, *options, "probe", exit_code);
+  if (!camera) return exit_code;
+  const cam::Format& f = camera->format();
   cam::FrameView frame;
-  const cam::Status status = (*camera)->next(frame, options->timeout_ms * 1'000'000);
+  const cam::Status status = camera->next(frame, options->timeout_ms * 1'000'000);
   if (o.json) {
     out["stream"] = format_json(f);
     out["first_frame"] = status == cam::Status::kFrame
@@ -192,12 +204,11 @@ int run_probe(const CameraOptions& o) {
                 << ", kernel-to-user " << (frame.received_t_ns - frame.t_ns) / 1000 << " us, field "
                 << cam::to_string(frame.field) << '\n';
     } else {
-      std::cout << "frame:      " << cam::to_string(status) << ": " << (*camera)->last_error()
-                << '\n';
+      std::cout << "frame:      " << cam::to_string(status) << ": " << camera->last_error() << '\n';
     }
   }
-  if (status == cam::Status::kFrame) (*camera)->release(frame);
-  (*camera)->stop();
+  if (status == cam::Status::kFrame) camera->release(frame);
+  camera->stop();
   return status == cam::Status::kFrame ? 0 : 1;
 }
 
@@ -207,15 +218,9 @@ int run_record(const CameraOptions& o) {
     std::cerr << "fbpf camera record: " << options.error().message << '\n';
     return 2;
   }
-  auto camera = cam::open_camera(o.uri, *options);
-  if (!camera) {
-    std::cerr << "fbpf camera record: " << camera.error().message << '\n';
-    return 2;
-  }
-  if (auto started = (*camera)->start(); !started) {
-    std::cerr << "fbpf camera record: " << started.error().message << '\n';
-    return 1;
-  }
+  int exit_code = 0;
+  const auto camera = open_started(o.uri, *options, "record", exit_code);
+  if (!camera) return exit_code;
   std::error_code ec;
   std::filesystem::create_directories(o.out, ec);
   const std::filesystem::path dir(o.out);
@@ -227,13 +232,12 @@ int run_record(const CameraOptions& o) {
   csv << "index,sequence,t_ns,received_t_ns,field,width_px,height_px,file\n";
   int recorded = 0;
   int timeouts_in_a_row = 0;
-  int exit_code = 0;
   while (recorded < o.frames) {
     cam::FrameView frame;
-    const cam::Status status = (*camera)->next(frame, options->timeout_ms * 1'000'000);
+    const cam::Status status = camera->next(frame, options->timeout_ms * 1'000'000);
     if (status == cam::Status::kEndOfStream) break;
     if (status != cam::Status::kFrame) {
-      spdlog::warn("camera: {}: {}", cam::to_string(status), (*camera)->last_error());
+      spdlog::warn("camera: {}: {}", cam::to_string(status), camera->last_error());
       if (status == cam::Status::kError || ++timeouts_in_a_row >= o.max_timeouts) {
         exit_code = 1;
         break;
@@ -248,21 +252,21 @@ int run_record(const CameraOptions& o) {
                        static_cast<std::size_t>(frame.stride_bytes));
     if (!cv::imwrite((dir / name).string(), luma)) {
       std::cerr << "fbpf camera record: " << (dir / name).string() << ": cannot write\n";
-      (*camera)->release(frame);
+      camera->release(frame);
       exit_code = 1;
       break;
     }
     csv << recorded << ',' << frame.sequence << ',' << frame.t_ns << ',' << frame.received_t_ns
         << ',' << cam::to_string(frame.field) << ',' << frame.width_px << ',' << frame.height_px
         << ',' << name << '\n';
-    (*camera)->release(frame);
+    camera->release(frame);
     ++recorded;
   }
   const nlohmann::json summary = {{"recorded", recorded},
                                   {"out", o.out},
-                                  {"format", format_json((*camera)->format())},
-                                  {"stats", stats_json((*camera)->stats())}};
-  (*camera)->stop();
+                                  {"format", format_json(camera->format())},
+                                  {"stats", stats_json(camera->stats())}};
+  camera->stop();
   std::cout << summary.dump() << '\n';
   return exit_code;
 }
