@@ -23,6 +23,13 @@ sigset_t stop_set() {
 StopSignals::StopSignals() {
   const sigset_t set = stop_set();
   pthread_sigmask(SIG_BLOCK, &set, &previous_mask_);
+  // An ignored signal is discarded even while blocked (a shell starts background jobs with
+  // SIGINT ignored): the default disposition lets sigtimedwait() take it. Blocked, the default
+  // action never runs.
+  struct sigaction default_action {};
+  default_action.sa_handler = SIG_DFL;
+  sigaction(SIGINT, &default_action, &previous_int_);
+  sigaction(SIGTERM, &default_action, &previous_term_);
   waiter_ = std::jthread([this, set](std::stop_token own) {
     while (!own.stop_requested()) {
       const timespec slice{0, kWaitSliceNs};
@@ -44,6 +51,8 @@ StopSignals::~StopSignals() {
   const timespec now{0, 0};
   while (sigtimedwait(&set, nullptr, &now) > 0) {
   }
+  sigaction(SIGINT, &previous_int_, nullptr);
+  sigaction(SIGTERM, &previous_term_, nullptr);
   pthread_sigmask(SIG_SETMASK, &previous_mask_, nullptr);
 }
 

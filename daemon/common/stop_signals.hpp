@@ -2,8 +2,9 @@
 // that RtThread bodies and driver loops take), instead of a handler writing a global flag.
 // Construction blocks both signals in the calling thread, so threads it starts afterwards inherit
 // the block; one waiting thread of this object takes them with sigtimedwait() and requests stop.
-// While a StopSignals lives, SIGINT and SIGTERM no longer terminate the process: create it
-// before starting other threads, and let its owner (the command's run function) return.
+// While a StopSignals lives, SIGINT and SIGTERM (even ones the parent ignored) no longer end the
+// process but request stop: create it before starting other threads, and let its owner (the
+// command's run function) return.
 // Thread context: construct and destroy on one thread (the main thread); token() from any.
 #pragma once
 
@@ -18,7 +19,7 @@ namespace fbpf::common {
 class StopSignals {
  public:
   StopSignals();
-  // Stops the waiting thread and restores the signal mask the constructor found.
+  // Stops the waiting thread and restores the signal mask and dispositions it found.
   ~StopSignals();
   StopSignals(const StopSignals&) = delete;
   StopSignals& operator=(const StopSignals&) = delete;
@@ -30,6 +31,8 @@ class StopSignals {
 
  private:
   sigset_t previous_mask_{};
+  struct sigaction previous_int_ {};
+  struct sigaction previous_term_ {};
   std::stop_source source_;
   std::atomic<int> signal_{0};
   std::jthread waiter_;  // last: started after everything it reads

@@ -12,6 +12,7 @@
 #include "core/proto/crtp/service.hpp"
 #include "drivers/radio/open_link.hpp"
 #include "drivers/radio/radio_link.hpp"
+#include "drivers/radio/radio_worker.hpp"
 #include "drivers/radio/udp_link.hpp"
 #include "tests/drivers/radio/fake_crazyradio.hpp"
 #include "tests/drivers/radio/udp_crazyflie.hpp"
