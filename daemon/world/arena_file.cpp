@@ -1,4 +1,4 @@
-#include "daemon/fbpf/arena_file.hpp"
+#include "daemon/world/arena_file.hpp"
 
 #include <algorithm>
 #include <sstream>
@@ -13,7 +13,7 @@
 #include "daemon/common/toml_reader.hpp"
 #include "drivers/platform/read_file.hpp"
 
-namespace fbpf::tool {
+namespace fbpf::world {
 
 namespace {
 
@@ -205,4 +205,4 @@ Expected<ArenaFile> load_arena(const std::filesystem::path& path) {
   return parse_arena(*text, path);
 }
 
-}  // namespace fbpf::tool
+}  // namespace fbpf::world
