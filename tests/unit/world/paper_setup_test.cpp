@@ -30,22 +30,21 @@ TEST(World, LoadsTheArenaTheFloorAndThePapersSetupThatPointsIntoThem) {
   EXPECT_EQ(w.arena->arena.name, "short");
   EXPECT_DOUBLE_EQ(w.setup.timeout_s, 25.0);
   EXPECT_EQ(w.setup.photometric.noise_sigma, w.arena->photometric.noise_sigma);
-  // The fence is the arena's, 0.3 m out; the tracker's loss rule is the setup's.
+  // The fence is the arena's, 0.3 m out; the renderer's geometry is built once, for the trials.
   EXPECT_DOUBLE_EQ(w.setup.control.geofence.x_min_m, -0.3);
   EXPECT_DOUBLE_EQ(w.setup.control.geofence.x_max_m, w.arena->arena.size_m.x() + 0.3);
   EXPECT_DOUBLE_EQ(w.setup.control.geofence.y_max_m, w.arena->arena.size_m.y() + 0.3);
-  EXPECT_EQ(w.setup.tracker.lost_below_inliers, w.setup.loss.inliers);
-  EXPECT_EQ(w.setup.tracker.lost_after_frames, w.setup.loss.frames);
+  EXPECT_TRUE(w.setup.render_geometry);
 }
 
 TEST(World, MissingFilesAreClearErrors) {
   auto no_arena = load_world(kSource / "no/such/arena.toml", kCalibration, 10.0);
   ASSERT_FALSE(no_arena);
-  EXPECT_NE(no_arena.error().message.find("arena.toml: cannot read arena file"), std::string::npos)
+  EXPECT_NE(no_arena.error().message.find("arena.toml: cannot read: No such file or directory"), std::string::npos)
       << no_arena.error().message;
   auto no_camera = load_world(kArena, kSource / "no/such/camera.yaml", 10.0);
   ASSERT_FALSE(no_camera);
-  EXPECT_NE(no_camera.error().message.find("camera.yaml: cannot read calibration file"),
+  EXPECT_NE(no_camera.error().message.find("camera.yaml: cannot read: No such file or directory"),
             std::string::npos)
       << no_camera.error().message;
   auto not_a_calibration = load_calibration(kArena);
