@@ -4,6 +4,8 @@
 #include <cmath>
 #include <utility>
 
+#include "core/common/enum_names.hpp"
+
 namespace fbpf::core::proto::command {
 
 namespace {
@@ -18,6 +20,11 @@ constexpr std::array<std::string_view, kErrorCodeCount> kErrorNames = {
 constexpr std::array<std::string_view, kCommandKindCount> kCommandNames = {
     "status", "watch", "takeoff", "goto",    "hold",    "land",
     "stop",   "get",   "set",     "version", "profile",
+};
+
+// Per command, in CommandKind's order: whether it changes what the vehicle or the daemon does.
+constexpr std::array<bool, kCommandKindCount> kMutating = {
+    false, false, true, true, true, true, true, false, true, false, true,
 };
 
 constexpr std::array<std::string_view, 3> kProfileActions = {"start", "stop", "report"};
@@ -185,11 +192,9 @@ Expected<void, RequestError> read_arguments(const json& object, Request& request
       if (!action->has_value()) {
         return fail(id, ErrorCode::kBadArgument, "\"action\" is required (start, stop or report)");
       }
-      for (std::size_t i = 0; i < kProfileActions.size(); ++i) {
-        if (**action == kProfileActions[i]) {
-          request.profile = static_cast<ProfileAction>(i);
-          return {};
-        }
+      if (auto profile = enum_from_name<ProfileAction>(kProfileActions, **action)) {
+        request.profile = *profile;
+        return {};
       }
       return fail(id, ErrorCode::kBadArgument,
                   "\"action\" must be start, stop or report, not \"" + **action + "\"");
@@ -223,12 +228,7 @@ std::string_view error_code_name(ErrorCode code) {
 }
 
 std::optional<ErrorCode> error_code_from_name(std::string_view name) {
-  for (std::size_t i = 0; i < kErrorNames.size(); ++i) {
-    if (kErrorNames[i] == name) {
-      return static_cast<ErrorCode>(i);
-    }
-  }
-  return std::nullopt;
+  return enum_from_name<ErrorCode>(kErrorNames, name);
 }
 
 std::string_view command_name(CommandKind kind) {
@@ -236,31 +236,11 @@ std::string_view command_name(CommandKind kind) {
 }
 
 std::optional<CommandKind> command_from_name(std::string_view name) {
-  for (std::size_t i = 0; i < kCommandNames.size(); ++i) {
-    if (kCommandNames[i] == name) {
-      return static_cast<CommandKind>(i);
-    }
-  }
-  return std::nullopt;
+  return enum_from_name<CommandKind>(kCommandNames, name);
 }
 
 bool is_mutating(CommandKind kind) {
-  switch (kind) {
-    case CommandKind::kTakeOff:
-    case CommandKind::kGoTo:
-    case CommandKind::kHold:
-    case CommandKind::kLand:
-    case CommandKind::kStop:
-    case CommandKind::kSet:
-    case CommandKind::kProfile:
-      return true;
-    case CommandKind::kStatus:
-    case CommandKind::kWatch:
-    case CommandKind::kGet:
-    case CommandKind::kVersion:
-      return false;
-  }
-  return true;
+  return kMutating.at(static_cast<std::size_t>(kind));
 }
 
 int json_depth(std::string_view text, int limit) {

@@ -12,16 +12,13 @@
 
 #include "tests/integration/command/socket_client.hpp"
 
+namespace fbpf::daemon {
 namespace {
 
-namespace cmd = fbpf::core::proto::command;
-using fbpf::daemon::ClientId;
-using fbpf::daemon::CommandServer;
-using fbpf::daemon::CommandServerOptions;
-using fbpf::daemon::Peer;
-using fbpf::test::Client;
-using fbpf::test::SocketDir;
+namespace cmd = core::proto::command;
 using nlohmann::json;
+using test::Client;
+using test::SocketDir;
 
 constexpr std::int64_t kSecond = 1'000'000'000;
 
@@ -90,19 +87,31 @@ CommandServerOptions options_in(const SocketDir& dir) {
   return options;
 }
 
-}  // namespace
+// A server on a fresh socket: a test may change `options` before start().
+class CommandServerTest : public ::testing::Test {
+ protected:
+  [[nodiscard]] bool start(bool defer = false) {
+    server = open_server(options, served, defer);
+    return server != nullptr;
+  }
+  [[nodiscard]] std::filesystem::path socket() const { return options.socket_path; }
 
-TEST(CommandServer, AnswersRequestsWithTheirIdAndThePeersCredentials) {
   SocketDir dir;
   Served served;
-  auto server = open_server(options_in(dir), served);
-  ASSERT_NE(server, nullptr);
+  CommandServerOptions options = options_in(dir);
+  std::unique_ptr<CommandServer> server;
+};
+
+}  // namespace
+
+TEST_F(CommandServerTest, AnswersRequestsWithTheirIdAndThePeersCredentials) {
+  ASSERT_TRUE(start());
   struct stat st {};
   ASSERT_EQ(::stat((dir.path() / "fbpfd.sock").c_str(), &st), 0);
   EXPECT_TRUE(S_ISSOCK(st.st_mode));
   EXPECT_EQ(st.st_mode & 0777U, 0660U);
 
-  Client client(dir.path() / "fbpfd.sock");
+  Client client(socket());
   ASSERT_TRUE(client.connected());
   ASSERT_TRUE(client.send("{\"id\":41,\"cmd\":\"status\"}\n{\"id\":42,\"cmd\":\"version\"}\n"));
   const json first = reply_of(exchange(*server, client, 0));
@@ -117,12 +126,9 @@ TEST(CommandServer, AnswersRequestsWithTheirIdAndThePeersCredentials) {
   EXPECT_EQ(server->stats().requests, 2U);
 }
 
-TEST(CommandServer, BadLinesGetErrorRepliesAndTheConnectionLives) {
-  SocketDir dir;
-  Served served;
-  auto server = open_server(options_in(dir), served);
-  ASSERT_NE(server, nullptr);
-  Client client(dir.path() / "fbpfd.sock");
+TEST_F(CommandServerTest, BadLinesGetErrorRepliesAndTheConnectionLives) {
+  ASSERT_TRUE(start());
+  Client client(socket());
   ASSERT_TRUE(client.send("not json\n"));
   json reply = reply_of(exchange(*server, client, 0));
   EXPECT_EQ(reply["ok"], false);
@@ -146,14 +152,10 @@ TEST(CommandServer, BadLinesGetErrorRepliesAndTheConnectionLives) {
   EXPECT_EQ(served.requests.size(), 1U);
 }
 
-TEST(CommandServer, RefusesClientsOverTheLimitAndClosesIdleOnes) {
-  SocketDir dir;
-  Served served;
-  CommandServerOptions options = options_in(dir);
+TEST_F(CommandServerTest, RefusesClientsOverTheLimitAndClosesIdleOnes) {
   options.max_clients = 2;
   options.idle_timeout_ns = 5 * kSecond;
-  auto server = open_server(options, served);
-  ASSERT_NE(server, nullptr);
+  ASSERT_TRUE(start());
   Client a(options.socket_path);
   Client b(options.socket_path);
   server->poll(10, 0);
@@ -174,12 +176,9 @@ TEST(CommandServer, RefusesClientsOverTheLimitAndClosesIdleOnes) {
   EXPECT_EQ(server->stats().clients, 1U);
 }
 
-TEST(CommandServer, AHalfClosedClientStillGetsItsReply) {
-  SocketDir dir;
-  Served served;
-  auto server = open_server(options_in(dir), served);
-  ASSERT_NE(server, nullptr);
-  Client client(dir.path() / "fbpfd.sock");
+TEST_F(CommandServerTest, AHalfClosedClientStillGetsItsReply) {
+  ASSERT_TRUE(start());
+  Client client(socket());
   ASSERT_TRUE(client.send("{\"id\":5,\"cmd\":\"status\"}\n"));
   client.shutdown_write();
   const json reply = reply_of(exchange(*server, client, 0));
@@ -189,12 +188,9 @@ TEST(CommandServer, AHalfClosedClientStillGetsItsReply) {
   EXPECT_EQ(server->stats().clients, 0U);
 }
 
-TEST(CommandServer, DeferredRepliesReachTheirClientAndLostOnesAreCounted) {
-  SocketDir dir;
-  Served served;
-  auto server = open_server(options_in(dir), served, /*defer=*/true);
-  ASSERT_NE(server, nullptr);
-  Client client(dir.path() / "fbpfd.sock");
+TEST_F(CommandServerTest, DeferredRepliesReachTheirClientAndLostOnesAreCounted) {
+  ASSERT_TRUE(start(/*defer=*/true));
+  Client client(socket());
   ASSERT_TRUE(client.send("{\"id\":7,\"cmd\":\"land\"}\n"));
   for (int i = 0; i < 20 && served.clients.empty(); ++i) {
     server->poll(10, 0);
@@ -211,14 +207,10 @@ TEST(CommandServer, DeferredRepliesReachTheirClientAndLostOnesAreCounted) {
   EXPECT_EQ(server->stats().deferred_lost, 1U);
 }
 
-TEST(CommandServer, WatchStreamsAtTheRequestedRateAndASlowWatcherOnlyLosesTelemetry) {
-  SocketDir dir;
-  Served served;
-  CommandServerOptions options = options_in(dir);
+TEST_F(CommandServerTest, WatchStreamsAtTheRequestedRateAndASlowWatcherOnlyLosesTelemetry) {
   options.max_queued_bytes = 8 * 1024;
   options.idle_timeout_ns = 2 * kSecond;
-  auto server = open_server(options, served);
-  ASSERT_NE(server, nullptr);
+  ASSERT_TRUE(start());
   Client watcher(options.socket_path);
   ASSERT_TRUE(watcher.send("{\"id\":9,\"cmd\":\"watch\",\"rate_hz\":10}\n"));
   const json ok = reply_of(exchange(*server, watcher, 0));
@@ -297,13 +289,9 @@ TEST(CommandServer, AnotherFileAtThePathIsNeverRemovedAndAStaleSocketIs) {
 
 // A peer outside the group may read but not mutate. As root the test forks a child that drops
 // to nobody; otherwise the test itself is such a peer (it is not root, and the group is root).
-TEST(CommandServer, RefusesMutatingCommandsFromPeersOutsideTheGroup) {
-  SocketDir dir;
-  Served served;
-  CommandServerOptions options = options_in(dir);
+TEST_F(CommandServerTest, RefusesMutatingCommandsFromPeersOutsideTheGroup) {
   options.mode = 0666;
-  auto server = open_server(options, served);
-  ASSERT_NE(server, nullptr);
+  ASSERT_TRUE(start());
   const std::string requests =
       "{\"id\":1,\"cmd\":\"status\"}\n{\"id\":2,\"cmd\":\"goto\",\"x\":1,\"y\":2}\n";
   if (::geteuid() != 0) {
@@ -360,3 +348,5 @@ TEST(CommandServer, RefusesMutatingCommandsFromPeersOutsideTheGroup) {
   ASSERT_EQ(served.requests.size(), 1U);  // the status only
   EXPECT_EQ(served.requests[0].kind, cmd::CommandKind::kStatus);
 }
+
+}  // namespace fbpf::daemon

@@ -14,15 +14,12 @@
 #include "daemon/fbpfd/command_server.hpp"
 #include "tests/integration/command/socket_client.hpp"
 
+namespace fbpf::daemon {
 namespace {
 
-namespace cmd = fbpf::core::proto::command;
-using fbpf::daemon::ClientId;
-using fbpf::daemon::CommandServer;
-using fbpf::daemon::CommandServerOptions;
-using fbpf::daemon::Peer;
-using fbpf::test::SocketDir;
+namespace cmd = core::proto::command;
 using nlohmann::json;
+using test::SocketDir;
 
 struct Result {
   int exit_code = -1;
@@ -188,3 +185,5 @@ TEST(Fbpfctl, WatchPrintsOneLinePerSampleWhenNotOnATerminal) {
   EXPECT_EQ(raw.exit_code, 0);
   EXPECT_NE(raw.out.find(R"("event":"telemetry")"), std::string::npos) << raw.out;
 }
+
+}  // namespace fbpf::daemon
