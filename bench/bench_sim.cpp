@@ -11,6 +11,7 @@
 #include "core/sim/camera_renderer.hpp"
 #include "core/sim/floor_map.hpp"
 #include "core/sim/quadrotor.hpp"
+#include "tests/unit/sim/sim_fixtures.hpp"
 
 namespace fbpf::core::sim {
 namespace {
@@ -29,29 +30,11 @@ const FloorMap& textured_floor() {
   return floor;
 }
 
-fbpf::core::vision::CameraModel fisheye() {
-  fbpf::core::vision::CameraParams k;
-  k.lens = fbpf::core::vision::LensModel::kFisheyeKannalaBrandt;
-  k.fx_px = 348.67;
-  k.fy_px = 316.97;
-  k.cx_px = 359.5;
-  k.cy_px = 239.5;
-  k.distortion = {-0.015, 0.002, 0.0, 0.0};
-  k.distortion_count = 4;
-  return *fbpf::core::vision::CameraModel::create(k);
-}
-
-Mat3 downward() {
-  Mat3 r;
-  r << 0, -1, 0, -1, 0, 0, 0, 0, -1;
-  return r;
-}
-
 // Args: interlaced (0/1), AVX2 (1, where the CPU has it) or the portable rows (0).
 void BM_render(benchmark::State& state) {
   const bool interlaced = state.range(0) != 0;
   auto renderer =
-      CameraRenderer::create(fisheye(),
+      CameraRenderer::create(testing::shipped_fisheye(),
                              {.field = interlaced ? fbpf::core::vision::Field::kInterlaced
                                                   : fbpf::core::vision::Field::kProgressive},
                              1);
@@ -67,7 +50,7 @@ void BM_render(benchmark::State& state) {
   for (auto _ : state) {
     x += 0.01;
     if (x > 2.5) x = 1.5;
-    const auto pose = camera_pose({x, 1.5, 0.45}, Mat3::Identity(), downward());
+    const auto pose = camera_pose({x, 1.5, 0.45}, Mat3::Identity(), testing::downward_mounting());
     renderer->render(floor, pose, pose, image);
     benchmark::DoNotOptimize(image.data);
   }
@@ -84,7 +67,7 @@ BENCHMARK(BM_render)
 // vignetting, then the noise table); 1: on a geometry built once and shared by the renderers of
 // an experiment's trials (the noise table alone).
 void BM_renderer_create(benchmark::State& state) {
-  const fbpf::core::vision::CameraModel camera = fisheye();
+  const fbpf::core::vision::CameraModel camera = testing::shipped_fisheye();
   const auto shared = *fbpf::core::sim::RenderGeometry::create(camera, {});
   // Another trial's renderer on the geometry lives meanwhile, as in an experiment.
   const auto other = CameraRenderer::create(shared, {}, 2);

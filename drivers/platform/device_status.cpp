@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "core/common/enum_names.hpp"
+
 namespace fbpf::drivers::platform {
 namespace {
 
@@ -11,34 +13,19 @@ void copy_text(std::array<char, DeviceStatus::kTextBytes>& out, std::string_view
   out[n] = '\0';
 }
 
+// In the enumerations' order.
+constexpr std::array<const char*, 3> kKindNames = {"camera", "radio", "mocap"};
+constexpr std::array<const char*, 5> kStateNames = {"waiting", "open", "streaming", "lost",
+                                                    "failed"};
+
 }  // namespace
 
 const char* to_string(DeviceKind kind) noexcept {
-  switch (kind) {
-    case DeviceKind::kCamera:
-      return "camera";
-    case DeviceKind::kRadio:
-      return "radio";
-    case DeviceKind::kMocap:
-      return "mocap";
-  }
-  return "?";
+  return enum_name(kKindNames, kind);
 }
 
 const char* to_string(DeviceState state) noexcept {
-  switch (state) {
-    case DeviceState::kWaiting:
-      return "waiting";
-    case DeviceState::kOpen:
-      return "open";
-    case DeviceState::kStreaming:
-      return "streaming";
-    case DeviceState::kLost:
-      return "lost";
-    case DeviceState::kFailed:
-      return "failed";
-  }
-  return "?";
+  return enum_name(kStateNames, state);
 }
 
 void DeviceStatus::set_uri(std::string_view text) noexcept {
