@@ -42,7 +42,9 @@ namespace crtp = proto::crtp;
 struct TickPackets {
   std::array<crtp::Packet, 2> packets{};
   std::size_t count = 0;
-  [[nodiscard]] std::span<const crtp::Packet> view() const { return {packets.data(), count}; }
+  [[nodiscard]] std::span<const crtp::Packet> view() const& { return {packets.data(), count}; }
+  // A temporary's view would dangle (a range-for over `setpoint_packets(...).view()`).
+  std::span<const crtp::Packet> view() const&& = delete;
 };
 
 // The parts, each with the conversions documented above.

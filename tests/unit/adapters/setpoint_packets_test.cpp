@@ -47,7 +47,9 @@ struct Flight {
     return sim::Quadrotor::create({}, s).value();
   }
   void send(const control::Setpoint& sp) {
-    for (const crtp::Packet& p : setpoint_packets(sp, 12).view()) {
+    // Named: a range-for over a temporary's view() would read it after its end (C++20).
+    const TickPackets packets = setpoint_packets(sp, 12);
+    for (const crtp::Packet& p : packets.view()) {
       firmware.receive(p, t_ns);
     }
   }
