@@ -46,28 +46,23 @@ struct Fields {
   std::array<std::string_view, 3> names{};
   std::size_t count = 0;
 };
+// In CommandKind's order: status, watch, takeoff, goto, hold, land, stop, get, set, version,
+// profile.
+constexpr std::array<Fields, kCommandKindCount> kFields = {{
+    {},
+    {{"rate_hz"}, 1},
+    {{"height"}, 1},
+    {{"x", "y", "z"}, 3},
+    {},
+    {},
+    {},
+    {{"key"}, 1},
+    {{"key", "value"}, 2},
+    {},
+    {{"action"}, 1},
+}};
 Fields fields_of(CommandKind kind) {
-  switch (kind) {
-    case CommandKind::kTakeOff:
-      return {{"height"}, 1};
-    case CommandKind::kGoTo:
-      return {{"x", "y", "z"}, 3};
-    case CommandKind::kWatch:
-      return {{"rate_hz"}, 1};
-    case CommandKind::kGet:
-      return {{"key"}, 1};
-    case CommandKind::kSet:
-      return {{"key", "value"}, 2};
-    case CommandKind::kProfile:
-      return {{"action"}, 1};
-    case CommandKind::kStatus:
-    case CommandKind::kHold:
-    case CommandKind::kLand:
-    case CommandKind::kStop:
-    case CommandKind::kVersion:
-      break;
-  }
-  return {};
+  return kFields.at(static_cast<std::size_t>(kind));
 }
 
 // A finite JSON number (integers too) from `object[name]`; absent gives nullopt.
