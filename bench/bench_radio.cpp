@@ -2,12 +2,12 @@
 // control thread's work per tick; target <= 200 ns), and one packet round trip through the
 // real libusb against the fake Crazyradio (umockdev; not the real dongle's timing: it measures
 // the driver's own overhead plus the fake's socket hop). Then fbpfd's load (issue 8 point 5):
-// the radio thread on the fake while a caller publishes the newest setpoint and queues an
+// the radio thread on the fake while a caller publishes the newest setpoint and the newest
 // external pose at 100 Hz each for 3 s; frames over the air per second by kind, acks, setpoints
-// never sent (overwritten in the cell), poses dropped, the caller's cost per call and the time
-// from publish to the bulk OUT reaching the fake. To tell the fake's cost from the driver's, one
-// bare usbdevfs ioctl through umockdev is timed and the ioctls per round trip are counted.
-// Re-executes itself under umockdev-wrapper when the preload is missing.
+// and poses never sent (overwritten in their cells, superseded or dropped), the caller's cost
+// per call and the time from publish to the bulk OUT reaching the fake. To tell the fake's cost
+// from the driver's, one bare usbdevfs ioctl through umockdev is timed and the ioctls per round
+// trip are counted. Re-executes itself under umockdev-wrapper when the preload is missing.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -103,9 +103,10 @@ void BM_fake_ioctl(benchmark::State& state) {
 }
 BENCHMARK(BM_fake_ioctl)->Iterations(1000)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
-// fbpfd's radio load for 3 s: 100 setpoints/s (latest value) plus 100 external poses/s (queued).
+// fbpfd's radio load for 3 s: 100 setpoints/s plus 100 external poses/s (both latest value).
 // The argument slows every bulk OUT by that many microseconds: with 5000 the link carries fewer
-// than the 200 packets/s asked of it, which shows what gives way (the queue, not the setpoints).
+// than the 200 packets/s asked of it, which shows what gives way (older values are overwritten;
+// nothing waits behind a queue).
 void BM_traffic_100hz(benchmark::State& state) {
   if (!fbpf::tests::FakeCrazyradio::available()) {
     state.SkipWithError("no umockdev preload (umockdev-wrapper not found?)");
@@ -141,12 +142,13 @@ void BM_traffic_100hz(benchmark::State& state) {
   state.counters["no_acks"] = static_cast<double>(s.counters.no_ack + s.counters.timeouts);
   state.counters["overwritten"] = static_cast<double>(s.setpoints_overwritten);
   state.counters["superseded"] = static_cast<double>(s.setpoints_superseded);
-  state.counters["pose_drops"] = static_cast<double>(s.packets_dropped + s.enqueue_rejected);
+  state.counters["pose_drops"] =
+      static_cast<double>(s.poses_overwritten + s.poses_superseded + s.poses_dropped);
   state.counters["publish_ns"] = static_cast<double>(percentile(r.publish_ns, 0.5));
   state.counters["publish_p99_ns"] = static_cast<double>(percentile(r.publish_ns, 0.99));
   state.counters["publish_max_ns"] = static_cast<double>(percentile(r.publish_ns, 1.0));
-  state.counters["enqueue_ns"] = static_cast<double>(percentile(r.enqueue_ns, 0.5));
-  state.counters["enqueue_max_ns"] = static_cast<double>(percentile(r.enqueue_ns, 1.0));
+  state.counters["pose_publish_ns"] = static_cast<double>(percentile(r.pose_publish_ns, 0.5));
+  state.counters["pose_publish_max_ns"] = static_cast<double>(percentile(r.pose_publish_ns, 1.0));
   state.counters["out_p50_us"] = us(percentile(r.setpoint_out_ns, 0.5));
   state.counters["out_p99_us"] = us(percentile(r.setpoint_out_ns, 0.99));
   state.counters["pose_out_p50_us"] = us(percentile(r.pose_out_ns, 0.5));
@@ -189,13 +191,13 @@ int main(int argc, char** argv) {
     std::snprintf(line, sizeof line,
                   "encode_ns=%.1f fake_roundtrip_us=%.1f setpoint_hz=%.1f pose_hz=%.1f "
                   "null_hz=%.1f ack_hz=%.1f overwritten=%.0f pose_drops=%.0f publish_ns=%.0f "
-                  "publish_max_ns=%.0f enqueue_ns=%.0f out_p50_us=%.0f out_p99_us=%.0f "
+                  "publish_max_ns=%.0f pose_publish_ns=%.0f out_p50_us=%.0f out_p99_us=%.0f "
                   "pose_out_p99_us=%.0f ioctl_us=%.1f roundtrip_ioctls=%.1f "
                   "slow_setpoint_hz=%.1f slow_pose_hz=%.1f slow_overwritten=%.0f "
                   "slow_pose_drops=%.0f slow_out_p99_us=%.0f slow_pose_out_p99_us=%.0f",
                   encode_ns, roundtrip_us, t("setpoint_hz"), t("pose_hz"), t("null_hz"),
                   t("ack_hz"), t("overwritten") + t("superseded"), t("pose_drops"), t("publish_ns"),
-                  t("publish_max_ns"), t("enqueue_ns"), t("out_p50_us"), t("out_p99_us"),
+                  t("publish_max_ns"), t("pose_publish_ns"), t("out_p50_us"), t("out_p99_us"),
                   t("pose_out_p99_us"), ioctl_us, fbpf::bench::counter(f, roundtrip, "ioctls"),
                   sl("setpoint_hz"), sl("pose_hz"), sl("overwritten") + sl("superseded"),
                   sl("pose_drops"), sl("out_p99_us"), sl("pose_out_p99_us"));

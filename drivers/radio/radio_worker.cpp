@@ -90,6 +90,11 @@ void RadioWorker::publish_setpoint(const crtp::Packet& packet, std::int64_t t_ns
   wake();
 }
 
+void RadioWorker::publish_pose(const crtp::Packet& packet, std::int64_t t_ns) {
+  pose_.publish({packet, t_ns});
+  wake();
+}
+
 bool RadioWorker::enqueue(const crtp::Packet& packet) {
   if (uplink_.try_push(packet)) {
     wake();
@@ -109,30 +114,33 @@ LinkStatus RadioWorker::status() const {
   return out;
 }
 
-void RadioWorker::send(const crtp::Packet& packet, bool is_setpoint, std::int64_t now_ns) {
-  const Exchange e = link_->exchange(packet, now_ns);
+void RadioWorker::send(const TimedPacket& packet, Kind kind, std::int64_t now_ns) {
+  const Exchange e = link_->exchange(packet.packet, now_ns);
   last_send_ns_ = now_ns;
   local_.last_error = e.error;
+  const bool counted = kind != Kind::kQueued || !packet.packet.is_null();
   if (e.error == LinkError::kNone) {
     retry_pending_ = false;
     resends_ = 0;
-    if (is_setpoint) {
-      ++local_.setpoints_sent;
-    } else if (!packet.is_null()) {
-      ++local_.packets_sent;
+    if (counted) {
+      ++(kind == Kind::kSetpoint ? local_.setpoints_sent
+         : kind == Kind::kPose   ? local_.poses_sent
+                                 : local_.packets_sent);
     }
-  } else if (!packet.is_null()) {
+  } else if (counted) {
     // Resend the same packet next turn (null polls are not worth resending).
     if (retry_pending_) {
       ++resends_;
     }
     retry_ = packet;
     retry_pending_ = true;
-    retry_is_setpoint_ = is_setpoint;
+    retry_kind_ = kind;
     if (resends_ >= options_.max_resends) {
       retry_pending_ = false;
       resends_ = 0;
-      ++(is_setpoint ? local_.setpoints_dropped : local_.packets_dropped);
+      ++(kind == Kind::kSetpoint ? local_.setpoints_dropped
+         : kind == Kind::kPose   ? local_.poses_dropped
+                                 : local_.packets_dropped);
     }
   }
   if (e.has_downlink && !downlink_.try_push(e.downlink)) {
@@ -143,34 +151,68 @@ void RadioWorker::send(const crtp::Packet& packet, bool is_setpoint, std::int64_
   }
 }
 
+void RadioWorker::expire_retry(bool newer_setpoint, bool newer_pose, std::int64_t now_ns) {
+  if (!retry_pending_) {
+    return;
+  }
+  std::uint64_t* given_up = nullptr;
+  if (retry_kind_ == Kind::kSetpoint && newer_setpoint) {
+    given_up = &local_.setpoints_superseded;
+  } else if (retry_kind_ == Kind::kSetpoint &&
+             now_ns - retry_.t_ns > options_.max_setpoint_age_ns) {
+    given_up = &local_.setpoints_dropped;
+  } else if (retry_kind_ == Kind::kPose && newer_pose) {
+    given_up = &local_.poses_superseded;
+  }
+  if (given_up != nullptr) {
+    ++*given_up;
+    retry_pending_ = false;
+    resends_ = 0;
+  }
+}
+
+void RadioWorker::send_latest(const TimedPacket& latest, Kind kind) {
+  const std::int64_t send_ns = platform::now_ns();
+  const std::int64_t age_ns = send_ns - latest.t_ns;
+  if (kind == Kind::kSetpoint) {
+    local_.setpoint_age_ns = age_ns;
+    setpoint_age_.record(age_ns);
+    if (age_ns > options_.max_setpoint_age_ns) {
+      ++local_.setpoints_dropped;  // the radio thread was held up (a reopen): too late to send
+      return;
+    }
+  } else {
+    local_.pose_age_ns = age_ns;
+  }
+  send(latest, kind, send_ns);
+}
+
 void RadioWorker::run(const std::stop_token& stop) {
   core::rt::LatestReader<TimedPacket> setpoints(setpoint_);
+  core::rt::LatestReader<TimedPacket> poses(pose_);
+  const auto take = [](core::rt::LatestReader<TimedPacket>& reader, TimedPacket& out) {
+    return reader.updated() && reader.read(out).status == core::rt::ReadStatus::kFresh;
+  };
   local_.running = true;
   while (!stop.stop_requested()) {
     const std::int64_t now_ns = platform::now_ns();
+    expire_retry(setpoints.updated(), poses.updated(), now_ns);
+    // A fresh setpoint, then a fresh pose, go before queued packets: there is at most one of
+    // each per publish, so the queue gets the rest of the link, and a backlog of queued packets
+    // (a link slower than the traffic) can never starve the setpoint stream the Crazyflie's
+    // watchdog depends on, nor the pose stream its estimator depends on.
+    TimedPacket latest;
     crtp::Packet packet;
-    TimedPacket setpoint;
-    if (retry_pending_ && retry_is_setpoint_ && setpoints.updated()) {
-      retry_pending_ = false;  // a newer setpoint replaces the one that failed
-      resends_ = 0;
-      ++local_.setpoints_superseded;
-    }
-    // A fresh setpoint goes before queued packets: there is at most one per publish, so the
-    // queue gets the rest of the link, and a backlog of queued packets (a link slower than the
-    // traffic) can never starve the setpoint stream the Crazyflie's watchdog depends on.
     if (retry_pending_) {
-      packet = retry_;
-      send(packet, retry_is_setpoint_, now_ns);
-    } else if (setpoints.updated() &&
-               setpoints.read(setpoint).status == core::rt::ReadStatus::kFresh) {
-      const std::int64_t send_ns = platform::now_ns();
-      local_.setpoint_age_ns = send_ns - setpoint.t_ns;
-      setpoint_age_.record(local_.setpoint_age_ns);
-      send(setpoint.packet, true, send_ns);
+      send(retry_, retry_kind_, now_ns);
+    } else if (take(setpoints, latest)) {
+      send_latest(latest, Kind::kSetpoint);
+    } else if (take(poses, latest)) {
+      send_latest(latest, Kind::kPose);
     } else if (uplink_.try_pop(packet)) {
-      send(packet, false, now_ns);
+      send({packet, now_ns}, Kind::kQueued, now_ns);
     } else if (link_->needs_polling() && now_ns - last_send_ns_ >= options_.poll_period_ns) {
-      send(crtp::null_packet(), false, now_ns);
+      send({crtp::null_packet(), now_ns}, Kind::kQueued, now_ns);
     } else if (crtp::Packet down; !link_->needs_polling() && link_->receive(down, 0)) {
       if (!downlink_.try_push(down)) {
         ++local_.downlink_overflow;
@@ -184,6 +226,7 @@ void RadioWorker::run(const std::stop_token& stop) {
     }
     local_.counters = link_->counters();
     local_.setpoints_overwritten = setpoints.missed_total();
+    local_.poses_overwritten = poses.missed_total();
     local_.enqueue_rejected = enqueue_rejected_.load();
     local_.t_ns = now_ns;
     status_.publish(local_);
@@ -209,7 +252,8 @@ platform::DeviceStatus device_status(const LinkStatus& status, std::string_view 
   }
   out.counters.items = c.acked;
   out.counters.errors = c.no_ack + c.io_errors + c.bad_responses;
-  out.counters.drops = status.setpoints_dropped + status.packets_dropped + status.downlink_overflow;
+  out.counters.drops = status.setpoints_dropped + status.poses_dropped + status.packets_dropped +
+                       status.downlink_overflow;
   out.counters.timeouts = c.timeouts;
   out.counters.reopens = c.reopens;
   return out;

@@ -24,7 +24,7 @@ if(UMOCKDEV_FOUND)
   # ignore ASAN_OPTIONS.
   set(umockdev_wrapper env ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=1:abort_on_error=1
       umockdev-wrapper)
-  fbpf_test(NAME test_crazyradio SOURCES crazyradio_test.cpp
+  fbpf_test(NAME test_crazyradio SOURCES crazyradio_test.cpp radio_worker_test.cpp
     LIBS fbpf::drivers_radio fbpf_fake_crazyradio fbpf_radio_traffic
     LABELS umockdev unit WRAPPER ${umockdev_wrapper} TIMEOUT 120)
   # request-reply, the protocol probe and the echo over UDP, the probe and the scan on the fake.

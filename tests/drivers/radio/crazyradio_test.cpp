@@ -329,9 +329,10 @@ TEST_F(CrazyradioTest, WorkerStreamsSetpointsAndReadsAcks) {
 namespace {
 
 // Issue 8 point 5, the mechanism (bench_radio measures the rates and times): 100 Hz setpoints
-// plus 100 Hz queued poses through the radio thread with safelink, on a PA and on a Crazyradio
-// 2.0 in inline mode. Every setpoint is sent or overwritten (never twice, never out of order),
-// every pose reaches the vehicle once and in order or is counted as dropped or refused.
+// plus 100 Hz external poses, both newest-only, through the radio thread with safelink, on a PA
+// and on a Crazyradio 2.0 in inline mode. Every setpoint and every pose is sent, overwritten or
+// superseded (never dropped on a good link), and those sent reach the vehicle once each, in
+// order, the newest last.
 
 void check_traffic_at_100hz(std::uint16_t bcd_device, const RadioLinkOptions& link_options) {
   FakeCrazyradio fake({.bcd_device = bcd_device});
@@ -343,7 +344,7 @@ void check_traffic_at_100hz(std::uint16_t bcd_device, const RadioLinkOptions& li
   worker.stop();
   const LinkStatus& s = r.status;
   ASSERT_TRUE(r.drained) << "sent " << s.setpoints_sent << " overwritten "
-                         << s.setpoints_overwritten << " poses " << s.packets_sent;
+                         << s.setpoints_overwritten << " poses " << s.poses_sent;
   EXPECT_EQ(r.setpoints_published, 40);
   EXPECT_EQ(
       s.setpoints_sent + s.setpoints_overwritten + s.setpoints_superseded + s.setpoints_dropped,
@@ -359,21 +360,24 @@ void check_traffic_at_100hz(std::uint16_t bcd_device, const RadioLinkOptions& li
             r.setpoints_accepted.end());
   EXPECT_EQ(r.setpoints_accepted.back(), 40);
   EXPECT_EQ(r.setpoint_out_ns.size(), s.setpoints_sent);
-  // Poses: queued, so none is lost unless counted; those sent arrive in order, once.
-  EXPECT_EQ(r.poses_enqueued, 40);
-  EXPECT_EQ(s.enqueue_rejected, static_cast<std::uint64_t>(r.poses_rejected));
-  EXPECT_EQ(s.packets_sent + s.packets_dropped + s.enqueue_rejected, 40U);
-  ASSERT_EQ(r.poses_accepted.size(), s.packets_sent);
+  // Poses: the same rule.
+  EXPECT_EQ(r.poses_published, 40);
+  EXPECT_EQ(s.poses_sent + s.poses_overwritten + s.poses_superseded + s.poses_dropped, 40U);
+  EXPECT_EQ(s.poses_dropped, 0U);
+  ASSERT_EQ(r.poses_accepted.size(), s.poses_sent);
   for (std::size_t i = 1; i < r.poses_accepted.size(); ++i) {
     EXPECT_LT(r.poses_accepted[i - 1], r.poses_accepted[i]);
   }
-  EXPECT_EQ(r.pose_out_ns.size(), s.packets_sent);
-  EXPECT_GE(r.pose_frames, s.packets_sent);
-  EXPECT_GE(r.acks, s.setpoints_sent + s.packets_sent);
+  ASSERT_FALSE(r.poses_accepted.empty());
+  EXPECT_EQ(r.poses_accepted.back(), 40);
+  EXPECT_EQ(r.pose_out_ns.size(), s.poses_sent);
+  EXPECT_GE(r.pose_frames, s.poses_sent);
+  EXPECT_EQ(s.packets_sent + s.packets_dropped + s.enqueue_rejected, 0U);
+  EXPECT_GE(r.acks, s.setpoints_sent + s.poses_sent);
   EXPECT_EQ(s.counters.no_ack, 0U);
   EXPECT_EQ(s.last_error, LinkError::kNone);
   EXPECT_EQ(r.publish_ns.size(), 40U);
-  EXPECT_EQ(r.enqueue_ns.size(), 40U);
+  EXPECT_EQ(r.pose_publish_ns.size(), 40U);
 }
 
 }  // namespace

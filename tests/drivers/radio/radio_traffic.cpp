@@ -27,27 +27,26 @@ crtp::Packet pose(int sequence) {
       {{static_cast<float>(sequence), 0.5F, 1.0F}, {0.0F, 0.0F, 0.0F, 1.0F}});
 }
 
-// Every packet the caller handed over is sent, dropped or refused, and every setpoint is sent,
-// overwritten, superseded or dropped.
+// Every setpoint and every pose the caller published is sent, overwritten, superseded or dropped.
 bool accounted(const radio::LinkStatus& now, const radio::LinkStatus& start,
                const TrafficResult& r) {
   const std::uint64_t setpoints = (now.setpoints_sent - start.setpoints_sent) +
                                   (now.setpoints_overwritten - start.setpoints_overwritten) +
                                   (now.setpoints_superseded - start.setpoints_superseded) +
                                   (now.setpoints_dropped - start.setpoints_dropped);
-  const std::uint64_t poses = (now.packets_sent - start.packets_sent) +
-                              (now.packets_dropped - start.packets_dropped) +
-                              (now.enqueue_rejected - start.enqueue_rejected);
+  const std::uint64_t poses =
+      (now.poses_sent - start.poses_sent) + (now.poses_overwritten - start.poses_overwritten) +
+      (now.poses_superseded - start.poses_superseded) + (now.poses_dropped - start.poses_dropped);
   return setpoints == static_cast<std::uint64_t>(r.setpoints_published) &&
-         poses == static_cast<std::uint64_t>(r.poses_enqueued);
+         poses == static_cast<std::uint64_t>(r.poses_published);
 }
 
 // Fills the per-kind frame counts and the publish-to-bulk-OUT times from the air log.
 void read_air(const std::vector<AirFrame>& air, std::size_t from,
               const std::vector<std::int64_t>& published_ns,
-              const std::vector<std::int64_t>& enqueued_ns, TrafficResult& r) {
+              const std::vector<std::int64_t>& pose_published_ns, TrafficResult& r) {
   std::vector<bool> setpoint_seen(published_ns.size(), false);
-  std::vector<bool> pose_seen(enqueued_ns.size(), false);
+  std::vector<bool> pose_seen(pose_published_ns.size(), false);
   for (std::size_t i = from; i < air.size(); ++i) {
     const auto packet = crtp::packet_from_frame(air[i].bytes);
     if (!packet) {
@@ -68,7 +67,7 @@ void read_air(const std::vector<AirFrame>& air, std::size_t from,
       const auto k = static_cast<std::size_t>(std::lround(p->position.x_m));
       if (k >= 1 && k < pose_seen.size() + 1 && !pose_seen[k - 1]) {
         pose_seen[k - 1] = true;
-        r.pose_out_ns.push_back(air[i].t_ns - enqueued_ns[k - 1]);
+        r.pose_out_ns.push_back(air[i].t_ns - pose_published_ns[k - 1]);
       }
     } else {
       ++r.other_frames;
@@ -88,9 +87,9 @@ TrafficResult run_traffic(FakeCrazyradio& fake, radio::RadioWorker& worker,
 
   const auto ticks = static_cast<std::size_t>(std::max(options.ticks, 0));
   std::vector<std::int64_t> published_ns(ticks);
-  std::vector<std::int64_t> enqueued_ns(ticks);
+  std::vector<std::int64_t> pose_published_ns(ticks);
   r.publish_ns.reserve(ticks);
-  r.enqueue_ns.reserve(ticks);
+  r.pose_publish_ns.reserve(ticks);
   std::int64_t next_ns = platform::now_ns();
   const std::int64_t first_ns = next_ns;
   for (std::size_t tick = 0; tick < ticks; ++tick) {
@@ -105,10 +104,10 @@ TrafficResult run_traffic(FakeCrazyradio& fake, radio::RadioWorker& worker,
     if (options.with_poses) {
       const crtp::Packet ps = pose(sequence);
       const std::int64_t t2_ns = platform::now_ns();
-      r.poses_rejected += worker.enqueue(ps) ? 0 : 1;
-      enqueued_ns[tick] = t2_ns;
-      r.enqueue_ns.push_back(platform::now_ns() - t2_ns);
-      ++r.poses_enqueued;
+      worker.publish_pose(ps, t2_ns);
+      pose_published_ns[tick] = t2_ns;
+      r.pose_publish_ns.push_back(platform::now_ns() - t2_ns);
+      ++r.poses_published;
     }
     if (tick + 1 < ticks) {
       next_ns += options.period_ns;
@@ -130,7 +129,7 @@ TrafficResult run_traffic(FakeCrazyradio& fake, radio::RadioWorker& worker,
   r.ioctls = {ioctls_to.total - ioctls_from.total, ioctls_to.submits - ioctls_from.submits,
               ioctls_to.reaps - ioctls_from.reaps, ioctls_to.empty_reaps - ioctls_from.empty_reaps};
 
-  read_air(fake.air_log(), air_from, published_ns, enqueued_ns, r);
+  read_air(fake.air_log(), air_from, published_ns, pose_published_ns, r);
   const std::vector<crtp::Packet> accepted = fake.accepted();
   for (std::size_t i = accepted_from; i < accepted.size(); ++i) {
     if (const auto s = crtp::decode_legacy_setpoint(accepted[i])) {

@@ -1,6 +1,6 @@
 // fbpfd's radio traffic against the fake Crazyradio, for the rate test and bench_radio: a caller
-// (the control thread's part) publishes the newest setpoint and queues an external pose every
-// period, as fbpfd will with motion capture, while the RadioWorker's own thread drives the link.
+// (the control thread's part) publishes the newest setpoint and the newest external pose every
+// period, as fbpfd does with motion capture, while the RadioWorker's own thread drives the link.
 // Every setpoint carries its sequence number in its thrust and every pose in its x, so the
 // fake's stamped air log tells which packet went out when, and which never did.
 // Thread context: the calling thread is the worker's single producer; call from one thread.
@@ -17,20 +17,19 @@ namespace fbpf::tests {
 struct TrafficOptions {
   int ticks = 100;                      // caller ticks; each publishes one setpoint (<= 65535)
   std::int64_t period_ns = 10'000'000;  // 100 Hz
-  bool with_poses = true;               // and queues one external pose per tick
+  bool with_poses = true;               // and publishes one external pose per tick
   int drain_polls = 2000;               // 1 ms polls of the status after the last tick
 };
 
 struct TrafficResult {
   int setpoints_published = 0;
-  int poses_enqueued = 0;   // enqueue() calls
-  int poses_rejected = 0;   // of which the ring was full
+  int poses_published = 0;
   double duration_s = 0.0;  // first tick to last tick
-  // The caller's cost per tick, nanoseconds: publish_setpoint(), and enqueue() of the pose.
+  // The caller's cost per tick, nanoseconds: publish_setpoint() and publish_pose().
   std::vector<std::int64_t> publish_ns;
-  std::vector<std::int64_t> enqueue_ns;
-  // From publish (enqueue) to the first bulk OUT that carried it, for every setpoint (pose) that
-  // went over the air, nanoseconds.
+  std::vector<std::int64_t> pose_publish_ns;
+  // From publish to the first bulk OUT that carried it, for every setpoint (pose) that went over
+  // the air, nanoseconds.
   std::vector<std::int64_t> setpoint_out_ns;
   std::vector<std::int64_t> pose_out_ns;
   // Frames over the air during the run, by kind (resends included).

@@ -154,9 +154,10 @@ TEST(RadioWorker, StreamsSetpointsAndQueuedPacketsOverUdp) {
   EXPECT_EQ(s.counters.downlink_packets, 1U);
 }
 
-// Latest-value and bounded-queue accounting, deterministically: before the radio thread starts,
-// five setpoints replace each other in the cell and a two-packet ring refuses the third packet.
-TEST(RadioWorker, CountsOverwrittenSetpointsAndRefusedPackets) {
+// Latest-value and bounded-queue accounting and the order of one turn, deterministically: before
+// the radio thread starts, five setpoints replace each other in their cell, three poses in
+// theirs, and a two-packet ring refuses the third packet.
+TEST(RadioWorker, SendsTheNewestSetpointThenTheNewestPoseThenTheQueue) {
   Peer peer;
   auto link = UdpLink::open({"127.0.0.1", peer.port()});
   ASSERT_TRUE(link);
@@ -167,20 +168,27 @@ TEST(RadioWorker, CountsOverwrittenSetpointsAndRefusedPackets) {
     worker.publish_setpoint(crtp::encode_legacy_setpoint({.thrust = thrust}),
                             fbpf::drivers::platform::now_ns());
   }
+  for (int i = 1; i <= 3; ++i) {
+    const auto x_m = static_cast<float>(i);
+    worker.publish_pose(crtp::encode_external_pose({{x_m, 0.0F, 0.5F}, {}}),
+                        fbpf::drivers::platform::now_ns());
+  }
   const auto a = crtp::encode_external_position({1.0F, 0.0F, 0.0F});
   const auto b = crtp::encode_external_position({2.0F, 0.0F, 0.0F});
   EXPECT_TRUE(worker.enqueue(a));
   EXPECT_TRUE(worker.enqueue(b));
   EXPECT_FALSE(worker.enqueue(crtp::encode_external_position({3.0F, 0.0F, 0.0F})));
   ASSERT_TRUE(worker.start());
-  // The newest setpoint only, first (it never waits behind the queue), then the queue in order.
+  // The newest setpoint only, first, then the newest pose (neither waits behind the queue), then
+  // the queue in order.
   EXPECT_EQ(peer.receive(), frame(crtp::encode_legacy_setpoint({.thrust = 5})));
+  EXPECT_EQ(peer.receive(), frame(crtp::encode_external_pose({{3.0F, 0.0F, 0.5F}, {}})));
   EXPECT_EQ(peer.receive(), frame(a));
   EXPECT_EQ(peer.receive(), frame(b));
   LinkStatus s;
-  for (int i = 0; i < 5000 && s.setpoints_sent == 0; ++i) {
+  for (int i = 0; i < 5000 && s.packets_sent < 2; ++i) {
     s = worker.status();
-    if (s.setpoints_sent == 0) {
+    if (s.packets_sent < 2) {
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
   }
@@ -188,16 +196,53 @@ TEST(RadioWorker, CountsOverwrittenSetpointsAndRefusedPackets) {
   s = worker.status();
   EXPECT_EQ(s.setpoints_sent, 1U);
   EXPECT_EQ(s.setpoints_overwritten, 4U);
+  EXPECT_EQ(s.poses_sent, 1U);
+  EXPECT_EQ(s.poses_overwritten, 2U);
+  EXPECT_EQ(s.poses_superseded + s.poses_dropped, 0U);
   EXPECT_EQ(s.packets_sent, 2U);
   EXPECT_EQ(s.enqueue_rejected, 1U);
   EXPECT_EQ(s.packets_dropped, 0U);
   EXPECT_EQ(worker.setpoint_age().count(), 1U);
   EXPECT_GE(s.setpoint_age_ns, 0);
+  EXPECT_GE(s.pose_age_ns, 0);
+}
+
+// A setpoint already older than max_setpoint_age_ns when the radio thread reads it (the thread
+// was held up) is dropped, counted, not sent late; a pose has no age limit.
+TEST(RadioWorker, DropsASetpointThatIsAlreadyTooOld) {
+  Peer peer;
+  auto link = UdpLink::open({"127.0.0.1", peer.port()});
+  ASSERT_TRUE(link);
+  RadioWorker worker(std::move(*link));
+  const std::int64_t old_ns = fbpf::drivers::platform::now_ns() - fbpf::core::kNsPerS;
+  worker.publish_setpoint(crtp::encode_legacy_setpoint({.thrust = 1}), old_ns);
+  const auto old_pose = crtp::encode_external_pose({{1.0F, 0.0F, 0.5F}, {}});
+  worker.publish_pose(old_pose, old_ns);
+  ASSERT_TRUE(worker.start());
+  EXPECT_EQ(peer.receive(), frame(old_pose)) << "the setpoint does not go out before it";
+  LinkStatus s;
+  for (int i = 0; i < 5000 && s.setpoints_dropped == 0; ++i) {
+    s = worker.status();
+    if (s.setpoints_dropped == 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  }
+  EXPECT_EQ(s.setpoints_dropped, 1U);
+  const auto fresh = crtp::encode_legacy_setpoint({.thrust = 2});
+  worker.publish_setpoint(fresh, fbpf::drivers::platform::now_ns());
+  EXPECT_EQ(peer.receive(), frame(fresh));
+  worker.stop();
+  s = worker.status();
+  EXPECT_EQ(s.setpoints_sent, 1U);
+  EXPECT_EQ(s.setpoints_dropped, 1U);
+  EXPECT_EQ(s.poses_sent, 1U);
+  EXPECT_GE(s.setpoint_age_ns, 0);
+  EXPECT_EQ(worker.setpoint_age().count(), 2U) << "one age per setpoint read, dropped or not";
 }
 
 // The publisher wakes the radio thread: with an idle wait far longer than the peer waits (10 s
-// against 5 s), a setpoint published while the thread is idle still arrives, and stop() does not
-// wait out the idle wait either.
+// against 5 s), a setpoint (a pose, a queued packet) published while the thread is idle still
+// arrives, and stop() does not wait out the idle wait either.
 TEST(RadioWorker, PublishWakesTheIdleRadioThread) {
   Peer peer;
   auto link = UdpLink::open({"127.0.0.1", peer.port()});
@@ -214,9 +259,13 @@ TEST(RadioWorker, PublishWakesTheIdleRadioThread) {
     EXPECT_EQ(peer.receive(), frame(sp)) << "setpoint " << thrust;
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  const auto pose = crtp::encode_external_position({1.0F, 0.0F, 0.0F});
-  ASSERT_TRUE(worker.enqueue(pose));
+  const auto pose = crtp::encode_external_pose({{1.0F, 0.0F, 0.5F}, {}});
+  worker.publish_pose(pose, fbpf::drivers::platform::now_ns());
   EXPECT_EQ(peer.receive(), frame(pose));
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const auto position = crtp::encode_external_position({1.0F, 0.0F, 0.0F});
+  ASSERT_TRUE(worker.enqueue(position));
+  EXPECT_EQ(peer.receive(), frame(position));
   worker.stop();
   EXPECT_FALSE(worker.status().running);
 }
@@ -272,6 +321,7 @@ TEST(RadioWorker, ReportsThroughTheCommonDeviceStatus) {
   s.counters.io_errors = 1;
   s.counters.timeouts = 4;
   s.setpoints_dropped = 1;
+  s.poses_dropped = 4;
   s.packets_dropped = 2;
   s.downlink_overflow = 3;
   auto d = device_status(s, "radio://0/80/2M/E7E7E7E7E7");
@@ -281,7 +331,7 @@ TEST(RadioWorker, ReportsThroughTheCommonDeviceStatus) {
   EXPECT_FALSE(d.has_error);
   EXPECT_EQ(d.counters.items, 10U);
   EXPECT_EQ(d.counters.errors, 3U);
-  EXPECT_EQ(d.counters.drops, 6U);
+  EXPECT_EQ(d.counters.drops, 10U);
   EXPECT_EQ(d.counters.timeouts, 4U);
   s.counters.connected = false;
   s.counters.disconnects = 1;
