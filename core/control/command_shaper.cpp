@@ -45,6 +45,19 @@ void CommandShaper::reset() {
   progress_filter_.clear();
 }
 
+Expected<void> CommandShaper::retune(const pf::FieldParams& field) {
+  auto potential = pf::PotentialField::create(field);
+  if (!potential) {
+    return Unexpected(potential.error());
+  }
+  field_ = std::move(*potential);
+  pc_px_ = field_.params().pc_px.value_or(image_body_.optical_centre_px());
+  lambda0_ = field_.params().lambda;
+  const LambdaAdaptParams& a = params_.lambda_adapt;
+  lambda_ = a.enabled ? std::clamp(lambda0_, a.lambda_min, a.lambda_max) : lambda0_;
+  return {};
+}
+
 ShapedCommand CommandShaper::shape(const ShapingInput& in) {
   ShapedCommand out;
   const double goal_speed = in.goal_velocity_mps.norm();

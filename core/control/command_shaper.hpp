@@ -56,6 +56,11 @@ class CommandShaper {
 
   // Starts a navigation: λ back to λ₀, filters cleared.
   void reset();
+  // New field parameters in flight (the daemon's `set`): λ₀ and the field change, λ jumps to
+  // the new λ₀ (clamped to the adaptation bounds when adapting), the filters keep their state.
+  // Fails, changing nothing, when `field` is out of range. No allocation.
+  [[nodiscard]] Expected<void> retune(const pf::FieldParams& field);
+  [[nodiscard]] const pf::FieldParams& field() const { return field_.params(); }
 
   [[nodiscard]] ShapedCommand shape(const ShapingInput& in);
 

@@ -211,6 +211,29 @@ StepOutput FlightController::step(std::int64_t t_ns, const PoseInput& pose,
   return impl_->out;
 }
 
+Expected<void> FlightController::retune(const GoalParams& goal, const pf::FieldParams& field) {
+  ControlParams next = impl_->params;
+  next.goal = goal;
+  if (auto ok = validate(next); !ok) {
+    return ok;
+  }
+  const LambdaAdaptParams& a = next.shaping.lambda_adapt;
+  if (a.enabled && !(field.lambda >= a.lambda_min && field.lambda <= a.lambda_max)) {
+    return make_error("lambda_adapt: the field's lambda must lie in [lambda_min, lambda_max]",
+                      "lambda_adapt.lambda_min");
+  }
+  if (auto ok = impl_->output.retune(goal, field); !ok) {
+    return ok;
+  }
+  impl_->machine.set_goal(goal);
+  impl_->params.goal = goal;
+  return {};
+}
+
+const pf::FieldParams& FlightController::field() const {
+  return impl_->output.field();
+}
+
 FlightState FlightController::state() const {
   return impl_->machine.state();
 }

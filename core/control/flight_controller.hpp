@@ -101,6 +101,13 @@ class FlightController {
   [[nodiscard]] StepOutput step(std::int64_t t_ns, const PoseInput& pose, const VisionInput& vision,
                                 const Command& command);
 
+  // In-flight tuning: the goal law (cruise speed, slow-down radius, minimum speed; the goal
+  // radius too) and the field's parameters, validated as create() validates them; on an error
+  // nothing changes. Takes effect at the next step(). No allocation (the control thread).
+  [[nodiscard]] Expected<void> retune(const GoalParams& goal, const pf::FieldParams& field);
+  // The field's parameters in force.
+  [[nodiscard]] const pf::FieldParams& field() const;
+
   [[nodiscard]] FlightState state() const;
   [[nodiscard]] FlightSubState sub_state() const;
   [[nodiscard]] const ControlParams& params() const;

@@ -50,6 +50,8 @@ struct Guidance {
 class FlightStateMachine {
  public:
   explicit FlightStateMachine(const ControlParams& params);
+  // In-flight tuning of the goal law (FlightController::retune, already validated).
+  void set_goal(const GoalParams& goal) { params_.goal = goal; }
 
   // The first step's time starts the clock of the initial state.
   void start(std::int64_t t_ns);

@@ -46,6 +46,15 @@ class OutputStage {
   // Restart the loops' integrators (a take-off) or the shaper (a navigation).
   void reset_loops() { loops_.reset(); }
   void reset_shaper() { shaper_.reset(); }
+  // In-flight tuning (FlightController::retune): the goal law's parameters and the field's.
+  [[nodiscard]] Expected<void> retune(const GoalParams& goal, const pf::FieldParams& field) {
+    if (auto ok = shaper_.retune(field); !ok) {
+      return ok;
+    }
+    params_.goal = goal;
+    return {};
+  }
+  [[nodiscard]] const pf::FieldParams& field() const { return shaper_.field(); }
 
   // Fills the setpoint and the telemetry this step's guidance calls for.
   void produce(const Guidance& guidance, const VehicleEstimate& vehicle,

@@ -61,9 +61,8 @@ void read_fbpf(TableReader& t, core::pf::FieldParams& p) {
   t.check(core::pf::validate(p));
 }
 
-void read_mocap(TableReader& t, drivers::mocap::natnet::NatNetOptions& o) {
+void read_mocap(TableReader& t, drivers::mocap::natnet::NatNetOptions& o, std::string& uri) {
   using core::kNsPerMs;
-  std::string uri = "natnet://" + o.server_ip + "?local=" + o.local_ip;
   t.string("uri", uri);
   if (auto ok = drivers::mocap::natnet::apply_natnet_uri(uri, o); !ok) {
     t.fail("uri", ok.error().message);
@@ -399,6 +398,20 @@ void read_thread(TableReader& t, drivers::platform::ThreadOptions& o) {
 }
 
 void read_daemon(TableReader& t, DaemonConfig& d) {
+  t.string("socket", d.socket);
+  if (d.socket.empty()) {
+    t.fail("socket", "must not be empty");
+  }
+  t.string("group", d.group);
+  t.integer("max_clients", d.max_clients, 1, 1024);
+  t.integer("idle_timeout_ms", d.idle_timeout_ms, 100, 86'400'000);
+  t.boolean("lock_memory", d.lock_memory);
+  t.integer("land_timeout_ms", d.land_timeout_ms, 1'000, 600'000);
+  t.integer("reopen_min_ms", d.reopen_min_ms, 10, 60'000);
+  t.integer("reopen_max_ms", d.reopen_max_ms, 10, 600'000);
+  if (d.reopen_max_ms < d.reopen_min_ms) {
+    t.fail("reopen_max_ms", "must be >= reopen_min_ms");
+  }
   const std::pair<std::string_view, drivers::platform::ThreadOptions*> threads[] = {
       {"capture", &d.capture}, {"vision", &d.vision}, {"control", &d.control},
       {"radio", &d.radio},     {"mocap", &d.mocap},   {"command", &d.command},
@@ -420,7 +433,7 @@ const std::vector<Component>& components() {
   static const std::vector<Component> list = {
       {"localization", read_localization},  // first: [vision] and [control] check against it
       {"fbpf", [](TableReader& t, Config& c) { read_fbpf(t, c.fbpf); }},
-      {"mocap", [](TableReader& t, Config& c) { read_mocap(t, c.mocap); }},
+      {"mocap", [](TableReader& t, Config& c) { read_mocap(t, c.mocap, c.mocap_uri); }},
       {"radio", [](TableReader& t, Config& c) { read_radio(t, c.radio); }},
       {"camera", [](TableReader& t, Config& c) { read_camera(t, c.camera); }},
       {"vision", [](TableReader& t, Config& c) { read_vision(t, c.vision); }},
@@ -478,7 +491,16 @@ Expected<Config> load_config(const std::filesystem::path& path) {
   if (!text) {
     return Unexpected(text.error());
   }
-  return parse_config(*text, path.string());
+  auto config = parse_config(*text, path.string());
+  if (!config) {
+    return config;
+  }
+  // Files the configuration names are found beside it when their paths are relative.
+  std::string& calibration = config->vision.calibration_file;
+  if (!calibration.empty() && std::filesystem::path(calibration).is_relative()) {
+    calibration = (path.parent_path() / calibration).lexically_normal().string();
+  }
+  return config;
 }
 
 }  // namespace fbpf::config

@@ -38,6 +38,19 @@ struct VisionConfig {
 // mocap threads beside control, capture and vision one core each. Without the privileges a
 // thread runs SCHED_OTHER, and its ThreadReport says why.
 struct DaemonConfig {
+  // The command socket (docs/command-protocol.md).
+  std::string socket = "/run/fbpf/fbpfd.sock";
+  std::string group = "fbpf";  // may send mutating commands (root always may); "" = root only
+  std::int64_t max_clients = 16;
+  std::int64_t idle_timeout_ms = 60'000;
+  // mlockall when it is safe (drivers/platform/rt_thread.hpp); false: never.
+  bool lock_memory = true;
+  // SIGTERM/SIGINT while airborne: land, then motors off; at most this long, then motors off.
+  std::int64_t land_timeout_ms = 20'000;
+  // A device not there yet (or whose open failed) is tried again after this, doubling up to
+  // the maximum.
+  std::int64_t reopen_min_ms = 250;
+  std::int64_t reopen_max_ms = 5'000;
   drivers::platform::ThreadOptions capture{.name = "capture", .fifo_priority = 70, .cpu = 2};
   drivers::platform::ThreadOptions vision{.name = "vision", .fifo_priority = 60, .cpu = 3};
   drivers::platform::ThreadOptions control{.name = "control", .fifo_priority = 80, .cpu = 1};
@@ -51,13 +64,14 @@ struct Config {
   // [localization]: set once here; vision.tracker.localization and
   // control.failsafe.localization are copies of it.
   core::vision::LocalizationRule localization;
-  core::pf::FieldParams fbpf;                   // [fbpf]
-  drivers::mocap::natnet::NatNetOptions mocap;  // [mocap]
-  drivers::radio::RadioConfig radio;            // [radio]
-  drivers::camera::Options camera;              // [camera]
-  VisionConfig vision;                          // [vision], [camera_model]
-  core::control::ControlParams control;         // [control] and its sub-tables
-  DaemonConfig daemon;                          // [daemon] and its sub-tables
+  core::pf::FieldParams fbpf;                                    // [fbpf]
+  drivers::mocap::natnet::NatNetOptions mocap;                   // [mocap]
+  std::string mocap_uri = "natnet://127.0.0.1?local=127.0.0.1";  // [mocap] uri, as written
+  drivers::radio::RadioConfig radio;                             // [radio]
+  drivers::camera::Options camera;                               // [camera]
+  VisionConfig vision;                                           // [vision], [camera_model]
+  core::control::ControlParams control;                          // [control] and its sub-tables
+  DaemonConfig daemon;                                           // [daemon] and its sub-tables
 };
 
 // Parses TOML text; `source` names it in errors (a path, or "<command line>").

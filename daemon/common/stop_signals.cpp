@@ -34,9 +34,11 @@ StopSignals::StopSignals() {
     while (!own.stop_requested()) {
       const timespec slice{0, kWaitSliceNs};
       const int got = sigtimedwait(&set, nullptr, &slice);
-      if (got > 0) {
+      if (got > 0 && !source_.stop_requested()) {
         signal_.store(got, std::memory_order_release);
         source_.request_stop();
+      } else if (got > 0) {
+        urgent_.request_stop();
         return;
       }
     }

@@ -26,6 +26,11 @@ class StopSignals {
 
   // Stop is requested at the first SIGINT or SIGTERM.
   [[nodiscard]] std::stop_token token() const noexcept { return source_.get_token(); }
+  // Requested at the second one: a program that winds down gracefully on the first (fbpfd
+  // lands) stops at once on this one.
+  [[nodiscard]] std::stop_token urgent_token() const noexcept { return urgent_.get_token(); }
+  // Requests stop as a signal would (tests, and a daemon that ends on its own).
+  void request_stop() noexcept { source_.request_stop(); }
   // The signal that requested stop, or 0.
   [[nodiscard]] int signal() const noexcept { return signal_.load(std::memory_order_acquire); }
 
@@ -34,6 +39,7 @@ class StopSignals {
   struct sigaction previous_int_ {};
   struct sigaction previous_term_ {};
   std::stop_source source_;
+  std::stop_source urgent_;
   std::atomic<int> signal_{0};
   std::jthread waiter_;  // last: started after everything it reads
 };

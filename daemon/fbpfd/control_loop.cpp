@@ -1,0 +1,283 @@
+// fbpfd's two RT pipelines (daemon/fbpfd/daemon_state.hpp): the vision thread (newest frame →
+// tracker → vision cell) and the control thread (100 Hz on absolute time: pose, vision and one
+// command → the flight controller → setpoint and external pose to the radio thread). Neither
+// allocates, locks or logs after start-up; the only blocking calls are the frame wait and the
+// loop's clock_nanosleep.
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/core.hpp>
+
+#include "core/adapters/pose_input.hpp"
+#include "core/adapters/setpoint_packets.hpp"
+#include "core/adapters/vision_input.hpp"
+#include "core/proto/crtp/localization.hpp"
+#include "daemon/fbpfd/daemon_state.hpp"
+#include "drivers/platform/clock.hpp"
+
+namespace fbpf::daemon {
+
+namespace {
+
+namespace platform = drivers::platform;
+
+constexpr std::int64_t kFrameWaitNs =
+    100'000'000;  // how long stop() may wait for the vision thread
+constexpr std::int64_t kNoCameraSleepNs = 20'000'000;
+
+void copy3(const Eigen::Vector3d& v, double (&out)[3]) {
+  out[0] = v.x();
+  out[1] = v.y();
+  out[2] = v.z();
+}
+
+void copy2(const Eigen::Vector2d& v, double (&out)[2]) {
+  out[0] = v.x();
+  out[1] = v.y();
+}
+
+// The control thread's private state between ticks.
+struct ControlLocal {
+  std::uint64_t pose_generation = 0;
+  std::uint64_t vision_generation = 0;
+  core::MocapPose pose_raw;
+  control::PoseInput pose;
+  bool vision_valid = false;
+  control::VisionInput vision;
+  NavigationRecord navigation;
+  core::vision::LowInlierRun low_run;
+  Eigen::Vector2d last_xy = Eigen::Vector2d::Zero();
+  bool land_sent = false;
+  std::uint64_t commands = 0;
+  std::uint64_t step_events_dropped = 0;
+};
+
+void note_navigation(ControlLocal& c, const control::StepOutput& out, std::int64_t t_ns,
+                     bool new_vision, std::int32_t inliers) {
+  NavigationRecord& n = c.navigation;
+  for (const control::Event& e : out.events) {
+    if (e.kind == control::EventKind::kCommandAccepted &&
+        e.command == control::CommandKind::kGoTo) {
+      n = NavigationRecord{};
+      n.started = true;
+      n.active = true;
+      n.localized = true;
+      n.start_ns = t_ns;
+      n.min_inliers = std::numeric_limits<std::int32_t>::max();
+      c.low_run.reset();
+      c.last_xy = out.telemetry.position_m.head<2>();
+    } else if (n.active && e.kind == control::EventKind::kGoalReached) {
+      n.reached = true;
+      n.active = false;
+      n.end = "goal";
+      n.end_ns = t_ns;
+    } else if (n.active && e.kind == control::EventKind::kStateChanged &&
+               e.from == control::FlightState::kNavigating &&
+               e.to != control::FlightState::kNavigating) {
+      n.active = false;
+      n.end = control::to_string(e.reason);
+      n.end_ns = t_ns;
+    }
+  }
+  if (!n.active) {
+    return;
+  }
+  if (new_vision) {
+    ++n.frames;
+    n.min_inliers = std::min(n.min_inliers, inliers);
+    if (c.low_run.add(inliers)) {
+      n.localized = false;
+    }
+    n.lost_frames += c.low_run.frames() > 0 ? 1 : 0;
+  }
+  const Eigen::Vector2d xy = out.telemetry.position_m.head<2>();
+  n.path_m += (xy - c.last_xy).norm();
+  c.last_xy = xy;
+  n.end_ns = t_ns;
+}
+
+void publish_snapshot(DaemonCore& d, const ControlLocal& c, const control::StepOutput& out,
+                      std::int64_t t_ns, std::int64_t step_ns) {
+  ControlSnapshot s;
+  s.t_ns = t_ns;
+  s.state = out.state;
+  s.sub_state = out.sub_state;
+  s.failsafes = out.failsafes;
+  s.pose_valid = c.pose.valid;
+  s.pose_age_ns = c.pose.valid ? t_ns - c.pose.stamp_ns : 0;
+  const control::Telemetry& tm = out.telemetry;
+  copy3(tm.position_m, s.position_m);
+  copy3(tm.velocity_mps, s.velocity_mps);
+  s.yaw_rad = tm.yaw_rad;
+  copy3(tm.position_sp_m, s.position_sp_m);
+  copy3(tm.velocity_sp_mps, s.velocity_sp_mps);
+  copy2(tm.goal_velocity_mps, s.goal_velocity_mps);
+  copy2(tm.blended, s.blended);
+  s.lambda = tm.lambda;
+  s.goal_distance_m = tm.goal_distance_m;
+  s.vision_valid = c.vision_valid;
+  s.vision_age_ns = c.vision_valid ? t_ns - d.vision_local.stamp_ns : 0;
+  s.inliers = c.vision_valid ? d.vision_local.inliers : 0;
+  const control::Setpoint& sp = out.setpoint;
+  s.setpoint_kind = sp.kind;
+  s.roll_rad = sp.attitude.roll_rad;
+  s.pitch_rad = sp.attitude.pitch_rad;
+  s.yaw_rate_rad_s = sp.attitude.yaw_rate_rad_s;
+  s.thrust = sp.thrust;
+  s.velocity_cmd_mps[0] = sp.velocity.vx_mps;
+  s.velocity_cmd_mps[1] = sp.velocity.vy_mps;
+  s.velocity_cmd_mps[2] = sp.velocity.vz_mps;
+  s.navigation = c.navigation;
+  if (s.navigation.min_inliers == std::numeric_limits<std::int32_t>::max()) {
+    s.navigation.min_inliers = 0;
+  }
+  s.radio_connected = d.radio_ptr.load(std::memory_order_acquire) != nullptr;
+  s.commands = c.commands;
+  s.events_dropped = d.events_dropped.load();
+  s.step_events_dropped = c.step_events_dropped;
+  s.step_ns = step_ns;
+  d.snapshot.publish(s);
+}
+
+// The command this tick: motors off and the shutdown's landing win over the operator's.
+control::Command next_command(DaemonCore& d, ControlLocal& c, control::FlightState state) {
+  control::Command command;
+  if (d.motors_off_requested.load(std::memory_order_acquire)) {
+    if (state != control::FlightState::kEmergency) {
+      command.kind = control::CommandKind::kStop;
+    }
+    return command;
+  }
+  if (d.land_requested.load(std::memory_order_acquire)) {
+    if (!c.land_sent && control::airborne(state) && state != control::FlightState::kLanding) {
+      command.kind = control::CommandKind::kLand;
+      c.land_sent = true;
+    }
+    return command;  // operator commands are no longer taken
+  }
+  d.commands.try_pop(command);
+  return command;
+}
+
+}  // namespace
+
+void run_control(DaemonCore& d, const std::stop_token& stop) {
+  ControlLocal c;
+  c.low_run = core::vision::LowInlierRun(d.config.localization);
+  control::FlightController& controller = *d.controller;
+  const int protocol = core::proto::crtp::kProtocolSupervisorPort;
+  d.control_loop.run(stop, [&](const platform::Tick& tick) {
+    const std::int64_t t = tick.wake_ns;
+    // Inputs: the newest pose and vision result (their stamps decide freshness).
+    bool new_pose = false;
+    if (const std::uint64_t g = d.pose_cell.read(c.pose_raw); g != 0 && g != c.pose_generation) {
+      c.pose_generation = g;
+      c.pose = core::adapters::pose_input(c.pose_raw);
+      new_pose = true;
+    }
+    bool new_vision = false;
+    if (const std::uint64_t g = d.vision_cell.read(d.vision_local);
+        g != 0 && g != c.vision_generation) {
+      c.vision_generation = g;
+      new_vision = true;
+      c.vision_valid = true;
+      d.features.clear();
+      for (std::uint32_t i = 0; i < d.vision_local.count; ++i) {
+        const VisionFeature& f = d.vision_local.features[i];
+        d.features.push_back({core::pf::Vec2(f.u_px, f.v_px), f.inlier});
+      }
+      c.vision.valid = true;
+      c.vision.stamp_ns = d.vision_local.stamp_ns;
+      c.vision.features = d.features;
+      c.vision.inlier_count = static_cast<std::size_t>(std::max(0, d.vision_local.inliers));
+    }
+    Tuning tuning;
+    while (d.tunings.try_pop(tuning)) {
+      // Checked by the command thread with the same rules; a failure here changes nothing.
+      (void)controller.retune(tuning.goal, tuning.field);
+    }
+    const control::Command command = next_command(d, c, controller.state());
+    c.commands += command.kind != control::CommandKind::kNone ? 1 : 0;
+
+    const std::int64_t s0 = platform::now_ns();
+    const control::StepOutput out = controller.step(t, c.pose, c.vision, command);
+    const std::int64_t step_ns = platform::now_ns() - s0;
+    d.step_time.record(step_ns);
+    c.step_events_dropped += out.events.dropped();
+    for (const control::Event& e : out.events) {
+      if (!d.events.try_push(e)) {
+        d.events_dropped.add();
+      }
+    }
+    note_navigation(c, out, t, new_vision, d.vision_local.inliers);
+    if (d.motors_off_requested.load(std::memory_order_acquire)) {
+      d.motors_off_steps.fetch_add(1, std::memory_order_acq_rel);
+    }
+
+    // Output: newest-only cells of the radio thread, so nothing goes stale behind a queue.
+    if (drivers::radio::RadioWorker* radio = d.radio_ptr.load(std::memory_order_acquire)) {
+      const core::adapters::TickPackets packets =
+          core::adapters::setpoint_packets(out.setpoint, protocol);
+      radio->publish_setpoint(packets.packets[0], t);
+      // The mocap pose to the onboard estimator, each new one once (newest-only as well).
+      if (new_pose && c.pose.valid) {
+        radio->publish_pose(
+            core::proto::crtp::encode_external_pose(core::adapters::external_pose(c.pose)), t);
+      }
+    }
+    publish_snapshot(d, c, out, t, step_ns);
+    return true;
+  });
+}
+
+void run_vision(DaemonCore& d, const std::stop_token& stop) {
+  core::adapters::VisionFrame frame;
+  frame.reserve(kMaxVisionFeatures);
+  VisionResult& result = d.vision_out;  // 48 KiB: a member, not on the thread's stack
+  while (!stop.stop_requested()) {
+    VisionSource* source = d.vision_source.load(std::memory_order_acquire);
+    if (source == nullptr) {
+      platform::sleep_for_ns(kNoCameraSleepNs);
+      continue;
+    }
+    core::rt::FramePool* pool = source->camera->frames();
+    core::rt::FrameHandle handle = pool->take_newest_wait(kFrameWaitNs);
+    if (!handle) {
+      continue;
+    }
+    const drivers::camera::FrameView view = drivers::camera::from_meta(
+        handle.meta(), reinterpret_cast<const std::uint8_t*>(handle.data().data()), handle.index());
+    const cv::Mat luma(view.height_px, view.width_px, CV_8U, const_cast<std::uint8_t*>(view.luma),
+                       static_cast<std::size_t>(view.stride_bytes));
+    const std::int64_t t0 = platform::now_ns();
+    const core::vision::TrackResult& r = source->tracker->process(luma, view.t_ns);
+    handle.reset();
+    if (r.status != core::vision::FrameStatus::kOk) {
+      d.vision_rejected.add();
+      continue;
+    }
+    frame.assign(r);
+    result.stamp_ns = view.t_ns;
+    result.frame_index = r.frame_index;
+    result.sequence = view.sequence;
+    result.inliers = r.inlier_count;
+    result.tracked = r.tracked_count;
+    result.detected = r.detected_count;
+    result.lost = r.lost;
+    result.count = 0;
+    for (const core::pf::Feature& f : frame.features()) {
+      if (result.count == result.features.size()) {
+        break;
+      }
+      result.features[result.count++] = {f.p_px.x(), f.p_px.y(), f.inlier};
+    }
+    const std::int64_t t1 = platform::now_ns();
+    result.process_ns = t1 - t0;
+    result.published_ns = t1;
+    d.vision_process.record(t1 - t0);
+    d.vision_frames.add();
+    d.vision_cell.publish(result);
+  }
+}
+
+}  // namespace fbpf::daemon

@@ -1,0 +1,263 @@
+// The inside of fbpfd (daemon/fbpfd/daemon.hpp): what each thread owns and what crosses between
+// threads. Internal to daemon/fbpfd; the sources split by thread:
+//   daemon.cpp          create, start, run (the main thread), shutdown
+//   control_loop.cpp    the control thread and the vision thread (RT)
+//   devices.cpp         the log thread: opening devices with back-off, driver events, rates
+//   command_handler.cpp the command thread: requests, deferred replies, tuning
+//   status.cpp          the status and telemetry objects
+//
+// Ownership. RT threads touch only their own members, the cells and the rings. The log and
+// command threads share DeviceSlot's text under `devices_mutex` (neither is RT). Device objects
+// (the radio worker, the camera, the NatNet receiver) are created by the log thread and published
+// to the RT threads by a release store of their pointer; they live until shutdown, after the
+// threads that read them have been joined.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/common/mocap_pose.hpp"
+#include "core/control/flight_controller.hpp"
+#include "core/fbpf/image_body_map.hpp"
+#include "core/rt/counter.hpp"
+#include "core/rt/latency_histogram.hpp"
+#include "core/rt/latest_cell.hpp"
+#include "core/rt/spsc_ring.hpp"
+#include "core/vision/camera_model.hpp"
+#include "core/vision/localization.hpp"
+#include "core/vision/tracker.hpp"
+#include "daemon/common/config.hpp"
+#include "daemon/fbpfd/command_server.hpp"
+#include "drivers/camera/camera.hpp"
+#include "drivers/camera/capture_thread.hpp"
+#include "drivers/mocap/natnet/natnet_receiver.hpp"
+#include "drivers/platform/device_status.hpp"
+#include "drivers/platform/periodic_loop.hpp"
+#include "drivers/platform/rt_thread.hpp"
+#include "drivers/radio/radio_worker.hpp"
+
+namespace fbpf::daemon {
+
+namespace control = core::control;
+
+inline constexpr std::int64_t kControlPeriodNs = 10'000'000;  // 100 Hz (docs/design.md §1)
+// The tracker's own limit on max_features: a vision result always fits.
+inline constexpr std::size_t kMaxVisionFeatures = 2000;
+
+// One feature as the vision thread hands it to the control thread (plain data: the cell copies
+// it bytewise).
+struct VisionFeature {
+  double u_px = 0.0;  // undistorted pixels
+  double v_px = 0.0;
+  bool inlier = false;
+};
+
+// The newest tracker result: the paper's feature set (tracked features, age >= 1).
+struct VisionResult {
+  std::int64_t stamp_ns = 0;      // the frame's capture time (CLOCK_MONOTONIC)
+  std::int64_t published_ns = 0;  // when the vision thread published it
+  std::uint64_t frame_index = 0;
+  std::uint64_t sequence = 0;  // the camera's frame counter
+  std::int32_t inliers = 0;
+  std::int32_t tracked = 0;
+  std::int32_t detected = 0;
+  bool lost = false;  // the localization rule, as the tracker counts it
+  std::int64_t process_ns = 0;
+  std::uint32_t count = 0;
+  std::array<VisionFeature, kMaxVisionFeatures> features{};
+};
+
+// One navigation (goto accepted → goal reached or navigation left), judged as the experiment
+// judges a trial: reached, and localized (no loss by the localization rule while navigating).
+struct NavigationRecord {
+  bool started = false;
+  bool active = false;
+  bool reached = false;
+  bool localized = false;
+  double goal_xy_m[2] = {0.0, 0.0};
+  std::int64_t start_ns = 0;
+  std::int64_t end_ns = 0;
+  std::int32_t frames = 0;  // vision results while navigating
+  std::int32_t min_inliers = 0;
+  std::int32_t lost_frames = 0;  // frames of a low-inlier run
+  double path_m = 0.0;
+  const char* end = "";  // static text: "goal", or the reason navigation ended
+};
+
+// The control thread's view after each step, for status and telemetry.
+struct ControlSnapshot {
+  std::int64_t t_ns = 0;
+  control::FlightState state = control::FlightState::kIdle;
+  control::FlightSubState sub_state = control::FlightSubState::kNone;
+  std::uint32_t failsafes = 0;
+  bool pose_valid = false;
+  std::int64_t pose_age_ns = 0;
+  double position_m[3] = {0.0, 0.0, 0.0};
+  double velocity_mps[3] = {0.0, 0.0, 0.0};
+  double yaw_rad = 0.0;
+  double position_sp_m[3] = {0.0, 0.0, 0.0};
+  double velocity_sp_mps[3] = {0.0, 0.0, 0.0};
+  double goal_velocity_mps[2] = {0.0, 0.0};
+  double blended[2] = {0.0, 0.0};
+  double lambda = 0.0;
+  double goal_distance_m = 0.0;
+  bool vision_valid = false;
+  std::int64_t vision_age_ns = 0;
+  std::int32_t inliers = 0;
+  control::SetpointKind setpoint_kind = control::SetpointKind::kRpyt;
+  double roll_rad = 0.0;
+  double pitch_rad = 0.0;
+  double yaw_rate_rad_s = 0.0;
+  std::uint16_t thrust = 0;
+  double velocity_cmd_mps[3] = {0.0, 0.0, 0.0};
+  NavigationRecord navigation;
+  bool radio_connected = false;  // a radio worker exists (the link may still be failing)
+  std::uint64_t commands = 0;    // commands stepped
+  std::uint64_t events_dropped = 0;
+  std::uint64_t step_events_dropped = 0;  // the controller's own EventList overflowed
+  std::int64_t step_ns = 0;               // the last step's time
+};
+
+// An in-flight tuning, validated by the command thread, applied by the control thread.
+struct Tuning {
+  control::GoalParams goal;
+  core::pf::FieldParams field;
+};
+
+// What the log thread knows of one device beyond its driver's status: the open attempts.
+struct DeviceSlot {
+  drivers::platform::DeviceKind kind = drivers::platform::DeviceKind::kCamera;
+  std::string uri;
+  bool opened = false;
+  std::uint64_t attempts = 0;
+  std::string last_error;  // of the last open attempt; names the URI
+  std::int64_t next_attempt_ns = 0;
+  std::int64_t backoff_ns = 0;
+};
+
+// A command waiting for the control thread's accept or reject.
+struct PendingCommand {
+  ClientId client = 0;
+  std::uint64_t request_id = 0;
+  core::proto::command::CommandKind kind = core::proto::command::CommandKind::kStatus;
+  std::int64_t sent_ns = 0;
+};
+
+// What the vision thread works on once the camera is open: handed over with one release store.
+struct VisionSource {
+  drivers::camera::Camera* camera = nullptr;
+  core::vision::Tracker* tracker = nullptr;
+};
+
+struct Rates {
+  double control_hz = 0.0;
+  double vision_hz = 0.0;
+  double camera_hz = 0.0;
+  double mocap_hz = 0.0;
+  double setpoints_hz = 0.0;  // delivered to the link
+  double poses_hz = 0.0;      // external poses delivered
+};
+
+struct DaemonCore {
+  config::Config config;
+  std::filesystem::path config_path;
+  core::vision::CameraModel camera_model = core::vision::CameraModel::ideal(2, 2);
+  std::string radio_uri, mocap_uri, camera_uri;
+  std::int64_t started_ns = 0;
+
+  // ---- cells and rings ----
+  core::rt::LatestCell<core::MocapPose> pose_cell;    // mocap → control
+  core::rt::LatestCell<VisionResult> vision_cell;     // vision → control
+  core::rt::LatestCell<ControlSnapshot> snapshot;     // control → command, log
+  core::rt::SpscRing<control::Command> commands{32};  // command → control
+  core::rt::SpscRing<Tuning> tunings{8};              // command → control
+  core::rt::SpscRing<control::Event> events{256};     // control → command
+  core::rt::Counter events_dropped;                   // written by control
+
+  // ---- devices: created by the log thread, read by RT threads once published ----
+  std::unique_ptr<drivers::radio::RadioWorker> radio;
+  std::atomic<drivers::radio::RadioWorker*> radio_ptr{nullptr};
+  std::unique_ptr<drivers::camera::Camera> camera;
+  std::unique_ptr<drivers::camera::CaptureThread> capture;
+  std::optional<core::vision::Tracker> tracker;
+  std::atomic<VisionSource*> vision_source{nullptr};
+  VisionSource vision_source_storage;
+  std::unique_ptr<drivers::mocap::natnet::NatNetReceiver> mocap;
+  std::atomic<bool> mocap_running{false};
+
+  mutable std::mutex devices_mutex;  // log and command threads only
+  DeviceSlot radio_slot, camera_slot, mocap_slot;
+  Rates rates;                                                  // under devices_mutex
+  std::vector<drivers::platform::ThreadReport> device_threads;  // under devices_mutex
+
+  // ---- threads ----
+  drivers::platform::MemoryLockReport memory;
+  bool memory_lock_requested = false;
+  std::vector<drivers::platform::ThreadReport> threads;  // control, vision, command, log
+  std::optional<drivers::platform::RtThread> control_thread, vision_thread, command_thread,
+      log_thread;
+
+  // ---- control thread (owned) ----
+  std::optional<control::FlightController> controller;
+  drivers::platform::PeriodicLoop control_loop{{.period_ns = kControlPeriodNs}};
+  VisionResult vision_local;                // the control thread's copy of the newest result
+  std::vector<core::pf::Feature> features;  // reserved to kMaxVisionFeatures
+  core::rt::LatencyHistogram step_time;
+  // Shutdown requests, from the main thread.
+  std::atomic<bool> land_requested{false};
+  std::atomic<bool> motors_off_requested{false};
+  std::atomic<std::uint64_t> motors_off_steps{0};  // steps stepped since motors off was asked
+
+  // ---- vision thread (owned) ----
+  VisionResult vision_out;
+  core::rt::Counter vision_frames;
+  core::rt::Counter vision_rejected;
+  core::rt::LatencyHistogram vision_process;
+
+  // ---- command thread (owned) ----
+  std::unique_ptr<CommandServer> server;
+  std::unordered_map<std::uint32_t, PendingCommand> pending;
+  std::uint32_t next_command_id = 0;
+  Tuning tuning;  // the tuning in force (the command thread is its only writer)
+
+  // ---- log thread (owned) ----
+  std::uint64_t last_vision_frames = 0, last_camera_frames = 0, last_control_cycles = 0,
+                last_mocap_frames = 0, last_setpoints = 0, last_poses = 0;
+  std::int64_t last_rates_ns = 0;
+};
+
+// ---- thread bodies and helpers (one file each, see above) ----
+void run_control(DaemonCore& d, const std::stop_token& stop);
+void run_vision(DaemonCore& d, const std::stop_token& stop);
+void run_log(DaemonCore& d, const std::stop_token& stop);
+void run_command(DaemonCore& d, const std::stop_token& stop);
+
+// Status and telemetry (status.cpp).
+[[nodiscard]] nlohmann::json status_object(const DaemonCore& d);
+[[nodiscard]] nlohmann::json telemetry_object(const ControlSnapshot& s);
+[[nodiscard]] const char* failsafe_name(control::Failsafe f);
+[[nodiscard]] nlohmann::json failsafe_list(std::uint32_t bits);
+
+// The in-flight parameters `get` and `set` know (command_handler.cpp).
+[[nodiscard]] nlohmann::json tuning_object(const Tuning& t);
+// Parses and checks `set KEY VALUE` into a copy of `current`, with the configuration file's own
+// reader and checks; the error names the key.
+[[nodiscard]] Expected<Tuning> apply_setting(const DaemonCore& d, const Tuning& current,
+                                             const std::string& key,
+                                             const core::proto::command::ParamValue& value);
+
+// The controller's camera geometry: K of the camera model, the downward mounting.
+[[nodiscard]] Expected<core::pf::ImageBodyMap> image_body_map(
+    const core::vision::CameraModel& camera);
+
+}  // namespace fbpf::daemon

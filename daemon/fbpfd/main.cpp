@@ -1,0 +1,83 @@
+// fbpfd — the flight-control daemon (daemon/fbpfd/daemon.hpp; docs/design.md §1).
+//   fbpfd [--config FILE] [--check-config] [--socket PATH] [-v]
+// Exit codes: 0 stopped cleanly (or the configuration is valid), 1 a start-up failure (the socket
+// cannot be bound, a thread cannot be created), 2 the configuration is invalid (the message names
+// the file, the line and the key).
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include "daemon/common/config.hpp"
+#include "daemon/common/stop_signals.hpp"
+#include "daemon/fbpfd/daemon.hpp"
+
+namespace {
+
+constexpr int kExitFailure = 1;
+constexpr int kExitBadConfig = 2;
+constexpr const char* kDefaultConfig = "/etc/fbpf/fbpf.toml";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "fbpfd: flies a Crazyflie through feature-rich regions with the Feature Based Potential "
+      "Field (camera, motion capture, radio), commanded over a UNIX socket with fbpfctl.\n"
+      "Devices that are not there yet (dongle, Motive, camera) are waited for. SIGTERM or "
+      "SIGINT lands first when airborne; a second one stops the motors at once.",
+      "fbpfd"};
+  std::string config_path = kDefaultConfig;
+  bool check_only = false;
+  std::string socket;
+  int verbosity = 0;
+  app.add_option("-c,--config", config_path,
+                 "Configuration file (TOML; config/fbpf.toml documents every key)")
+      ->capture_default_str();
+  app.add_flag("--check-config", check_only,
+               "Validate the whole configuration (keys, ranges, URIs, the camera model) without "
+               "opening a device, then exit 0 (valid) or 2 (invalid)");
+  app.add_option("--socket", socket, "Command socket path (overrides [daemon] socket)");
+  app.add_flag("-v,--verbose", verbosity, "More log output (-vv: trace)");
+  app.set_version_flag("--version", std::string("fbpfd ") + FBPF_VERSION);
+  CLI11_PARSE(app, argc, argv);
+
+  spdlog::set_level(verbosity >= 2   ? spdlog::level::trace
+                    : verbosity == 1 ? spdlog::level::debug
+                                     : spdlog::level::info);
+  auto config = fbpf::config::load_config(config_path);
+  if (!config) {
+    std::cerr << "fbpfd: " << config.error().message << '\n';
+    return kExitBadConfig;
+  }
+  if (!socket.empty()) {
+    config->daemon.socket = socket;
+  }
+  if (check_only) {
+    if (auto ok = fbpf::daemon::check_config(*config); !ok) {
+      std::cerr << "fbpfd: " << config_path << ": " << ok.error().message << '\n';
+      return kExitBadConfig;
+    }
+    std::cout << "fbpfd: " << config_path << ": configuration valid\n";
+    return EXIT_SUCCESS;
+  }
+
+  // Before any thread starts, so that every thread inherits the blocked SIGINT and SIGTERM.
+  fbpf::common::StopSignals signals;
+  auto daemon = fbpf::daemon::Daemon::create(
+      {.config = std::move(*config), .config_path = std::filesystem::path(config_path)});
+  if (!daemon) {
+    std::cerr << "fbpfd: " << daemon.error().message << '\n';
+    return daemon.error().field.empty() ? kExitFailure : kExitBadConfig;
+  }
+  if (auto started = (*daemon)->start(); !started) {
+    std::cerr << "fbpfd: " << started.error().message << '\n';
+    return kExitFailure;
+  }
+  const int status = (*daemon)->run(signals.token(), signals.urgent_token());
+  daemon->reset();
+  return status;
+}

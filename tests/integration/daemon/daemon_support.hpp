@@ -1,0 +1,102 @@
+// What the fbpfd integration tests share: a configuration for a daemon on loopback (threads at
+// normal priority, unpinned: the test machine is shared), a client that sends one request and
+// waits for its reply, and a wait with a deadline.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <nlohmann/json.hpp>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "daemon/common/config.hpp"
+#include "tests/integration/command/socket_client.hpp"
+
+namespace fbpf::test {
+
+// A UDP port on 127.0.0.1 that was free a moment ago (for URIs that must name one up front).
+inline std::uint16_t free_udp_port() {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-reinterpret-cast): the sockets API
+  ::bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a);
+  socklen_t size = sizeof a;
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-reinterpret-cast): the sockets API
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size);
+  ::close(fd);
+  return ntohs(a.sin_port);
+}
+
+// The [daemon] table of a test daemon: its socket, every thread SCHED_OTHER and unpinned.
+inline std::string test_daemon_table(const std::filesystem::path& socket, const std::string& group,
+                                     int reopen_min_ms = 50) {
+  std::string t = "[daemon]\nsocket = \"" + socket.string() + "\"\ngroup = \"" + group +
+                  "\"\nlock_memory = false\nland_timeout_ms = 15000\nreopen_min_ms = " +
+                  std::to_string(reopen_min_ms) + "\nreopen_max_ms = 500\n";
+  for (const char* name : {"capture", "vision", "control", "radio", "mocap", "command", "log"}) {
+    t += std::string("[daemon.") + name + "]\npriority = 0\ncpu = -1\n";
+  }
+  return t;
+}
+
+inline config::Config parse_test_config(const std::string& text) {
+  auto c = config::parse_config(text, "test config");
+  EXPECT_TRUE(c.has_value()) << (c ? "" : c.error().message);
+  return c ? *c : config::Config{};
+}
+
+// Sends one request and returns its reply (telemetry lines of a watch are skipped).
+inline nlohmann::json request(Client& client, const nlohmann::json& req, int timeout_ms = 5000) {
+  if (!client.send(req.dump() + "\n")) {
+    ADD_FAILURE() << "send failed";
+    return nullptr;
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  while (std::chrono::steady_clock::now() < deadline) {
+    const auto line = client.line(100);
+    if (!line) {
+      continue;
+    }
+    nlohmann::json reply = nlohmann::json::parse(*line, nullptr, false);
+    if (reply.is_object() && reply.contains("ok") && reply.value("id", -1) == req.value("id", -2)) {
+      return reply;
+    }
+  }
+  ADD_FAILURE() << "no reply to " << req.dump();
+  return nullptr;
+}
+
+// Polls `done` every 20 ms until it holds or `timeout_s` passes; returns whether it held.
+inline bool wait_until(const std::function<bool()>& done, double timeout_s) {
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::milliseconds(static_cast<int>(timeout_s * 1000));
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (done()) {
+      return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return done();
+}
+
+// The device of `kind` ("radio", "mocap", "camera") in a status reply.
+inline nlohmann::json device(const nlohmann::json& status, const std::string& kind) {
+  for (const auto& d : status.value("devices", nlohmann::json::array())) {
+    if (d.value("kind", "") == kind) {
+      return d;
+    }
+  }
+  return nullptr;
+}
+
+}  // namespace fbpf::test
