@@ -342,6 +342,39 @@ TEST(Scenario, GeofenceBreachHoversThenLands) {
   EXPECT_EQ(rig.last.sub_state, FlightSubState::kNone);
 }
 
+TEST(Tuning, RetuneInFlightChangesTheFieldAndTheGoalLawOrNothing) {
+  Rig rig;
+  rig.command(CommandKind::kTakeOff);
+  ASSERT_TRUE(rig.run_until_state(S::kHovering, 5.0));
+  rig.go_to(3.5, 1.5);
+  rig.run_for(2.0);
+  // No vision here: goal-only (λ = 1 used), the field's λ₀ stays the configured one.
+  EXPECT_DOUBLE_EQ(rig.controller.field().lambda, 0.45);
+  EXPECT_NEAR(rig.last.telemetry.goal_velocity_mps.norm(), 0.3, 1e-9);
+
+  GoalParams goal = testing::test_params().goal;
+  goal.cruise_speed_mps = 0.5;
+  pf::FieldParams field;
+  field.lambda = 0.8;
+  ASSERT_TRUE(rig.controller.retune(goal, field));
+  rig.tick();
+  EXPECT_DOUBLE_EQ(rig.controller.field().lambda, 0.8);
+  EXPECT_NEAR(rig.last.telemetry.goal_velocity_mps.norm(), 0.5, 1e-9);
+  EXPECT_EQ(rig.last.state, S::kNavigating);  // the flight goes on
+
+  // Out of range: refused, naming the parameter, and nothing changes.
+  field.lambda = 1.5;
+  const auto bad_field = rig.controller.retune(goal, field);
+  ASSERT_FALSE(bad_field);
+  EXPECT_NE(bad_field.error().message.find("lambda"), std::string::npos);
+  goal.cruise_speed_mps = -1.0;
+  field.lambda = 0.2;
+  EXPECT_FALSE(rig.controller.retune(goal, field));
+  rig.tick();
+  EXPECT_DOUBLE_EQ(rig.controller.field().lambda, 0.8);
+  EXPECT_NEAR(rig.last.telemetry.goal_velocity_mps.norm(), 0.5, 1e-9);
+}
+
 TEST(Vocabulary, EverySubStateHasAName) {
   for (std::size_t i = 0; i < kFlightSubStateCount; ++i) {
     EXPECT_STRNE(to_string(static_cast<FlightSubState>(i)), "?") << i;
