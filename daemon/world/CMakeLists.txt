@@ -4,3 +4,10 @@ fbpf_library(NAME world
   SOURCES arena_file.cpp modes.cpp paper_setup.cpp premise_probe.cpp
   PUBLIC fbpf::core_sim_loop fbpf::app_config fbpf::opencv
   PRIVATE fbpf::platform)
+
+# The live world (`fbpf sim`): the same world on the real clock behind CRTP over UDP, NatNet and
+# a sim:// camera, for fbpfd to fly in.
+fbpf_library(NAME world_live
+  SOURCES live_world.cpp
+  PUBLIC fbpf::world fbpf::drivers_mocap_natnet
+  PRIVATE fbpf::drivers_camera fbpf::platform fbpf::core_fbpf fbpf::core_rt)

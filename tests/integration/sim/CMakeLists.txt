@@ -4,3 +4,11 @@ fbpf_test(NAME test_closed_loop
   LABELS integration
   TIMEOUT 300
   DEPENDS fbpf)
+
+# The live world over loopback: CRTP over UDP, NatNet, the sim:// camera, with their threads.
+fbpf_test(NAME test_live_world
+  SOURCES live_world_test.cpp
+  LIBS fbpf::world_live fbpf::drivers_radio fbpf::drivers_camera fbpf::drivers_mocap_natnet
+       fbpf::platform
+  LABELS integration threads
+  TIMEOUT 120)
