@@ -52,8 +52,9 @@ struct ControlLocal {
   std::uint64_t step_events_dropped = 0;
 };
 
-void note_navigation(ControlLocal& c, const control::StepOutput& out, std::int64_t t_ns,
-                     bool new_vision, std::int32_t inliers) {
+void note_navigation(ControlLocal& c, const control::StepOutput& out,
+                     const control::Command& command, std::int64_t t_ns, bool new_vision,
+                     std::int32_t inliers) {
   NavigationRecord& n = c.navigation;
   for (const control::Event& e : out.events) {
     if (e.kind == control::EventKind::kCommandAccepted &&
@@ -63,6 +64,10 @@ void note_navigation(ControlLocal& c, const control::StepOutput& out, std::int64
       n.active = true;
       n.localized = true;
       n.start_ns = t_ns;
+      if (command.kind == control::CommandKind::kGoTo && command.id == e.command_id) {
+        n.goal_xy_m[0] = command.goal_xy_m.x();
+        n.goal_xy_m[1] = command.goal_xy_m.y();
+      }
       n.min_inliers = std::numeric_limits<std::int32_t>::max();
       c.low_run.reset();
       c.last_xy = out.telemetry.position_m.head<2>();
@@ -209,7 +214,7 @@ void run_control(DaemonCore& d, const std::stop_token& stop) {
         d.events_dropped.add();
       }
     }
-    note_navigation(c, out, t, new_vision, d.vision_local.inliers);
+    note_navigation(c, out, command, t, new_vision, d.vision_local.inliers);
     if (d.motors_off_requested.load(std::memory_order_acquire)) {
       d.motors_off_steps.fetch_add(1, std::memory_order_acq_rel);
     }

@@ -3,3 +3,9 @@ fbpf_test(NAME test_fbpfd SOURCES daemon_test.cpp
   LIBS fbpf::daemon fbpf_udp_crazyflie fbpf::drivers_mocap_natnet
   LABELS integration threads
   DEPENDS fbpfd TIMEOUT 240)
+# fbpfd flying the live simulated world (fbpf::world_live): missions, stop, SIGTERM, start-up
+# without the mocap server. Labelled threads: the TSan suite flies the short flights too.
+fbpf_test(NAME test_fbpfd_flight SOURCES flight_test.cpp
+  LIBS fbpf::daemon fbpf::world_live
+  LABELS integration threads
+  DEPENDS fbpfd TIMEOUT 600)

@@ -1,0 +1,276 @@
+// fbpfd flies the live simulated world (daemon/world/live_world.hpp) over the real protocols on
+// loopback: CRTP over UDP, NatNet multicast pinned to lo, the sim:// camera. The daemon runs in
+// this process (fbpf::daemon) or as its executable (SIGTERM). Bounds on time are generous: the
+// machine is shared; what is asserted is the outcome (reached, localized, landed, motors off).
+#include <cmath>
+#include <fstream>
+#include <memory>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "daemon/fbpfd/daemon.hpp"
+#include "daemon/world/live_world.hpp"
+#include "tests/integration/daemon/daemon_support.hpp"
+#include "tests/support/sanitizers.hpp"
+
+namespace fbpf::test {
+namespace {
+
+using nlohmann::json;
+const std::filesystem::path kSource(FBPF_SOURCE_DIR);
+const std::string kFbpfd = std::string(FBPF_BINARY_DIR) + "/daemon/fbpfd/fbpfd";
+const std::string kCalibration = (kSource / "config/calibration/sim_fisheye_120.yaml").string();
+
+world::LiveWorldOptions world_options(const SocketDir& dir) {
+  world::LiveWorldOptions o;
+  o.arena = kSource / "config/arenas/paper.toml";
+  o.calibration = kCalibration;
+  o.crtp_port = 0;
+  o.natnet_command_port = 0;
+  o.natnet_data_port = free_udp_port();
+  o.camera_socket = dir.path() / "camera.sock";
+  return o;
+}
+
+// fbpfd's configuration for the world's URIs: the paper's settings (world::paper_setup's fence
+// around the 4 m × 3 m arena), RPYT, the world's camera.
+std::string flight_config(const std::string& radio, const std::string& mocap,
+                          const std::string& camera, const SocketDir& dir) {
+  return "[radio]\nuri = \"" + radio + "\"\n[mocap]\nuri = \"" + mocap +
+         "\"\nup_axis = \"y\"\n[camera]\nuri = \"" + camera + "\"\n[vision]\ncalibration = \"" +
+         kCalibration +
+         "\"\n[control]\noutput_mode = \"rpyt\"\n[control.geofence]\nx_min_m = -0.3\n"
+         "y_min_m = -0.3\nx_max_m = 4.3\ny_max_m = 3.3\n" +
+         test_daemon_table(dir.path() / "fbpfd.sock", "");
+}
+
+// The daemon in this process, running until the fixture ends.
+struct InProcessDaemon {
+  std::unique_ptr<daemon::Daemon> daemon;
+  std::stop_source graceful, urgent;
+  std::thread runner;
+
+  explicit InProcessDaemon(const std::string& config_text) {
+    auto created = daemon::Daemon::create({.config = parse_test_config(config_text)});
+    EXPECT_TRUE(created) << created.error().message;
+    if (!created) return;
+    daemon = std::move(*created);
+    EXPECT_TRUE(daemon->start());
+    runner = std::thread([this] { daemon->run(graceful.get_token(), urgent.get_token()); });
+  }
+  ~InProcessDaemon() {
+    graceful.request_stop();
+    if (runner.joinable()) runner.join();
+  }
+};
+
+json status(Client& c) {
+  static std::uint64_t id = 1000;
+  return request(c, {{"id", ++id}, {"cmd", "status"}});
+}
+
+bool wait_state(Client& c, const std::string& state, double timeout_s) {
+  return wait_until([&] { return status(c).value("state", "") == state; }, timeout_s);
+}
+
+json command(Client& c, json req) {
+  static std::uint64_t id = 1;
+  req["id"] = ++id;
+  return request(c, req);
+}
+
+// Take-off to the arena's flight height and wait for the hover.
+void take_off(Client& c, const world::LiveWorld& w) {
+  const json reply = command(c, {{"cmd", "takeoff"}, {"height", w.layout().flight_height_m}});
+  ASSERT_TRUE(reply.value("ok", false)) << reply.dump();
+  ASSERT_TRUE(wait_state(c, "hovering", 30.0)) << status(c).dump(2);
+}
+
+struct Mission {
+  json navigation;
+  bool vision_lost_seen = false;
+  double time_s = 0.0;
+};
+
+// goto the goal and wait until navigation ends; watches the failsafes on the way.
+Mission fly_to_goal(Client& c, const world::LiveWorld& w, double timeout_s) {
+  Mission m;
+  const Eigen::Vector2d goal = w.layout().goal_m;
+  const json reply = command(
+      c, {{"cmd", "goto"}, {"x", goal.x()}, {"y", goal.y()}, {"z", w.layout().flight_height_m}});
+  EXPECT_TRUE(reply.value("ok", false)) << reply.dump();
+  wait_until(
+      [&] {
+        const json s = status(c);
+        for (const auto& f : s.value("failsafes", json::array())) {
+          m.vision_lost_seen = m.vision_lost_seen || f == "vision_lost";
+        }
+        m.navigation = s["navigation"];
+        return m.navigation.is_object() && !m.navigation.value("active", true);
+      },
+      timeout_s);
+  if (m.navigation.is_object()) m.time_s = m.navigation.value("time_s", 0.0);
+  return m;
+}
+
+void land(Client& c, const world::LiveWorld& w) {
+  const json reply = command(c, {{"cmd", "land"}});
+  EXPECT_TRUE(reply.value("ok", false)) << reply.dump();
+  EXPECT_TRUE(wait_state(c, "idle", 30.0)) << status(c).dump(2);
+  EXPECT_LT(w.truth().position_m.z(), 0.05);
+  EXPECT_TRUE(wait_until([&] { return !w.truth().motors_on; }, 2.0));
+}
+
+struct LiveFlight : ::testing::Test {
+  SocketDir dir;
+  std::unique_ptr<world::LiveWorld> world;
+  std::unique_ptr<InProcessDaemon> daemon;
+  std::unique_ptr<Client> client;
+
+  void SetUp() override {
+    auto started = world::LiveWorld::start(world_options(dir));
+    ASSERT_TRUE(started) << started.error().message;
+    world = std::move(*started);
+    daemon = std::make_unique<InProcessDaemon>(
+        flight_config(world->radio_uri(), world->mocap_uri(), world->camera_uri(), dir));
+    ASSERT_TRUE(daemon->daemon);
+    client = std::make_unique<Client>(daemon->daemon->socket_path());
+    ASSERT_TRUE(client->connected());
+    // Every device streams before the flight: the link, the pose, the camera.
+    ASSERT_TRUE(wait_until(
+        [&] {
+          const json s = status(*client);
+          return s["flight"].value("pose_valid", false) &&
+                 device(s, "camera").value("state", "") == "streaming" &&
+                 s["vision"].value("frames", 0) > 5;
+        },
+        30.0))
+        << status(*client).dump(2);
+  }
+  void TearDown() override {
+    client.reset();
+    daemon.reset();
+    world.reset();
+  }
+};
+
+// The experiment's criterion, flown live: the goal reached, localization kept.
+TEST_F(LiveFlight, ThePaperArenaMissionReachesTheGoalWithLocalizationKept) {
+  if (FBPF_THREAD_SANITIZER) GTEST_SKIP() << "real-time vision rates: not under TSan";
+  take_off(*client, *world);
+  const Mission m = fly_to_goal(*client, *world, 120.0);
+  ASSERT_TRUE(m.navigation.is_object()) << status(*client).dump(2);
+  EXPECT_NEAR(m.navigation["goal"][0].get<double>(), world->layout().goal_m.x(), 1e-9);
+  EXPECT_TRUE(m.navigation.value("reached", false)) << m.navigation.dump(2);
+  EXPECT_TRUE(m.navigation.value("localized", false)) << m.navigation.dump(2);
+  const Eigen::Vector2d xy = world->truth().position_m.head<2>();
+  EXPECT_LE((xy - world->layout().goal_m).norm(), world->layout().goal_radius_m + 0.05);
+  std::cout << "paper mission: " << m.navigation.dump() << "\n";
+  land(*client, *world);
+}
+
+// λ = 1 (the straight mode) flies over the plain floor: the status says vision lost.
+TEST_F(LiveFlight, StraightModeLosesLocalizationAndTheStatusSaysVisionLost) {
+  if (FBPF_THREAD_SANITIZER) GTEST_SKIP() << "real-time vision rates: not under TSan";
+  const json set = command(*client, {{"cmd", "set"}, {"key", "fbpf.lambda"}, {"value", 1.0}});
+  ASSERT_TRUE(set.value("ok", false)) << set.dump();
+  take_off(*client, *world);
+  const Mission m = fly_to_goal(*client, *world, 120.0);
+  ASSERT_TRUE(m.navigation.is_object());
+  EXPECT_FALSE(m.navigation.value("localized", true)) << m.navigation.dump(2);
+  EXPECT_TRUE(m.vision_lost_seen);
+  std::cout << "straight mission: " << m.navigation.dump() << "\n";
+  land(*client, *world);
+}
+
+// A short flight every build runs (TSan included): take-off, a hop, `stop` in the air.
+TEST_F(LiveFlight, StopMidFlightCutsTheMotorsAndTheyStayOff) {
+  take_off(*client, *world);
+  const json reply = command(*client, {{"cmd", "stop"}});
+  ASSERT_TRUE(reply.value("ok", false)) << reply.dump();
+  EXPECT_EQ(reply.value("state", ""), "emergency");
+  // The setpoint of the step that took the stop is the motors-off one; the world sees it as soon
+  // as the link delivers it (bounded here only by the machine, generously).
+  EXPECT_TRUE(wait_until([&] { return !world->truth().motors_on; }, 1.0));
+  const double z0 = world->truth().position_m.z();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_FALSE(world->truth().motors_on);
+  EXPECT_LT(world->truth().position_m.z(), z0);  // falling, motors off
+  EXPECT_EQ(status(*client).value("state", ""), "emergency");
+}
+
+// A service starts before Motive streams: the daemon waits, then flies once poses arrive.
+TEST(LiveFlightStartup, StartedWithNoMocapServerItWaitsThenFliesWhenOneAppears) {
+  SocketDir dir;
+  world::LiveWorldOptions o = world_options(dir);
+  o.crtp_port = free_udp_port();
+  o.natnet_command_port = free_udp_port();
+  const std::string mocap = "natnet://127.0.0.1:" + std::to_string(o.natnet_command_port) +
+                            "?local=127.0.0.1&data_port=" + std::to_string(o.natnet_data_port);
+  InProcessDaemon d(flight_config("udp://127.0.0.1:" + std::to_string(o.crtp_port), mocap,
+                                  "sim://" + o.camera_socket.string(), dir) +
+                    "");
+  ASSERT_TRUE(d.daemon);
+  Client client(d.daemon->socket_path());
+  ASSERT_TRUE(wait_until(
+      [&] { return device(status(client), "mocap").value("open_attempts", 0) >= 1; }, 15.0));
+  json s = status(client);
+  EXPECT_EQ(device(s, "mocap").value("state", ""), "waiting") << s.dump(2);
+  EXPECT_NE(device(s, "mocap").value("last_error", "").find(mocap), std::string::npos);
+  const json refused = command(client, {{"cmd", "takeoff"}});
+  EXPECT_EQ(refused["error"].value("code", ""), "rejected") << refused.dump();
+
+  auto started = world::LiveWorld::start(o);
+  ASSERT_TRUE(started) << started.error().message;
+  world::LiveWorld& w = **started;
+  ASSERT_TRUE(wait_until(
+      [&] {
+        s = status(client);
+        return device(s, "mocap").value("state", "") == "streaming" &&
+               s["flight"].value("pose_valid", false);
+      },
+      20.0))
+      << s.dump(2);
+  take_off(client, w);
+  land(client, w);
+}
+
+// SIGTERM in the air: fbpfd lands, stops the motors, exits 0.
+TEST(LiveFlightSignals, SigtermMidFlightLandsThenExitsZero) {
+  SocketDir dir;
+  auto started = world::LiveWorld::start(world_options(dir));
+  ASSERT_TRUE(started) << started.error().message;
+  world::LiveWorld& w = **started;
+  const std::filesystem::path config = dir.path() / "fbpfd.toml";
+  std::ofstream(config) << flight_config(w.radio_uri(), w.mocap_uri(), w.camera_uri(), dir);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::execl(kFbpfd.c_str(), kFbpfd.c_str(), "--config", config.c_str(), nullptr);
+    ::_exit(127);
+  }
+  ASSERT_GT(pid, 0);
+  const std::filesystem::path socket = dir.path() / "fbpfd.sock";
+  ASSERT_TRUE(wait_until([&] { return Client(socket).connected(); }, 15.0));
+  Client client(socket);
+  ASSERT_TRUE(
+      wait_until([&] { return status(client)["flight"].value("pose_valid", false); }, 20.0));
+  take_off(client, w);
+  EXPECT_GT(w.truth().position_m.z(), 0.2);
+  ASSERT_EQ(::kill(pid, SIGTERM), 0);
+  int wstatus = 0;
+  pid_t done = 0;
+  ASSERT_TRUE(wait_until([&] { return (done = ::waitpid(pid, &wstatus, WNOHANG)) == pid; }, 60.0));
+  EXPECT_TRUE(WIFEXITED(wstatus));
+  EXPECT_EQ(WEXITSTATUS(wstatus), 0);
+  EXPECT_LT(w.truth().position_m.z(), 0.06);  // it landed before it stopped the motors
+  EXPECT_FALSE(w.truth().motors_on);
+  EXPECT_GE(w.truth().link.stop, 1U);  // and the last setpoint was the stop
+}
+
+}  // namespace
+}  // namespace fbpf::test
