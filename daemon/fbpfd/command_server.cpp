@@ -147,7 +147,8 @@ struct CommandServer::Impl {
     peer.pid = cred.pid;
     peer.uid = cred.uid;
     peer.gid = cred.gid;
-    peer.may_mutate = cred.uid == 0 || (group_resolved && cred.gid == group_gid);
+    peer.may_mutate = cred.uid == 0 || (options.owner_may_mutate && cred.uid == ::geteuid()) ||
+                      (group_resolved && cred.gid == group_gid);
     if (!peer.may_mutate && group_resolved) {
       std::vector<gid_t> groups(kMaxPeerGroups);
       socklen_t bytes = static_cast<socklen_t>(groups.size() * sizeof(gid_t));

@@ -33,8 +33,11 @@ namespace fbpf::daemon {
 struct CommandServerOptions {
   std::filesystem::path socket_path = "/run/fbpf/fbpfd.sock";
   unsigned mode = 0660;  // of the socket file
-  // Peers in this group (by name) may send mutating commands; root always may. Empty: root only.
+  // Peers in this group (by name) may send mutating commands; root always may, and so does the
+  // daemon's own user when owner_may_mutate (a developer's fbpfd under their own account, the
+  // service's user `fbpf`). Empty group: root (and the owner) only.
   std::string group;
+  bool owner_may_mutate = true;
   std::size_t max_clients = 16;
   std::int64_t idle_timeout_ns = 60'000'000'000;  // no request (and not watching) for this long
   std::size_t max_line_bytes = core::proto::command::kMaxLineBytes;

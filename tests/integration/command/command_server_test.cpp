@@ -288,9 +288,11 @@ TEST(CommandServer, AnotherFileAtThePathIsNeverRemovedAndAStaleSocketIs) {
 }
 
 // A peer outside the group may read but not mutate. As root the test forks a child that drops
-// to nobody; otherwise the test itself is such a peer (it is not root, and the group is root).
+// to nobody; otherwise the test itself is such a peer (it is not root, the group is root, and
+// the server's own user is not let in).
 TEST_F(CommandServerTest, RefusesMutatingCommandsFromPeersOutsideTheGroup) {
   options.mode = 0666;
+  options.owner_may_mutate = false;  // so that this process, when not root, is an outsider
   ASSERT_TRUE(start());
   const std::string requests =
       "{\"id\":1,\"cmd\":\"status\"}\n{\"id\":2,\"cmd\":\"goto\",\"x\":1,\"y\":2}\n";

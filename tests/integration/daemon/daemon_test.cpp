@@ -9,6 +9,7 @@
 #include <memory>
 #include <thread>
 
+#include <grp.h>
 #include <gtest/gtest.h>
 #include <sys/types.h>
 #include <sys/wait.h>
@@ -251,9 +252,11 @@ TEST(Fbpfd, GetAndSetTheInFlightParametersWithTheConfigurationsChecks) {
   runner.join();
 }
 
-// A peer outside the group may read but not command: as root, the test forks a child that drops
-// to nobody; otherwise the group is empty (root only) and this process is the outsider.
+// A peer outside the group may read but not command: the test forks a child that drops to nobody
+// (which needs root; the daemon's own user may always command, so without root there is no
+// outsider to make).
 TEST(Fbpfd, TheSocketRefusesAMutatingCommandFromAPeerOutsideTheGroup) {
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root to fork a peer of another user";
   AbsentDevices a;
   auto daemon =
       daemon::Daemon::create({.config = parse_test_config(a.config("udp://127.0.0.1:9", ""))});
@@ -276,21 +279,21 @@ TEST(Fbpfd, TheSocketRefusesAMutatingCommandFromAPeerOutsideTheGroup) {
     line = c.line(5000);
     return line && line->find("\"ok\":true") != std::string::npos ? 0 : 1;
   };
-  if (::geteuid() == 0) {
+  {
     // The socket is 0660: let the outsider open it (its group decides mutation, not the mode).
     std::filesystem::permissions(socket, std::filesystem::perms::all);
     std::filesystem::permissions(a.dir.path(), std::filesystem::perms::all);
     const pid_t child = ::fork();
     if (child == 0) {
-      if (::setgid(65534) != 0 || ::setuid(65534) != 0) ::_exit(2);
+      if (::setgroups(0, nullptr) != 0 || ::setgid(65534) != 0 || ::setuid(65534) != 0) {
+        ::_exit(2);
+      }
       ::_exit(outsider());
     }
     int status = 0;
     ::waitpid(child, &status, 0);
     EXPECT_TRUE(WIFEXITED(status));
     EXPECT_EQ(WEXITSTATUS(status), 0);
-  } else {
-    EXPECT_EQ(outsider(), 0);
   }
   graceful.request_stop();
   runner.join();
