@@ -11,7 +11,8 @@ fbpf_executable(NAME fbpf
   camera_command.cpp
   track_command.cpp
   experiment_command.cpp
-  LIBS fbpf::experiment fbpf::core_fbpf fbpf::app_config fbpf::opencv spdlog::spdlog
+  sim_command.cpp
+  LIBS fbpf::experiment fbpf::world_live fbpf::core_fbpf fbpf::app_config fbpf::opencv spdlog::spdlog
        nlohmann_json::nlohmann_json CLI11::CLI11
        fbpf::drivers_mocap_natnet
        fbpf::drivers_radio

@@ -34,17 +34,6 @@ struct ExperimentCli {
   bool probe = false;
 };
 
-// A relative path that does not exist here is looked up in the source tree's config/ as well,
-// so that the tool runs from any directory of a build tree.
-std::filesystem::path resolve(const std::string& path) {
-  const std::filesystem::path p(path);
-  if (p.is_absolute() || std::filesystem::exists(p)) {
-    return p;
-  }
-  const std::filesystem::path in_source = std::filesystem::path(FBPF_SOURCE_DIR) / p;
-  return std::filesystem::exists(in_source) ? in_source : p;
-}
-
 std::vector<std::string> split(const std::string& text) {
   std::vector<std::string> out;
   std::stringstream in(text);

@@ -59,6 +59,9 @@ void put_text(cv::Mat& image, const std::string& text, cv::Point at, double scal
   cv::putText(image, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, colour, thickness, cv::LINE_AA);
 }
 
+// The border of arena floor every top view shows around the arena.
+constexpr double kTopViewBorderM = 0.15;
+
 // The arena from above at `metres_per_px`, cropped to the arena plus a border, dimmed.
 struct TopView {
   cv::Mat image;
@@ -111,20 +114,8 @@ void draw_colour_bar(cv::Mat& image, cv::Point at, int width, int threshold) {
   put_text(image, "inliers", {at.x + width + 8, at.y + 12}, 0.5);
 }
 
-cv::Mat mode_top_view(const ExperimentResult& result, const FloorMap& floor,
-                      const std::string& mode, const ModeSummary& summary) {
-  const core::sim::Arena& arena = result.arena->arena;
-  TopView view = top_view(floor, 0.15);
-  const int threshold = result.base.localization.min_inliers;
-  for (const TrialRecord& r : result.trials) {
-    if (r.mode != mode) continue;
-    const auto& samples = r.result.samples;
-    for (std::size_t i = 1; i < samples.size(); ++i) {
-      cv::line(view.image, view.px(samples[i - 1].position_m.head<2>()),
-               view.px(samples[i].position_m.head<2>()),
-               inlier_colour(samples[i].inliers, threshold), 3, cv::LINE_AA);
-    }
-  }
+// Start and goal on a top view, as every top view marks them.
+void draw_start_goal(TopView& view, const core::sim::Arena& arena) {
   const auto radius = [&](double m) {
     return std::max(2, static_cast<int>(std::lround(m / view.metres_per_px)));
   };
@@ -136,18 +127,44 @@ cv::Mat mode_top_view(const ExperimentResult& result, const FloorMap& floor,
   put_text(view.image, "goal",
            view.px(arena.goal_m) + cv::Point(-18, radius(arena.goal_radius_m) + 18), 0.55,
            {200, 80, 20}, 2);
-  // Title and colour bar on a white band.
-  cv::Mat band(70, view.image.cols, CV_8UC3, cv::Scalar(255, 255, 255));
-  put_text(band, arena.name + ": " + mode, {10, 26}, 0.75, {20, 20, 20}, 2);
-  put_text(band,
-           std::to_string(summary.reached_localized) + "/" + std::to_string(summary.trials) +
-               " reached with localization kept; " + std::to_string(summary.localized) + "/" +
-               std::to_string(summary.trials) + " localized",
-           {10, 54}, 0.5);
-  draw_colour_bar(band, {band.cols - 300, 20}, 200, threshold);
+}
+
+// The view under a white band with the title and a second line; with `threshold` > 0 the
+// band carries the inlier colour bar too.
+cv::Mat with_band(const cv::Mat& view, const std::string& title, const std::string& line,
+                  int threshold) {
+  cv::Mat band(70, view.cols, CV_8UC3, cv::Scalar(255, 255, 255));
+  put_text(band, title, {10, 26}, 0.75, {20, 20, 20}, 2);
+  put_text(band, line, {10, 54}, 0.5);
+  if (threshold > 0) {
+    draw_colour_bar(band, {band.cols - 300, 20}, 200, threshold);
+  }
   cv::Mat out;
-  cv::vconcat(band, view.image, out);
+  cv::vconcat(band, view, out);
   return out;
+}
+
+cv::Mat mode_top_view(const ExperimentResult& result, const FloorMap& floor,
+                      const std::string& mode, const ModeSummary& summary) {
+  const core::sim::Arena& arena = result.arena->arena;
+  TopView view = top_view(floor, kTopViewBorderM);
+  const int threshold = result.base.localization.min_inliers;
+  for (const TrialRecord& r : result.trials) {
+    if (r.mode != mode) continue;
+    const auto& samples = r.result.samples;
+    for (std::size_t i = 1; i < samples.size(); ++i) {
+      cv::line(view.image, view.px(samples[i - 1].position_m.head<2>()),
+               view.px(samples[i].position_m.head<2>()),
+               inlier_colour(samples[i].inliers, threshold), 3, cv::LINE_AA);
+    }
+  }
+  draw_start_goal(view, arena);
+  return with_band(view.image, arena.name + ": " + mode,
+                   std::to_string(summary.reached_localized) + "/" +
+                       std::to_string(summary.trials) + " reached with localization kept; " +
+                       std::to_string(summary.localized) + "/" + std::to_string(summary.trials) +
+                       " localized",
+                   threshold);
 }
 
 cv::Mat inlier_panel(const ExperimentResult& result, const std::string& mode, double t_max_s,
@@ -495,6 +512,32 @@ Expected<std::vector<std::filesystem::path>> write_report(const ExperimentResult
   }
   figures.insert(figures.begin(), {top_path, inlier_path});
   return figures;
+}
+
+cv::Mat path_top_view(const core::sim::Arena& arena, const FloorMap& floor,
+                      const std::vector<Vec2>& path_m, const std::string& title,
+                      const std::string& line) {
+  TopView view = top_view(floor, kTopViewBorderM);
+  const cv::Scalar path_colour(150, 110, 30);  // BGR: the inlier panel's "localized" blue
+  for (std::size_t i = 1; i < path_m.size(); ++i) {
+    cv::line(view.image, view.px(path_m[i - 1]), view.px(path_m[i]), path_colour, 3, cv::LINE_AA);
+  }
+  draw_start_goal(view, arena);
+  return with_band(view.image, title, line, 0);
+}
+
+cv::Mat side_by_side(const cv::Mat& left, const cv::Mat& right) {
+  const int height = std::max(left.rows, right.rows);
+  const auto fit = [height](const cv::Mat& image) {
+    cv::Mat out;
+    const double k = static_cast<double>(height) / image.rows;
+    cv::resize(image, out, cv::Size(), k, k, k < 1.0 ? cv::INTER_AREA : cv::INTER_LINEAR);
+    return out;
+  };
+  const cv::Mat gap(height, 12, CV_8UC3, cv::Scalar(255, 255, 255));
+  cv::Mat out;
+  cv::hconcat(std::vector<cv::Mat>{fit(left), gap, fit(right)}, out);
+  return out;
 }
 
 }  // namespace fbpf::tool

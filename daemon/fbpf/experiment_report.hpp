@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/core/mat.hpp>
+
 #include "core/common/expected.hpp"
 #include "core/sim/floor_map.hpp"
 #include "daemon/fbpf/experiment.hpp"
@@ -78,5 +80,14 @@ struct ExperimentCost {
 [[nodiscard]] Expected<std::vector<std::filesystem::path>> write_report(
     const ExperimentResult& result, const core::sim::FloorMap& floor,
     const std::filesystem::path& dir);
+
+// The arena from above as the experiment's top views draw it, with one flown path (world x, y,
+// metres) and a band with `title` and `line` on top (`fbpf sim`'s live flight).
+[[nodiscard]] cv::Mat path_top_view(const core::sim::Arena& arena, const core::sim::FloorMap& floor,
+                                    const std::vector<core::sim::Vec2>& path_m,
+                                    const std::string& title, const std::string& line);
+
+// Two figures side by side, scaled to the taller one's height, a white gap between.
+[[nodiscard]] cv::Mat side_by_side(const cv::Mat& left, const cv::Mat& right);
 
 }  // namespace fbpf::tool

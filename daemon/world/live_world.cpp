@@ -5,7 +5,6 @@
 #include <atomic>
 #include <cerrno>
 #include <cmath>
-#include <cstdlib>
 #include <cstring>
 #include <optional>
 #include <string_view>
@@ -133,9 +132,7 @@ core::proto::natnet::RigidBody streamed_body(const core::MocapPose& pose, natnet
 }  // namespace
 
 std::filesystem::path default_camera_socket() {
-  const char* runtime = std::getenv("XDG_RUNTIME_DIR");
-  const std::filesystem::path dir = runtime != nullptr && runtime[0] != '\0' ? runtime : "/tmp";
-  return dir / "fbpf-sim-camera.sock";
+  return kDefaultCameraSocket;
 }
 
 struct LiveWorld::Impl {
@@ -566,16 +563,18 @@ std::string LiveWorld::radio_uri() const {
   return "udp://" + endpoint_text(impl_->options.bind_ip, impl_->crtp_port);
 }
 
-std::string LiveWorld::mocap_uri() const {
-  const LiveWorldOptions& o = impl_->options;
-  std::string uri =
-      "natnet://" + endpoint_text(o.bind_ip, impl_->natnet_command_port) + "?local=" + o.bind_ip;
+std::string natnet_uri(const LiveWorldOptions& o, std::uint16_t command_port) {
+  std::string uri = "natnet://" + endpoint_text(o.bind_ip, command_port) + "?local=" + o.bind_ip;
   if (o.natnet_multicast) {
     uri += "&multicast=" + o.multicast_group + "&data_port=" + std::to_string(o.natnet_data_port);
   } else {
     uri += "&unicast=1";
   }
   return uri + "&body=" + o.rigid_body_name;
+}
+
+std::string LiveWorld::mocap_uri() const {
+  return natnet_uri(impl_->options, impl_->natnet_command_port);
 }
 
 std::string LiveWorld::camera_uri() const {

@@ -61,8 +61,13 @@ struct LiveWorldOptions {
   int rigid_body_id = 1;
 };
 
-// $XDG_RUNTIME_DIR/fbpf-sim-camera.sock, or /tmp/fbpf-sim-camera.sock without it.
+// The sim:// socket when none is given: one fixed path, so that config/sim.toml names it on every
+// machine (a per-user directory such as $XDG_RUNTIME_DIR would differ from user to user).
+inline constexpr const char* kDefaultCameraSocket = "/tmp/fbpf-sim-camera.sock";
 [[nodiscard]] std::filesystem::path default_camera_socket();
+
+// The NatNet URI of a world with options `o` whose command socket is on `command_port`.
+[[nodiscard]] std::string natnet_uri(const LiveWorldOptions& o, std::uint16_t command_port);
 
 class LiveWorld {
  public:
@@ -79,7 +84,7 @@ class LiveWorld {
   // The URIs for fbpfd's configuration, with the bound ports.
   [[nodiscard]] std::string radio_uri() const;   // "udp://127.0.0.1:19850"
   [[nodiscard]] std::string mocap_uri() const;   // "natnet://IP:CMD?local=...&body=cf1..."
-  [[nodiscard]] std::string camera_uri() const;  // "sim:///run/user/1000/fbpf-sim-camera.sock"
+  [[nodiscard]] std::string camera_uri() const;  // "sim:///tmp/fbpf-sim-camera.sock"
 
   // The arena's name, start and goal (world frame, metres), for reports.
   struct Layout {

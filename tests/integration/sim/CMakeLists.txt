@@ -12,3 +12,12 @@ fbpf_test(NAME test_live_world
        fbpf::platform
   LABELS integration threads
   TIMEOUT 120)
+
+# config/sim.toml against the paper setup, and `fbpf sim` end to end (URIs, a climb, truth.csv,
+# the figures).
+fbpf_test(NAME test_sim_cli
+  SOURCES sim_cli_test.cpp
+  LIBS fbpf::world_live fbpf::app_config fbpf::drivers_radio fbpf::platform fbpf::opencv
+  LABELS integration
+  TIMEOUT 120
+  DEPENDS fbpf)
