@@ -10,7 +10,7 @@ target_link_libraries(fbpf_udp_crazyflie PUBLIC fbpf::core_proto_crtp PRIVATE fb
 
 pkg_check_modules(UMOCKDEV IMPORTED_TARGET umockdev-1.0)
 if(UMOCKDEV_FOUND)
-  add_library(fbpf_fake_crazyradio STATIC fake_crazyradio.cpp)
+  add_library(fbpf_fake_crazyradio STATIC fake_crazyradio.cpp fake_dongle.cpp)
   target_include_directories(fbpf_fake_crazyradio PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(fbpf_fake_crazyradio PUBLIC fbpf::core_proto_crtp
                         PRIVATE fbpf::build_flags PkgConfig::UMOCKDEV)
@@ -28,8 +28,9 @@ if(UMOCKDEV_FOUND)
     LIBS fbpf::drivers_radio fbpf_fake_crazyradio fbpf_radio_traffic
     LABELS umockdev unit WRAPPER ${umockdev_wrapper} TIMEOUT 120)
   # request-reply, the protocol probe and the echo over UDP, the probe and the scan on the fake.
-  fbpf_test(NAME test_radio_link_tools SOURCES link_tools_test.cpp
-    LIBS fbpf::drivers_radio fbpf_fake_crazyradio fbpf_udp_crazyflie
+  # ... and through the fake in bridge mode to the UDP Crazyflie.
+  fbpf_test(NAME test_radio_link_tools SOURCES link_tools_test.cpp crazyradio_bridge_test.cpp
+    LIBS fbpf::drivers_radio fbpf_fake_crazyradio fbpf_udp_crazyflie fbpf_radio_traffic
     LABELS umockdev unit WRAPPER ${umockdev_wrapper} TIMEOUT 120)
 else()
   message(STATUS "umockdev-1.0 not found: the fake-Crazyradio tests are not built "

@@ -7,6 +7,15 @@
 // does, echoes 15:0, answers version and arming queries, and records what it accepted. Tests
 // can drop acks, make IN transfers time out, and unplug and replug the dongle.
 //
+// Bridge mode (FakeRadioOptions::bridge_udp_port): the vehicle behind the nRF51 is a CRTP peer
+// over UDP on 127.0.0.1 (one packet per datagram, as a udp:// link speaks; a simulated world or
+// tests/drivers/radio/udp_crazyflie.hpp) instead of the built-in services. Every packet the
+// vehicle accepts is forwarded as one datagram, with the safelink sequence bits cleared; null
+// packets (0xFF, 0xF3) and the safelink switch only pull the downlink; each ack carries the
+// oldest datagram the peer sent back and no ack has carried yet (or is empty). So a radio://
+// link under umockdev reaches the same peer a udp:// link would, with the dongle's air log in
+// between.
+//
 // Needs the umockdev preload (run under umockdev-wrapper); available() says whether it is there.
 // Thread context: the test thread calls the public functions; the ioctl handler runs on
 // umockdev's worker thread; a mutex joins them (test code: locks are fine here).
@@ -50,6 +59,8 @@ struct FakeRadioOptions {
   FakeVehicleOptions vehicle;
   // Each bulk OUT takes this much longer before the dongle answers: a slow link (benchmarks).
   std::int64_t bulk_out_delay_us = 0;
+  // Bridge mode: the vehicle is the CRTP peer at udp://127.0.0.1:port (0 = the built-in one).
+  std::uint16_t bridge_udp_port = 0;
 };
 
 // The dongle's radio state as set by vendor requests (or inline headers).
@@ -101,7 +112,8 @@ class FakeCrazyradio {
   [[nodiscard]] std::vector<std::vector<std::uint8_t>> air_frames() const;
   // The same frames with the time each bulk OUT arrived.
   [[nodiscard]] std::vector<AirFrame> air_log() const;
-  // Packets the vehicle accepted (safelink duplicates removed; no null packets).
+  // Packets the vehicle accepted (safelink duplicates removed; no null packets); in bridge mode,
+  // those forwarded to the peer.
   [[nodiscard]] std::vector<crtp::Packet> accepted() const;
   [[nodiscard]] bool vehicle_safelink() const;
   [[nodiscard]] int bulk_out_count() const;
@@ -116,7 +128,8 @@ class FakeCrazyradio {
   // The next bulk IN answers carry these bytes instead of the dongle's status and ack (garbage,
   // oversize or empty transfers), one per packet sent.
   void answer_in_with(std::vector<std::vector<std::uint8_t>> answers);
-  // Puts a packet in the vehicle's downlink queue (sent in a later ack).
+  // Puts a packet in the vehicle's downlink queue (sent in a later ack; in bridge mode, in the
+  // order it came among the peer's datagrams the vehicle has read).
   void queue_downlink(const crtp::Packet& packet);
   // Moves the vehicle (it then acks only on the new settings).
   void set_vehicle(const FakeVehicleOptions& vehicle);
