@@ -1,12 +1,19 @@
 // `fbpf radio ...` as a user runs it: against a simulated Crazyflie over UDP on loopback, and
-// against the fake Crazyradio (the child process inherits the umockdev testbed).
+// against the fake Crazyradio (the child process inherits the umockdev testbed), alone or
+// bridged to the simulated Crazyflie.
+#include <algorithm>
 #include <array>
+#include <chrono>
 #include <cstdio>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include "core/common/units.hpp"
+#include "core/proto/crtp/commander.hpp"
 #include "tests/drivers/radio/fake_crazyradio.hpp"
 #include "tests/drivers/radio/udp_crazyflie.hpp"
 
@@ -88,4 +95,50 @@ TEST(RadioTool, ScanFindsTheFakeDongleAndItsCrazyflie) {
       run(fbpf_tool() + " radio version radio://0/80/2M/E7E7E7E7E7", status);
   EXPECT_EQ(status, 0) << version;
   EXPECT_NE(version.find("protocol_version=12"), std::string::npos) << version;
+}
+
+// Issue 15 point 8 for the radio tool: `fbpf radio setpoint` on a radio:// link through the fake
+// Crazyradio bridged to the UDP Crazyflie. The dongle's air log shows the commanded setpoints at
+// 100 Hz, each with the legacy commander's bytes as the firmware reads them (port 3 channel 0;
+// f32 roll, f32 pitch sent negated, f32 yaw rate, u16 thrust, little-endian; docs/crtp.md
+// §3.1), and the UDP peer counts as many setpoints as the vehicle accepted.
+TEST(RadioTool, SetpointsThroughTheBridgedFakeArriveAt100Hz) {
+  if (!FakeCrazyradio::available()) {
+    GTEST_SKIP() << "needs the umockdev preload: run under umockdev-wrapper (ctest does)";
+  }
+  UdpCrazyflie cf;
+  FakeCrazyradio fake({.bridge_udp_port = cf.port()});
+  int status = 0;
+  const std::string out = run(fbpf_tool() +
+                                  " radio setpoint radio://0/80/2M/E7E7E7E7E7 --roll 1 --pitch 2 "
+                                  "--yawrate 3 --thrust 20000 --rate 100 --duration 1",
+                              status);
+  ASSERT_EQ(status, 0) << out;
+  namespace crtp = fbpf::core::proto::crtp;
+  // roll 1.0, pitch -2.0, yaw rate 3.0 (IEEE 754 single, little-endian), thrust 20000.
+  const std::vector<std::uint8_t> payload{0x00, 0x00, 0x80, 0x3F, 0x00, 0x00, 0x00,
+                                          0xC0, 0x00, 0x00, 0x40, 0x40, 0x20, 0x4E};
+  std::vector<std::int64_t> commanded_ns;
+  for (const fbpf::tests::AirFrame& f : fake.air_log()) {
+    if (f.bytes.size() == 1 + payload.size() && (f.bytes[0] & 0xF3) == 0x30 &&
+        std::equal(payload.begin(), payload.end(), f.bytes.begin() + 1)) {
+      commanded_ns.push_back(f.t_ns);
+    }
+  }
+  ASSERT_GE(commanded_ns.size(), 80U) << "1 s at 100 Hz, a few may be overwritten";
+  EXPECT_LE(commanded_ns.size(), 101U);
+  const double span_s = static_cast<double>(commanded_ns.back() - commanded_ns.front()) /
+                        static_cast<double>(fbpf::core::kNsPerS);
+  const double rate_hz = static_cast<double>(commanded_ns.size() - 1) / span_s;
+  EXPECT_GT(rate_hz, 80.0) << commanded_ns.size() << " setpoints in " << span_s << " s";
+  EXPECT_LT(rate_hz, 120.0) << commanded_ns.size() << " setpoints in " << span_s << " s";
+  int accepted = 0;
+  for (const crtp::Packet& p : fake.accepted()) {
+    accepted += crtp::decode_legacy_setpoint(p) ? 1 : 0;
+  }
+  for (int i = 0; i < 5000 && cf.setpoints() < accepted; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  EXPECT_EQ(cf.setpoints(), accepted);
+  EXPECT_EQ(cf.commander_log(), "USXN");
 }
