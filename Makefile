@@ -40,11 +40,13 @@ test-release test-asan test-tsan test-fuzz: test-%: %
 test: setup
 	@scripts/test-suites.sh release asan tsan fuzz
 
-# The paper's experiment on the default arena, every mode (fbpf experiment; see README).
+# The paper's experiment on the default arena, every mode (fbpf experiment; see README), then the
+# daemon flying the same mission live in `fbpf sim` (scripts/demo-live.sh).
 demo: release
 	@$(FBPF) field --synthetic --goal-deg 35 --lambda 0.1 --theta-cs-deg 10 -o out/demo/fig3.png
 	@$(FBPF) experiment --arena config/arenas/paper.toml --trials 10 --out out/demo
 	@echo "demo: figures in out/demo/ (top_view.png, inliers.png, top_<mode>.png), table in out/demo/summary.md"
+	@scripts/demo-live.sh out/demo
 
 bench: release
 	@for b in build/release/bench/bench_*; do echo "== $$b"; $$b || exit 1; done

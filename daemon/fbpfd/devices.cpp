@@ -143,8 +143,9 @@ void open_camera(DaemonCore& d, std::int64_t now) {
   d.capture = std::move(*capture);
   d.vision_source_storage = {d.camera.get(), &*d.tracker};
   d.vision_source.store(&d.vision_source_storage, std::memory_order_release);
-  spdlog::info("camera {}: {}x{} {} at {:.2f} Hz", d.camera_uri, format.width_px, format.height_px,
-               d.camera->format().description, format.rate_hz);
+  spdlog::info("camera {}: {}x{}, {}{}", d.camera_uri, format.width_px, format.height_px,
+               d.camera->format().description,
+               format.rate_hz > 0.0 ? fmt::format(", {:.2f} Hz", format.rate_hz) : "");
   opened(d, d.camera_slot, d.capture->report());
 }
 
