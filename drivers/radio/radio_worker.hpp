@@ -107,9 +107,10 @@ class RadioWorker {
   // Control thread (the single producer): the newest setpoint; replaces any not yet sent, and
   // wakes the radio thread.
   void publish_setpoint(const crtp::Packet& packet, std::int64_t t_ns);
-  // Control thread (the single producer): the newest external pose (core/adapters'
-  // external_pose, encoded), measured at t_ns; replaces any not yet sent, and wakes the radio
-  // thread.
+  // The single producer of poses (the control thread; it may be another thread than the
+  // setpoints' producer, each cell has one writer): the newest external pose (core/adapters'
+  // external_pose, encoded), stamped t_ns (LinkStatus::pose_age_ns counts from it); replaces any
+  // not yet sent, and wakes the radio thread.
   void publish_pose(const crtp::Packet& packet, std::int64_t t_ns);
   // Control thread (the single producer): a packet to send once, in order, waking the radio
   // thread. False (and counted in LinkStatus::enqueue_rejected) when full.
