@@ -10,6 +10,7 @@
 #include <cstring>
 #include <stdexcept>
 #include <thread>
+#include <utility>
 
 #include <linux/usbdevice_fs.h>
 #include <sys/ioctl.h>
@@ -54,7 +55,7 @@ std::string device_description(std::uint16_t bcd) {
 }  // namespace
 
 struct FakeCrazyradio::Impl {
-  explicit Impl(const FakeRadioOptions& options) : dongle(options) {}
+  explicit Impl(FakeRadioOptions options) : dongle(std::move(options)) {}
 
   UMockdevTestbed* testbed = nullptr;
   UMockdevIoctlBase* handler = nullptr;
@@ -108,7 +109,7 @@ struct FakeCrazyradio::Impl {
     ++ioctls.total;
     const auto finish = [client](long result, int error) {
       umockdev_ioctl_client_complete(client, result, error);
-      return TRUE;
+      return static_cast<gboolean>(TRUE);  // handled (glib's TRUE is a C++ bool)
     };
     if (request == USBDEVFS_REAPURB || request == USBDEVFS_REAPURBNDELAY) {
       if (completed.empty()) {
@@ -222,7 +223,8 @@ bool FakeCrazyradio::available() {
   return preload != nullptr && std::strstr(preload, "umockdev-preload") != nullptr;
 }
 
-FakeCrazyradio::FakeCrazyradio(FakeRadioOptions options) : impl_(std::make_unique<Impl>(options)) {
+FakeCrazyradio::FakeCrazyradio(FakeRadioOptions options)
+    : impl_(std::make_unique<Impl>(std::move(options))) {
   impl_->testbed = umockdev_testbed_new();
   impl_->handler = umockdev_ioctl_base_new();
   g_signal_connect_data(impl_->handler, "handle-ioctl",

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <deque>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "tests/drivers/radio/fake_crazyradio.hpp"
@@ -62,8 +63,8 @@ class FakeVehicle {
 
 // The dongle: its radio state as set by vendor requests or inline headers, and what it heard.
 struct FakeDongle {
-  explicit FakeDongle(const FakeRadioOptions& radio_options)
-      : options(radio_options), vehicle(options.vehicle, options.bridge_udp_port) {}
+  explicit FakeDongle(FakeRadioOptions radio_options)
+      : options(std::move(radio_options)), vehicle(options.vehicle, options.bridge_udp_port) {}
 
   // One bulk OUT (a radio packet, or in inline mode header + packet): the bulk IN answer the
   // dongle queues for it, or none (acks off, or a stalled IN the test asked for).
