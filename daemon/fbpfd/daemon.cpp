@@ -190,7 +190,11 @@ Expected<void> Daemon::start() {
       return make_error(s.options.name + " thread: " + thread.error().message);
     }
     platform::log_thread_report(thread->report());
-    d.threads.push_back(thread->report());
+    {
+      // The command thread may already be serving `status`.
+      const std::scoped_lock lock(d.devices_mutex);
+      d.threads.push_back(thread->report());
+    }
     s.slot.emplace(std::move(*thread));
   }
   spdlog::info("fbpfd {} running: command socket {}, radio {}, mocap {}, camera {}", FBPF_VERSION,

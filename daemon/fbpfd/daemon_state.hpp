@@ -203,7 +203,8 @@ struct DaemonCore {
   // ---- threads ----
   drivers::platform::MemoryLockReport memory;
   bool memory_lock_requested = false;
-  std::vector<drivers::platform::ThreadReport> threads;  // control, vision, command, log
+  // control, vision, command, log; under devices_mutex (start() appends while status reads)
+  std::vector<drivers::platform::ThreadReport> threads;
   std::optional<drivers::platform::RtThread> control_thread, vision_thread, command_thread,
       log_thread;
 

@@ -167,11 +167,11 @@ json status_object(const DaemonCore& d) {
   o["flight"]["vision_age_ms"] = s.vision_valid ? json(r3(ms(s.vision_age_ns))) : json(nullptr);
 
   json threads = json::array();
-  for (const platform::ThreadReport& t : d.threads) {
-    threads.push_back(thread_object(t));
-  }
   {
     const std::scoped_lock lock(d.devices_mutex);
+    for (const platform::ThreadReport& t : d.threads) {
+      threads.push_back(thread_object(t));
+    }
     for (const platform::ThreadReport& t : d.device_threads) {
       threads.push_back(thread_object(t));
     }

@@ -9,3 +9,10 @@ fbpf_test(NAME test_fbpfd_flight SOURCES flight_test.cpp
   LIBS fbpf::daemon fbpf::world_live
   LABELS integration threads
   DEPENDS fbpfd TIMEOUT 600)
+# The libusb path: fbpfd's radio:// link through the fake Crazyradio (umockdev) bridged to the
+# live world.
+if(TARGET fbpf::fake_crazyradio)
+  fbpf_test(NAME test_fbpfd_radio SOURCES radio_flight_test.cpp
+    LIBS fbpf::daemon fbpf::world_live fbpf::fake_crazyradio
+    LABELS umockdev integration WRAPPER ${FBPF_UMOCKDEV_WRAPPER} TIMEOUT 240)
+endif()

@@ -1,0 +1,123 @@
+// fbpfd on the libusb path: a radio:// link through the fake Crazyradio under umockdev
+// (tests/drivers/radio/fake_crazyradio.hpp), bridged to the live world's CRTP port, so the real
+// RadioLink, libusb and the usbdevfs ioctls carry every setpoint and external pose, and the world's
+// firmware model flies what arrives.
+#include <algorithm>
+#include <memory>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "core/common/units.hpp"
+#include "core/proto/crtp/commander.hpp"
+#include "daemon/fbpfd/daemon.hpp"
+#include "daemon/world/live_world.hpp"
+#include "tests/drivers/radio/fake_crazyradio.hpp"
+#include "tests/integration/daemon/daemon_support.hpp"
+
+namespace fbpf::test {
+namespace {
+
+using nlohmann::json;
+namespace crtp = core::proto::crtp;
+const std::filesystem::path kSource(FBPF_SOURCE_DIR);
+
+std::uint16_t port_of(const std::string& uri) {
+  return static_cast<std::uint16_t>(std::stoi(uri.substr(uri.rfind(':') + 1)));
+}
+
+TEST(FbpfdRadio, ThroughTheFakeCrazyradioTheSetpointsArriveAt100HzWithTheFirmwaresBytes) {
+  if (!tests::FakeCrazyradio::available()) {
+    GTEST_SKIP() << "needs the umockdev preload: run under umockdev-wrapper (ctest does)";
+  }
+  SocketDir dir;
+  world::LiveWorldOptions o;
+  o.arena = kSource / "config/arenas/paper.toml";
+  o.calibration = kSource / "config/calibration/sim_fisheye_120.yaml";
+  o.crtp_port = 0;
+  o.natnet_command_port = 0;
+  o.natnet_data_port = free_udp_port();
+  o.camera_socket = dir.path() / "camera.sock";
+  auto started = world::LiveWorld::start(o);
+  ASSERT_TRUE(started) << started.error().message;
+  world::LiveWorld& w = **started;
+  tests::FakeCrazyradio fake({.bridge_udp_port = port_of(w.radio_uri())});
+
+  const std::string config =
+      "[radio]\nuri = \"radio://0/80/2M/E7E7E7E7E7\"\n[mocap]\nuri = \"" + w.mocap_uri() +
+      "\"\nup_axis = \"y\"\n[camera]\nuri = \"" + w.camera_uri() +
+      "\"\n[vision]\ncalibration = \"" + o.calibration.string() +
+      "\"\n[control.geofence]\nx_min_m = -0.3\ny_min_m = -0.3\nx_max_m = 4.3\ny_max_m = 3.3\n" +
+      test_daemon_table(dir.path() / "fbpfd.sock", "");
+  auto created = daemon::Daemon::create({.config = parse_test_config(config)});
+  ASSERT_TRUE(created) << created.error().message;
+  daemon::Daemon& d = **created;
+  ASSERT_TRUE(d.start());
+  std::stop_source graceful, urgent;
+  std::thread runner([&] { d.run(graceful.get_token(), urgent.get_token()); });
+  Client client(d.socket_path());
+  std::uint64_t id = 0;
+  auto status = [&] { return request(client, {{"id", ++id}, {"cmd", "status"}}); };
+
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const json s = status();
+        return s["flight"].value("pose_valid", false) &&
+               device(s, "radio").value("state", "") == "streaming";
+      },
+      30.0))
+      << status().dump(2);
+  json reply = request(client, {{"id", ++id}, {"cmd", "takeoff"}, {"height", 0.4}});
+  ASSERT_TRUE(reply.value("ok", false)) << reply.dump();
+  ASSERT_TRUE(wait_until([&] { return status().value("state", "") == "hovering"; }, 30.0))
+      << status().dump(2);
+  const std::int64_t from_ns = w.truth().t_ns;
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  const std::int64_t to_ns = w.truth().t_ns;
+  // The vehicle hovers on what crossed the fake dongle: the sign path and the bytes hold.
+  EXPECT_NEAR(w.truth().position_m.z(), 0.4, 0.05);
+
+  // Over the hover: legacy RPYT setpoints at 100 Hz (port 3 ch 0, 14 bytes), each new one sent
+  // once (safelink resends and null packets aside), thrust in the flying range.
+  std::vector<std::int64_t> setpoint_ns;
+  for (const tests::AirFrame& f : fake.air_log()) {
+    if (f.t_ns < from_ns || f.t_ns > to_ns || f.bytes.size() != 15 || (f.bytes[0] & 0xF3) != 0x30) {
+      continue;
+    }
+    setpoint_ns.push_back(f.t_ns);
+  }
+  ASSERT_GE(setpoint_ns.size(), 150U) << "2 s of hover at 100 Hz";
+  const double span_s =
+      static_cast<double>(setpoint_ns.back() - setpoint_ns.front()) / core::kNsPerS;
+  const double rate_hz = static_cast<double>(setpoint_ns.size() - 1) / span_s;
+  EXPECT_GT(rate_hz, 85.0);
+  EXPECT_LT(rate_hz, 115.0);
+  int legacy = 0;
+  int poses = 0;
+  for (const crtp::Packet& p : fake.accepted()) {
+    if (const auto sp = crtp::decode_legacy_setpoint(p)) {
+      ++legacy;
+      EXPECT_LE(sp->thrust, 60000);
+      EXPECT_LE(std::abs(sp->roll_right_down_deg), 20.0F);
+      EXPECT_LE(std::abs(sp->pitch_nose_down_deg), 20.0F);
+    }
+    poses += p.port() == crtp::Port::kLocalization ? 1 : 0;
+  }
+  EXPECT_GT(legacy, 200);
+  EXPECT_GT(poses, 100);  // the mocap pose as external pose, on the same link
+  // The world's firmware read them all as the Crazyflie does: nothing malformed.
+  EXPECT_EQ(w.truth().link.malformed, 0U);
+  EXPECT_GT(w.truth().link.rpyt, 200U);
+  EXPECT_GT(w.truth().link.external_pose, 100U);
+  std::cout << "through the fake Crazyradio: " << setpoint_ns.size() << " setpoints in " << span_s
+            << " s (" << rate_hz << " Hz)\n";
+
+  reply = request(client, {{"id", ++id}, {"cmd", "land"}});
+  EXPECT_TRUE(reply.value("ok", false)) << reply.dump();
+  EXPECT_TRUE(wait_until([&] { return status().value("state", "") == "idle"; }, 30.0));
+  graceful.request_stop();
+  runner.join();
+}
+
+}  // namespace
+}  // namespace fbpf::test
