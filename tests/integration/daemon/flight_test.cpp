@@ -159,12 +159,19 @@ struct LiveFlight : ::testing::Test {
   }
 };
 
-// The experiment's criterion, flown live: the goal reached, localization kept.
+// The experiment's criterion, flown live: the goal reached, localization kept. Under TSan the
+// whole mission is flown too (every thread, every cell and ring), but the vision runs several
+// times slower than real time there, so only the flight's end is checked, not its quality.
 TEST_F(LiveFlight, ThePaperArenaMissionReachesTheGoalWithLocalizationKept) {
-  if (FBPF_THREAD_SANITIZER) GTEST_SKIP() << "real-time vision rates: not under TSan";
   take_off(*client, *world);
-  const Mission m = fly_to_goal(*client, *world, 120.0);
+  const Mission m = fly_to_goal(*client, *world, FBPF_THREAD_SANITIZER ? 240.0 : 120.0);
   ASSERT_TRUE(m.navigation.is_object()) << status(*client).dump(2);
+  if (FBPF_THREAD_SANITIZER) {
+    EXPECT_FALSE(m.navigation.value("active", true)) << m.navigation.dump(2);
+    std::cout << "paper mission under TSan: " << m.navigation.dump() << "\n";
+    land(*client, *world);
+    return;
+  }
   EXPECT_NEAR(m.navigation["goal"][0].get<double>(), world->layout().goal_m.x(), 1e-9);
   EXPECT_TRUE(m.navigation.value("reached", false)) << m.navigation.dump(2);
   EXPECT_TRUE(m.navigation.value("localized", false)) << m.navigation.dump(2);
