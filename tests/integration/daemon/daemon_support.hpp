@@ -7,7 +7,9 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <optional>
+#include <stop_token>
 #include <string>
 #include <thread>
 
@@ -18,6 +20,7 @@
 #include <unistd.h>
 
 #include "daemon/common/config.hpp"
+#include "daemon/fbpfd/daemon.hpp"
 #include "tests/integration/command/socket_client.hpp"
 
 namespace fbpf::test {
@@ -54,6 +57,33 @@ inline config::Config parse_test_config(const std::string& text) {
   EXPECT_TRUE(c.has_value()) << (c ? "" : c.error().message);
   return c ? *c : config::Config{};
 }
+
+// fbpfd in this process, started and running (Daemon::run on its own thread) until stop() or the
+// end of the scope: a graceful stop, as SIGTERM would.
+struct InProcessDaemon {
+  std::unique_ptr<daemon::Daemon> daemon;
+  std::stop_source graceful, urgent;
+  std::thread runner;
+
+  explicit InProcessDaemon(const std::string& config_text) {
+    auto created = daemon::Daemon::create({.config = parse_test_config(config_text)});
+    EXPECT_TRUE(created) << (created ? "" : created.error().message);
+    if (!created) return;
+    daemon = std::move(*created);
+    EXPECT_TRUE(daemon->start());
+    runner = std::thread([this] { daemon->run(graceful.get_token(), urgent.get_token()); });
+  }
+  ~InProcessDaemon() { stop(); }
+  InProcessDaemon(const InProcessDaemon&) = delete;
+  InProcessDaemon& operator=(const InProcessDaemon&) = delete;
+  // Lands if airborne, motors off, every thread joined, the daemon destroyed.
+  void stop() {
+    graceful.request_stop();
+    if (runner.joinable()) runner.join();
+    daemon.reset();
+  }
+  [[nodiscard]] std::filesystem::path socket() const { return daemon->socket_path(); }
+};
 
 // Sends one request and returns its reply (telemetry lines of a watch are skipped).
 inline nlohmann::json request(Client& client, const nlohmann::json& req, int timeout_ms = 5000) {

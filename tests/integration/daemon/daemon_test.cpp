@@ -98,14 +98,10 @@ struct AbsentDevices {
 
 TEST(Fbpfd, StartsWithoutItsDevicesReportsEachWaitingWithItsUriAndOpensMocapWhenItAppears) {
   AbsentDevices a;
-  auto daemon = daemon::Daemon::create(
-      {.config = parse_test_config(a.config("radio://0/80/2M/E7E7E7E7E7", ""))});
-  ASSERT_TRUE(daemon) << daemon.error().message;
-  ASSERT_TRUE((*daemon)->start());
-  std::stop_source graceful, urgent;
-  std::thread runner([&] { (*daemon)->run(graceful.get_token(), urgent.get_token()); });
+  InProcessDaemon d(a.config("radio://0/80/2M/E7E7E7E7E7", ""));
+  ASSERT_TRUE(d.daemon);
 
-  Client client((*daemon)->socket_path());
+  Client client(d.socket());
   ASSERT_TRUE(client.connected());
   json status;
   // Each device has been tried once (and keeps being tried with back-off).
@@ -113,8 +109,8 @@ TEST(Fbpfd, StartsWithoutItsDevicesReportsEachWaitingWithItsUriAndOpensMocapWhen
       [&] {
         status = request(client, {{"id", 1}, {"cmd", "status"}});
         for (const char* kind : {"radio", "mocap", "camera"}) {
-          const json d = device(status, kind);
-          if (!d.is_object() || d.value("open_attempts", 0) < 1) return false;
+          const json dev = device(status, kind);
+          if (!dev.is_object() || dev.value("open_attempts", 0) < 1) return false;
         }
         return true;
       },
@@ -124,10 +120,10 @@ TEST(Fbpfd, StartsWithoutItsDevicesReportsEachWaitingWithItsUriAndOpensMocapWhen
        {std::pair<std::string, std::string>{"radio", "radio://0/80/2M/E7E7E7E7E7"},
         {"mocap", a.mocap_uri},
         {"camera", a.camera_uri}}) {
-    const json d = device(status, kind);
-    EXPECT_EQ(d.value("state", ""), "waiting") << kind;
-    EXPECT_EQ(d.value("uri", ""), uri) << kind;
-    EXPECT_NE(d.value("last_error", "").find(uri), std::string::npos) << d.dump();
+    const json dev = device(status, kind);
+    EXPECT_EQ(dev.value("state", ""), "waiting") << kind;
+    EXPECT_EQ(dev.value("uri", ""), uri) << kind;
+    EXPECT_NE(dev.value("last_error", "").find(uri), std::string::npos) << dev.dump();
   }
   EXPECT_EQ(status.value("state", ""), "idle");
   EXPECT_EQ(
@@ -169,21 +165,14 @@ TEST(Fbpfd, StartsWithoutItsDevicesReportsEachWaitingWithItsUriAndOpensMocapWhen
   EXPECT_NEAR(status["flight"]["position"][1].get<double>(), 1.5, 1e-3) << status.dump(2);
   serving.request_stop();
   serve.join();
-
-  graceful.request_stop();
-  runner.join();
 }
 
 TEST(Fbpfd, FlightCommandsAreAnsweredByTheStateTableAndStopAlwaysGoesThrough) {
   AbsentDevices a;
   tests::UdpCrazyflie crazyflie;
-  auto daemon =
-      daemon::Daemon::create({.config = parse_test_config(a.config(crazyflie.uri(), ""))});
-  ASSERT_TRUE(daemon) << daemon.error().message;
-  ASSERT_TRUE((*daemon)->start());
-  std::stop_source graceful, urgent;
-  std::thread runner([&] { (*daemon)->run(graceful.get_token(), urgent.get_token()); });
-  Client client((*daemon)->socket_path());
+  InProcessDaemon d(a.config(crazyflie.uri(), ""));
+  ASSERT_TRUE(d.daemon);
+  Client client(d.socket());
   ASSERT_TRUE(client.connected());
 
   // Setpoints stream over the link from the start (zero thrust while idle).
@@ -202,9 +191,7 @@ TEST(Fbpfd, FlightCommandsAreAnsweredByTheStateTableAndStopAlwaysGoesThrough) {
   EXPECT_EQ(reply.value("state", ""), "emergency") << reply.dump();
   EXPECT_EQ(crazyflie.stops(), 0);
 
-  graceful.request_stop();
-  runner.join();
-  daemon->reset();
+  d.stop();
   // The last thing the vehicle got was the stop setpoint, sent once at exit.
   EXPECT_GE(crazyflie.stops(), 1);
   const std::string log = crazyflie.commander_log();
@@ -214,13 +201,9 @@ TEST(Fbpfd, FlightCommandsAreAnsweredByTheStateTableAndStopAlwaysGoesThrough) {
 
 TEST(Fbpfd, GetAndSetTheInFlightParametersWithTheConfigurationsChecks) {
   AbsentDevices a;
-  auto daemon =
-      daemon::Daemon::create({.config = parse_test_config(a.config("udp://127.0.0.1:9", ""))});
-  ASSERT_TRUE(daemon) << daemon.error().message;
-  ASSERT_TRUE((*daemon)->start());
-  std::stop_source graceful, urgent;
-  std::thread runner([&] { (*daemon)->run(graceful.get_token(), urgent.get_token()); });
-  Client client((*daemon)->socket_path());
+  InProcessDaemon d(a.config("udp://127.0.0.1:9", ""));
+  ASSERT_TRUE(d.daemon);
+  Client client(d.socket());
 
   json reply = request(client, {{"id", 1}, {"cmd", "get"}});
   ASSERT_TRUE(reply.value("ok", false)) << reply.dump();
@@ -247,9 +230,6 @@ TEST(Fbpfd, GetAndSetTheInFlightParametersWithTheConfigurationsChecks) {
   // The refused values changed nothing.
   reply = request(client, {{"id", 9}, {"cmd", "get"}, {"key", "fbpf.lambda"}});
   EXPECT_DOUBLE_EQ(reply.value("value", 0.0), 0.6) << reply.dump();
-
-  graceful.request_stop();
-  runner.join();
 }
 
 // A peer outside the group may read but not command: the test forks a child that drops to nobody
@@ -258,13 +238,9 @@ TEST(Fbpfd, GetAndSetTheInFlightParametersWithTheConfigurationsChecks) {
 TEST(Fbpfd, TheSocketRefusesAMutatingCommandFromAPeerOutsideTheGroup) {
   if (::geteuid() != 0) GTEST_SKIP() << "needs root to fork a peer of another user";
   AbsentDevices a;
-  auto daemon =
-      daemon::Daemon::create({.config = parse_test_config(a.config("udp://127.0.0.1:9", ""))});
-  ASSERT_TRUE(daemon) << daemon.error().message;
-  ASSERT_TRUE((*daemon)->start());
-  std::stop_source graceful, urgent;
-  std::thread runner([&] { (*daemon)->run(graceful.get_token(), urgent.get_token()); });
-  const std::filesystem::path socket = (*daemon)->socket_path();
+  InProcessDaemon d(a.config("udp://127.0.0.1:9", ""));
+  ASSERT_TRUE(d.daemon);
+  const std::filesystem::path socket = d.socket();
 
   // The child's verdict: 0 refused as forbidden and status still readable, 1 otherwise.
   auto outsider = [&socket]() -> int {
@@ -295,8 +271,6 @@ TEST(Fbpfd, TheSocketRefusesAMutatingCommandFromAPeerOutsideTheGroup) {
     EXPECT_TRUE(WIFEXITED(status));
     EXPECT_EQ(WEXITSTATUS(status), 0);
   }
-  graceful.request_stop();
-  runner.join();
 }
 
 }  // namespace

@@ -4,9 +4,11 @@
 // machine is shared; what is asserted is the outcome (reached, localized, landed, motors off).
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <thread>
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/types.h>
@@ -48,26 +50,6 @@ std::string flight_config(const std::string& radio, const std::string& mocap,
          "y_min_m = -0.3\nx_max_m = 4.3\ny_max_m = 3.3\n" +
          test_daemon_table(dir.path() / "fbpfd.sock", "");
 }
-
-// The daemon in this process, running until the fixture ends.
-struct InProcessDaemon {
-  std::unique_ptr<daemon::Daemon> daemon;
-  std::stop_source graceful, urgent;
-  std::thread runner;
-
-  explicit InProcessDaemon(const std::string& config_text) {
-    auto created = daemon::Daemon::create({.config = parse_test_config(config_text)});
-    EXPECT_TRUE(created) << created.error().message;
-    if (!created) return;
-    daemon = std::move(*created);
-    EXPECT_TRUE(daemon->start());
-    runner = std::thread([this] { daemon->run(graceful.get_token(), urgent.get_token()); });
-  }
-  ~InProcessDaemon() {
-    graceful.request_stop();
-    if (runner.joinable()) runner.join();
-  }
-};
 
 json status(Client& c) {
   static std::uint64_t id = 1000;
@@ -247,36 +229,83 @@ TEST(LiveFlightStartup, StartedWithNoMocapServerItWaitsThenFliesWhenOneAppears) 
   land(client, w);
 }
 
+// fbpfd as its executable, flying the live world in the air: the test sends it signals.
+struct DaemonProcess {
+  SocketDir dir;
+  std::unique_ptr<world::LiveWorld> world;
+  pid_t pid = -1;
+
+  void start_hovering() {
+    auto started = world::LiveWorld::start(world_options(dir));
+    ASSERT_TRUE(started) << started.error().message;
+    world = std::move(*started);
+    const std::filesystem::path config = dir.path() / "fbpfd.toml";
+    std::ofstream(config) << flight_config(world->radio_uri(), world->mocap_uri(),
+                                           world->camera_uri(), dir);
+    const std::string log = (dir.path() / "fbpfd.log").string();
+    pid = ::fork();
+    if (pid == 0) {
+      const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      ::dup2(fd, STDOUT_FILENO);
+      ::dup2(fd, STDERR_FILENO);
+      ::execl(kFbpfd.c_str(), kFbpfd.c_str(), "--config", config.c_str(), nullptr);
+      ::_exit(127);
+    }
+    ASSERT_GT(pid, 0);
+    const std::filesystem::path socket = dir.path() / "fbpfd.sock";
+    ASSERT_TRUE(wait_until([&] { return Client(socket).connected(); }, 15.0));
+    Client client(socket);
+    ASSERT_TRUE(
+        wait_until([&] { return status(client)["flight"].value("pose_valid", false); }, 20.0));
+    take_off(client, *world);
+    ASSERT_GT(world->truth().position_m.z(), 0.2);
+  }
+  // The exit status, or -1 when it did not exit in time (then it is killed).
+  int wait_exit(double timeout_s) {
+    int wstatus = 0;
+    if (!wait_until([&] { return ::waitpid(pid, &wstatus, WNOHANG) == pid; }, timeout_s)) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &wstatus, 0);
+      pid = -1;
+      return -1;
+    }
+    pid = -1;
+    return WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : -1;
+  }
+  ~DaemonProcess() {
+    if (pid > 0) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, nullptr, 0);
+    }
+  }
+};
+
 // SIGTERM in the air: fbpfd lands, stops the motors, exits 0.
 TEST(LiveFlightSignals, SigtermMidFlightLandsThenExitsZero) {
-  SocketDir dir;
-  auto started = world::LiveWorld::start(world_options(dir));
-  ASSERT_TRUE(started) << started.error().message;
-  world::LiveWorld& w = **started;
-  const std::filesystem::path config = dir.path() / "fbpfd.toml";
-  std::ofstream(config) << flight_config(w.radio_uri(), w.mocap_uri(), w.camera_uri(), dir);
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    ::execl(kFbpfd.c_str(), kFbpfd.c_str(), "--config", config.c_str(), nullptr);
-    ::_exit(127);
-  }
-  ASSERT_GT(pid, 0);
-  const std::filesystem::path socket = dir.path() / "fbpfd.sock";
-  ASSERT_TRUE(wait_until([&] { return Client(socket).connected(); }, 15.0));
-  Client client(socket);
-  ASSERT_TRUE(
-      wait_until([&] { return status(client)["flight"].value("pose_valid", false); }, 20.0));
-  take_off(client, w);
-  EXPECT_GT(w.truth().position_m.z(), 0.2);
-  ASSERT_EQ(::kill(pid, SIGTERM), 0);
-  int wstatus = 0;
-  pid_t done = 0;
-  ASSERT_TRUE(wait_until([&] { return (done = ::waitpid(pid, &wstatus, WNOHANG)) == pid; }, 60.0));
-  EXPECT_TRUE(WIFEXITED(wstatus));
-  EXPECT_EQ(WEXITSTATUS(wstatus), 0);
-  EXPECT_LT(w.truth().position_m.z(), 0.06);  // it landed before it stopped the motors
-  EXPECT_FALSE(w.truth().motors_on);
-  EXPECT_GE(w.truth().link.stop, 1U);  // and the last setpoint was the stop
+  DaemonProcess p;
+  ASSERT_NO_FATAL_FAILURE(p.start_hovering());
+  ASSERT_EQ(::kill(p.pid, SIGTERM), 0);
+  EXPECT_EQ(p.wait_exit(60.0), 0);
+  EXPECT_LT(p.world->truth().position_m.z(), 0.06);  // it landed before it stopped the motors
+  EXPECT_FALSE(p.world->truth().motors_on);
+  EXPECT_GE(p.world->truth().link.stop, 1U);  // the stop setpoint went out last
+}
+
+// A second signal during the landing stops the motors at once, still in the air, and exits 0.
+TEST(LiveFlightSignals, ASecondSignalStopsTheMotorsAtOnce) {
+  DaemonProcess p;
+  ASSERT_NO_FATAL_FAILURE(p.start_hovering());
+  ASSERT_EQ(::kill(p.pid, SIGTERM), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  ASSERT_EQ(::kill(p.pid, SIGINT), 0);
+  EXPECT_EQ(p.wait_exit(20.0), 0);
+  const world::LiveWorld::Truth t = p.world->truth();
+  EXPECT_FALSE(t.motors_on);
+  EXPECT_GE(t.link.stop, 1U);
+  // fbpfd says it cut the landing short (the landing from 0.4 m at 0.2 m/s takes 2 s).
+  std::ifstream in(p.dir.path() / "fbpfd.log");
+  const std::string log((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(log.find("second signal before touchdown"), std::string::npos) << log;
 }
 
 }  // namespace

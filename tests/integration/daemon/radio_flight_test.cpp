@@ -49,13 +49,9 @@ TEST(FbpfdRadio, ThroughTheFakeCrazyradioTheSetpointsArriveAt100HzWithTheFirmwar
       "\"\n[vision]\ncalibration = \"" + o.calibration.string() +
       "\"\n[control.geofence]\nx_min_m = -0.3\ny_min_m = -0.3\nx_max_m = 4.3\ny_max_m = 3.3\n" +
       test_daemon_table(dir.path() / "fbpfd.sock", "");
-  auto created = daemon::Daemon::create({.config = parse_test_config(config)});
-  ASSERT_TRUE(created) << created.error().message;
-  daemon::Daemon& d = **created;
-  ASSERT_TRUE(d.start());
-  std::stop_source graceful, urgent;
-  std::thread runner([&] { d.run(graceful.get_token(), urgent.get_token()); });
-  Client client(d.socket_path());
+  InProcessDaemon d(config);
+  ASSERT_TRUE(d.daemon);
+  Client client(d.socket());
   std::uint64_t id = 0;
   auto status = [&] { return request(client, {{"id", ++id}, {"cmd", "status"}}); };
 
@@ -115,8 +111,6 @@ TEST(FbpfdRadio, ThroughTheFakeCrazyradioTheSetpointsArriveAt100HzWithTheFirmwar
   reply = request(client, {{"id", ++id}, {"cmd", "land"}});
   EXPECT_TRUE(reply.value("ok", false)) << reply.dump();
   EXPECT_TRUE(wait_until([&] { return status().value("state", "") == "idle"; }, 30.0));
-  graceful.request_stop();
-  runner.join();
 }
 
 }  // namespace
