@@ -104,7 +104,9 @@ void land(Client& c, const world::LiveWorld& w) {
   const json reply = command(c, {{"cmd", "land"}});
   EXPECT_TRUE(reply.value("ok", false)) << reply.dump();
   EXPECT_TRUE(wait_state(c, "idle", 30.0)) << status(c).dump(2);
-  EXPECT_LT(w.truth().position_m.z(), 0.05);
+  // Touchdown is judged on the (delayed) mocap pose: the truth settles on the floor at once after.
+  EXPECT_TRUE(wait_until([&] { return w.truth().position_m.z() < 0.05; }, 3.0))
+      << w.truth().position_m.z();
   EXPECT_TRUE(wait_until([&] { return !w.truth().motors_on; }, 2.0));
 }
 
