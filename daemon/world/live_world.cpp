@@ -221,18 +221,6 @@ struct LiveWorld::Impl {
 Expected<void> LiveWorld::Impl::open_sockets() {
   const sim::Arena& arena = world.arena->arena;
   const core::vision::CameraParams& camera = world.setup.camera;
-  camera_socket = options.camera_socket.empty() ? default_camera_socket() : options.camera_socket;
-  auto sender = drivers::camera::SimFrameSender::listen(camera_socket,
-                                                        {.width_px = camera.width_px,
-                                                         .height_px = camera.height_px,
-                                                         .field = world.setup.photometric.field,
-                                                         .drop_when_busy = true});
-  if (!sender) {
-    const std::filesystem::path failed = std::exchange(camera_socket, {});  // not ours to remove
-    return make_error("camera socket " + failed.string() + ": " + sender.error().message);
-  }
-  camera_sender = std::move(*sender);
-
   crtp_port = options.crtp_port;
   auto fd = bind_udp(options.bind_ip, crtp_port);
   if (!fd) {
@@ -262,6 +250,19 @@ Expected<void> LiveWorld::Impl::open_sockets() {
   if (auto ok = natnet_server->set_models(models); !ok) {
     return Unexpected(ok.error());
   }
+  // Last: a world that cannot bind its ports leaves another world's camera socket alone.
+  camera_socket = options.camera_socket.empty() ? default_camera_socket() : options.camera_socket;
+  auto sender = drivers::camera::SimFrameSender::listen(camera_socket,
+                                                        {.width_px = camera.width_px,
+                                                         .height_px = camera.height_px,
+                                                         .field = world.setup.photometric.field,
+                                                         .drop_when_busy = true});
+  if (!sender) {
+    const std::filesystem::path failed = std::exchange(camera_socket, {});  // not ours to remove
+    return make_error("camera socket " + failed.string() + ": " + sender.error().message);
+  }
+  camera_sender = std::move(*sender);
+
   layout = {.arena_name = arena.name,
             .size_m = arena.size_m,
             .start_m = arena.start_m,
@@ -470,8 +471,9 @@ void LiveWorld::Impl::run_camera(std::stop_token stop) {
   loop.run(stop, [&](const platform::Tick&) {
     const int clients = camera_sender->accept_pending();
     camera_clients.store(clients, std::memory_order_relaxed);
-    if (clients == 0 || reader.read(w).status == core::rt::ReadStatus::kNeverWritten) {
-      return true;  // nobody watches: no frame is rendered
+    reader.read(w);  // keeps the previous state while the writer is mid-store
+    if (clients == 0 || w.scalars.t_ns == 0) {
+      return true;  // nobody watches (or no physics step yet): no frame is rendered
     }
     const Eigen::Vector3d position(w.position_m[0], w.position_m[1], w.position_m[2]);
     const Eigen::Matrix3d r_world_body =

@@ -107,12 +107,15 @@ TEST(LiveWorld, NamesThePortInUse) {
   auto first = start_world(test_options("busy1"));
   ASSERT_TRUE(first);
   const std::string uri = first->radio_uri();
-  LiveWorldOptions o = test_options("busy2");
+  LiveWorldOptions o = test_options("busy1");  // the same camera socket too
   o.crtp_port = static_cast<std::uint16_t>(std::stoi(uri.substr(uri.rfind(':') + 1)));
   auto second = LiveWorld::start(o);
   ASSERT_FALSE(second);
   EXPECT_NE(second.error().message.find(std::to_string(o.crtp_port)), std::string::npos)
       << second.error().message;
+  // The world that could not start left the first one's camera socket alone.
+  EXPECT_TRUE(std::filesystem::exists(o.camera_socket));
+  EXPECT_EQ(first->camera_uri(), "sim://" + o.camera_socket.string());
 
   LiveWorldOptions bad = test_options("noarena");
   bad.arena = "/nonexistent/arena.toml";
