@@ -436,19 +436,21 @@ void LiveWorld::Impl::run_crtp(std::stop_token stop) {
 }
 
 void LiveWorld::Impl::run_natnet(std::stop_token stop) {
-  const double period_ns = 1e9 / options.mocap_rate_hz;
   natnet::ServeFramesOptions frames;
   frames.rate_hz = options.mocap_rate_hz;
-  // A frame carries the newest delivered sample: captured the latency plus on average half a
-  // period before it is sent; Motive's stamps say so.
-  frames.exposure_before_send_ns =
-      options.mocap_latency_ns + static_cast<std::int64_t>(std::llround(period_ns / 2.0));
-  frames.received_before_send_ns = options.mocap_latency_ns / 2;
   core::rt::LatestReader<core::MocapPose> reader(delivered_mocap);
   core::MocapPose pose;
   const auto fill = [&](std::int32_t, double, core::proto::natnet::FrameOfData& frame) {
     reader.read(pose);  // keeps the previous sample when none is new
     frame.rigid_bodies.push_back(streamed_body(pose, options.up_axis, options.rigid_body_id));
+    if (pose.has_mid_exposure) {
+      // Motive's stamps of this sample: the cameras' mid-exposure when it was captured, the
+      // data at Motive half the latency later (the rest is its processing and the network).
+      frame.has_high_res_stamps = true;
+      frame.mid_exposure_ticks = natnet_server->ticks_at(pose.t_mid_exposure_ns);
+      frame.data_received_ticks =
+          natnet_server->ticks_at(pose.t_mid_exposure_ns + options.mocap_latency_ns / 2);
+    }
     const natnet::NatNetServerStats& s = natnet_server->stats();
     natnet_frames.store(s.frames_sent, std::memory_order_relaxed);
     natnet_connects.store(s.connects, std::memory_order_relaxed);

@@ -63,9 +63,13 @@ Expected<std::unique_ptr<NatNetServer>> NatNetServer::open(const NatNetServerOpt
 }
 
 std::uint64_t NatNetServer::ticks_now() const {
-  const auto now_ns = static_cast<std::uint64_t>(platform::now_ns());
+  return ticks_at(platform::now_ns());
+}
+
+std::uint64_t NatNetServer::ticks_at(std::int64_t t_ns) const {
+  const auto ns = static_cast<std::uint64_t>(t_ns);
   const std::uint64_t f = options_.clock_frequency_hz;
-  return now_ns / 1'000'000'000 * f + now_ns % 1'000'000'000 * f / 1'000'000'000;
+  return ns / 1'000'000'000 * f + ns % 1'000'000'000 * f / 1'000'000'000;
 }
 
 Expected<void> NatNetServer::set_models(const proto::ModelDefinitions& models) {
@@ -205,10 +209,12 @@ Expected<void> serve_frames(NatNetServer& server, const ServeFramesOptions& opti
     frame.timestamp_s = t_s;
     fill(number, t_s, frame);
     const std::uint64_t ticks = server.ticks_now();
-    frame.has_high_res_stamps = true;
     frame.transmit_ticks = ticks;
-    frame.data_received_ticks = ticks - received_ticks;
-    frame.mid_exposure_ticks = ticks - exposure_ticks;
+    if (!frame.has_high_res_stamps) {  // else the fill gave its own exposure and receive stamps
+      frame.has_high_res_stamps = true;
+      frame.data_received_ticks = ticks - received_ticks;
+      frame.mid_exposure_ticks = ticks - exposure_ticks;
+    }
     frame.has_precision_stamp = precision_stamp;
     if (auto ok = server.send_frame(frame); !ok) {
       return ok;

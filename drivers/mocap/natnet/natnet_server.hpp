@@ -54,6 +54,8 @@ class NatNetServer {
   [[nodiscard]] Endpoint command_endpoint() const { return command_.local(); }
   // Server clock now, in ticks.
   [[nodiscard]] std::uint64_t ticks_now() const;
+  // The server clock's ticks at CLOCK_MONOTONIC `t_ns` (>= 0).
+  [[nodiscard]] std::uint64_t ticks_at(std::int64_t t_ns) const;
 
   // The definitions sent on request (encoded now, for the server's version).
   [[nodiscard]] Expected<void> set_models(const core::proto::natnet::ModelDefinitions& models);
@@ -98,7 +100,9 @@ struct ServeFramesOptions {
 };
 
 // Fills frame `number` (1, 2, ...) at `t_s` = number / rate_hz: rigid bodies, markers. The frame
-// comes cleared, with its number and timestamp set; the stamps are set after.
+// comes cleared, with its number and timestamp set; the stamps are set after: the transmit stamp
+// always, the exposure and receive stamps from ServeFramesOptions unless the fill set
+// has_high_res_stamps with stamps of its own (a simulator that knows when its sample was taken).
 using FrameFill =
     std::function<void(std::int32_t number, double t_s, core::proto::natnet::FrameOfData& frame)>;
 

@@ -222,6 +222,14 @@ TEST(LiveWorld, StreamsTheRigidBodyOverNatNetAt120HzInMotivesYUpAxes) {
   const double yaw = 2.0 * std::atan2(pose.q_world_body[2], pose.q_world_body[3]);
   EXPECT_NEAR(yaw, truth.yaw_rad, 0.02);
   EXPECT_GE(world->stats().natnet_connects, 1U);
+  // Motive's stamps say when the sample was taken: at least the 8 ms latency before the frame
+  // went out (plus up to a frame waiting for the next send; generous on a loaded machine).
+  ASSERT_TRUE(pose.has_system_latency);
+  EXPECT_GE(pose.system_latency_s, 0.0079F);
+  EXPECT_LT(pose.system_latency_s, 0.060F);
+  ASSERT_TRUE(pose.has_mid_exposure) << "the echo clock sync maps the stamp";
+  EXPECT_GE(pose.t_receive_ns - pose.t_mid_exposure_ns, 7 * kNsPerMs);
+  EXPECT_LT(pose.t_receive_ns - pose.t_mid_exposure_ns, 100 * kNsPerMs);
 }
 
 TEST(LiveWorld, ServesTheRenderedCameraAt30Hz) {
