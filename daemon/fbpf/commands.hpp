@@ -12,7 +12,7 @@ namespace fbpf::tool {
 // A relative path that does not exist here is looked up in the source tree as well, so that the
 // tools find config/ from any directory of a build tree.
 inline std::filesystem::path resolve(const std::string& path) {
-  const std::filesystem::path p(path);
+  std::filesystem::path p(path);
   if (p.is_absolute() || std::filesystem::exists(p)) {
     return p;
   }

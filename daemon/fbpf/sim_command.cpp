@@ -77,7 +77,7 @@ void check_sim_config(const world::LiveWorld& w) {
     differ.push_back("[mocap] uri = \"" + w.mocap_uri() + "\"");
   }
   if (m.up_axis != nn::UpAxis::kYUp) {
-    differ.push_back("[mocap] up_axis = \"y\"");
+    differ.emplace_back("[mocap] up_axis = \"y\"");
   }
   if (config->camera.uri != w.camera_uri()) {
     differ.push_back("[camera] uri = \"" + w.camera_uri() + "\"");
@@ -246,7 +246,7 @@ int run(const SimCli& cli) {
           << fixed(t.position_m.z(), 4) << ',' << fixed(t.yaw_rad, 4) << ','
           << (t.motors_on ? 1 : 0) << '\n';
       if (t.position_m.z() > 0.0) {
-        path.push_back(t.position_m.head<2>());  // the flight, not the time on the floor
+        path.emplace_back(t.position_m.head<2>());  // the flight, not the time on the floor
         flown_ns += kRecordPeriodNs;
       }
     }

@@ -209,10 +209,10 @@ struct LiveWorld::Impl {
 
   Expected<void> open_sockets();
   Expected<void> start_threads();
-  void run_physics(std::stop_token stop);
-  void run_crtp(std::stop_token stop);
-  void run_natnet(std::stop_token stop);
-  void run_camera(std::stop_token stop);
+  void run_physics(const std::stop_token& stop);
+  void run_crtp(const std::stop_token& stop);
+  void run_natnet(const std::stop_token& stop);
+  void run_camera(const std::stop_token& stop);
   void answer(const std::uint8_t* datagram, std::size_t size, const sockaddr_in& from,
               std::int64_t t_ns);
   void send_to(const sockaddr_in& to, const std::uint8_t* data, std::size_t size);
@@ -282,21 +282,24 @@ Expected<void> LiveWorld::Impl::start_threads() {
     slot.emplace(std::move(*t));
     return {};
   };
-  if (auto ok = start("sim-physics", physics_thread, [this](std::stop_token s) { run_physics(s); });
+  if (auto ok = start("sim-physics", physics_thread,
+                      [this](const std::stop_token& s) { run_physics(s); });
       !ok) {
     return ok;
   }
-  if (auto ok = start("sim-crtp", crtp_thread, [this](std::stop_token s) { run_crtp(s); }); !ok) {
-    return ok;
-  }
-  if (auto ok = start("sim-natnet", natnet_thread, [this](std::stop_token s) { run_natnet(s); });
+  if (auto ok = start("sim-crtp", crtp_thread, [this](const std::stop_token& s) { run_crtp(s); });
       !ok) {
     return ok;
   }
-  return start("sim-camera", camera_thread, [this](std::stop_token s) { run_camera(s); });
+  if (auto ok =
+          start("sim-natnet", natnet_thread, [this](const std::stop_token& s) { run_natnet(s); });
+      !ok) {
+    return ok;
+  }
+  return start("sim-camera", camera_thread, [this](const std::stop_token& s) { run_camera(s); });
 }
 
-void LiveWorld::Impl::run_physics(std::stop_token stop) {
+void LiveWorld::Impl::run_physics(const std::stop_token& stop) {
   std::int64_t last_ns = platform::now_ns();
   std::int64_t next_mocap_ns = last_ns;
   std::int32_t last_delivered = -1;
@@ -408,7 +411,7 @@ void LiveWorld::Impl::answer(const std::uint8_t* datagram, std::size_t size,
   }
 }
 
-void LiveWorld::Impl::run_crtp(std::stop_token stop) {
+void LiveWorld::Impl::run_crtp(const std::stop_token& stop) {
   while (!stop.stop_requested()) {
     pollfd p{crtp_fd, POLLIN, 0};
     if (poll(&p, 1, kCrtpPollMs) <= 0 || (p.revents & POLLIN) == 0) {
@@ -435,7 +438,7 @@ void LiveWorld::Impl::run_crtp(std::stop_token stop) {
   }
 }
 
-void LiveWorld::Impl::run_natnet(std::stop_token stop) {
+void LiveWorld::Impl::run_natnet(const std::stop_token& stop) {
   natnet::ServeFramesOptions frames;
   frames.rate_hz = options.mocap_rate_hz;
   core::rt::LatestReader<core::MocapPose> reader(delivered_mocap);
@@ -461,7 +464,7 @@ void LiveWorld::Impl::run_natnet(std::stop_token stop) {
   natnet_frames.store(natnet_server->stats().frames_sent, std::memory_order_relaxed);
 }
 
-void LiveWorld::Impl::run_camera(std::stop_token stop) {
+void LiveWorld::Impl::run_camera(const std::stop_token& stop) {
   const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / options.camera_rate_hz));
   const Eigen::Matrix3d r_camera_body = core::pf::downward_camera_rotation();
   const bool interlaced = world.setup.photometric.field == core::vision::Field::kInterlaced;
