@@ -209,10 +209,10 @@ struct LiveWorld::Impl {
 
   Expected<void> open_sockets();
   Expected<void> start_threads();
-  void run_physics(std::stop_token stop);
-  void run_crtp(std::stop_token stop);
-  void run_natnet(std::stop_token stop);
-  void run_camera(std::stop_token stop);
+  void run_physics(const std::stop_token& stop);
+  void run_crtp(const std::stop_token& stop);
+  void run_natnet(const std::stop_token& stop);
+  void run_camera(const std::stop_token& stop);
   void answer(const std::uint8_t* datagram, std::size_t size, const sockaddr_in& from,
               std::int64_t t_ns);
   void send_to(const sockaddr_in& to, const std::uint8_t* data, std::size_t size);
@@ -221,18 +221,6 @@ struct LiveWorld::Impl {
 Expected<void> LiveWorld::Impl::open_sockets() {
   const sim::Arena& arena = world.arena->arena;
   const core::vision::CameraParams& camera = world.setup.camera;
-  camera_socket = options.camera_socket.empty() ? default_camera_socket() : options.camera_socket;
-  auto sender = drivers::camera::SimFrameSender::listen(camera_socket,
-                                                        {.width_px = camera.width_px,
-                                                         .height_px = camera.height_px,
-                                                         .field = world.setup.photometric.field,
-                                                         .drop_when_busy = true});
-  if (!sender) {
-    const std::filesystem::path failed = std::exchange(camera_socket, {});  // not ours to remove
-    return make_error("camera socket " + failed.string() + ": " + sender.error().message);
-  }
-  camera_sender = std::move(*sender);
-
   crtp_port = options.crtp_port;
   auto fd = bind_udp(options.bind_ip, crtp_port);
   if (!fd) {
@@ -262,6 +250,19 @@ Expected<void> LiveWorld::Impl::open_sockets() {
   if (auto ok = natnet_server->set_models(models); !ok) {
     return Unexpected(ok.error());
   }
+  // Last: a world that cannot bind its ports leaves another world's camera socket alone.
+  camera_socket = options.camera_socket.empty() ? default_camera_socket() : options.camera_socket;
+  auto sender = drivers::camera::SimFrameSender::listen(camera_socket,
+                                                        {.width_px = camera.width_px,
+                                                         .height_px = camera.height_px,
+                                                         .field = world.setup.photometric.field,
+                                                         .drop_when_busy = true});
+  if (!sender) {
+    const std::filesystem::path failed = std::exchange(camera_socket, {});  // not ours to remove
+    return make_error("camera socket " + failed.string() + ": " + sender.error().message);
+  }
+  camera_sender = std::move(*sender);
+
   layout = {.arena_name = arena.name,
             .size_m = arena.size_m,
             .start_m = arena.start_m,
@@ -281,21 +282,24 @@ Expected<void> LiveWorld::Impl::start_threads() {
     slot.emplace(std::move(*t));
     return {};
   };
-  if (auto ok = start("sim-physics", physics_thread, [this](std::stop_token s) { run_physics(s); });
+  if (auto ok = start("sim-physics", physics_thread,
+                      [this](const std::stop_token& s) { run_physics(s); });
       !ok) {
     return ok;
   }
-  if (auto ok = start("sim-crtp", crtp_thread, [this](std::stop_token s) { run_crtp(s); }); !ok) {
-    return ok;
-  }
-  if (auto ok = start("sim-natnet", natnet_thread, [this](std::stop_token s) { run_natnet(s); });
+  if (auto ok = start("sim-crtp", crtp_thread, [this](const std::stop_token& s) { run_crtp(s); });
       !ok) {
     return ok;
   }
-  return start("sim-camera", camera_thread, [this](std::stop_token s) { run_camera(s); });
+  if (auto ok =
+          start("sim-natnet", natnet_thread, [this](const std::stop_token& s) { run_natnet(s); });
+      !ok) {
+    return ok;
+  }
+  return start("sim-camera", camera_thread, [this](const std::stop_token& s) { run_camera(s); });
 }
 
-void LiveWorld::Impl::run_physics(std::stop_token stop) {
+void LiveWorld::Impl::run_physics(const std::stop_token& stop) {
   std::int64_t last_ns = platform::now_ns();
   std::int64_t next_mocap_ns = last_ns;
   std::int32_t last_delivered = -1;
@@ -407,7 +411,7 @@ void LiveWorld::Impl::answer(const std::uint8_t* datagram, std::size_t size,
   }
 }
 
-void LiveWorld::Impl::run_crtp(std::stop_token stop) {
+void LiveWorld::Impl::run_crtp(const std::stop_token& stop) {
   while (!stop.stop_requested()) {
     pollfd p{crtp_fd, POLLIN, 0};
     if (poll(&p, 1, kCrtpPollMs) <= 0 || (p.revents & POLLIN) == 0) {
@@ -434,20 +438,22 @@ void LiveWorld::Impl::run_crtp(std::stop_token stop) {
   }
 }
 
-void LiveWorld::Impl::run_natnet(std::stop_token stop) {
-  const double period_ns = 1e9 / options.mocap_rate_hz;
+void LiveWorld::Impl::run_natnet(const std::stop_token& stop) {
   natnet::ServeFramesOptions frames;
   frames.rate_hz = options.mocap_rate_hz;
-  // A frame carries the newest delivered sample: captured the latency plus on average half a
-  // period before it is sent; Motive's stamps say so.
-  frames.exposure_before_send_ns =
-      options.mocap_latency_ns + static_cast<std::int64_t>(std::llround(period_ns / 2.0));
-  frames.received_before_send_ns = options.mocap_latency_ns / 2;
   core::rt::LatestReader<core::MocapPose> reader(delivered_mocap);
   core::MocapPose pose;
   const auto fill = [&](std::int32_t, double, core::proto::natnet::FrameOfData& frame) {
     reader.read(pose);  // keeps the previous sample when none is new
     frame.rigid_bodies.push_back(streamed_body(pose, options.up_axis, options.rigid_body_id));
+    if (pose.has_mid_exposure) {
+      // Motive's stamps of this sample: the cameras' mid-exposure when it was captured, the
+      // data at Motive half the latency later (the rest is its processing and the network).
+      frame.has_high_res_stamps = true;
+      frame.mid_exposure_ticks = natnet_server->ticks_at(pose.t_mid_exposure_ns);
+      frame.data_received_ticks =
+          natnet_server->ticks_at(pose.t_mid_exposure_ns + options.mocap_latency_ns / 2);
+    }
     const natnet::NatNetServerStats& s = natnet_server->stats();
     natnet_frames.store(s.frames_sent, std::memory_order_relaxed);
     natnet_connects.store(s.connects, std::memory_order_relaxed);
@@ -458,7 +464,7 @@ void LiveWorld::Impl::run_natnet(std::stop_token stop) {
   natnet_frames.store(natnet_server->stats().frames_sent, std::memory_order_relaxed);
 }
 
-void LiveWorld::Impl::run_camera(std::stop_token stop) {
+void LiveWorld::Impl::run_camera(const std::stop_token& stop) {
   const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / options.camera_rate_hz));
   const Eigen::Matrix3d r_camera_body = core::pf::downward_camera_rotation();
   const bool interlaced = world.setup.photometric.field == core::vision::Field::kInterlaced;
@@ -470,8 +476,9 @@ void LiveWorld::Impl::run_camera(std::stop_token stop) {
   loop.run(stop, [&](const platform::Tick&) {
     const int clients = camera_sender->accept_pending();
     camera_clients.store(clients, std::memory_order_relaxed);
-    if (clients == 0 || reader.read(w).status == core::rt::ReadStatus::kNeverWritten) {
-      return true;  // nobody watches: no frame is rendered
+    reader.read(w);  // keeps the previous state while the writer is mid-store
+    if (clients == 0 || w.scalars.t_ns == 0) {
+      return true;  // nobody watches (or no physics step yet): no frame is rendered
     }
     const Eigen::Vector3d position(w.position_m[0], w.position_m[1], w.position_m[2]);
     const Eigen::Matrix3d r_world_body =

@@ -107,12 +107,15 @@ TEST(LiveWorld, NamesThePortInUse) {
   auto first = start_world(test_options("busy1"));
   ASSERT_TRUE(first);
   const std::string uri = first->radio_uri();
-  LiveWorldOptions o = test_options("busy2");
+  LiveWorldOptions o = test_options("busy1");  // the same camera socket too
   o.crtp_port = static_cast<std::uint16_t>(std::stoi(uri.substr(uri.rfind(':') + 1)));
   auto second = LiveWorld::start(o);
   ASSERT_FALSE(second);
   EXPECT_NE(second.error().message.find(std::to_string(o.crtp_port)), std::string::npos)
       << second.error().message;
+  // The world that could not start left the first one's camera socket alone.
+  EXPECT_TRUE(std::filesystem::exists(o.camera_socket));
+  EXPECT_EQ(first->camera_uri(), "sim://" + o.camera_socket.string());
 
   LiveWorldOptions bad = test_options("noarena");
   bad.arena = "/nonexistent/arena.toml";
@@ -219,6 +222,14 @@ TEST(LiveWorld, StreamsTheRigidBodyOverNatNetAt120HzInMotivesYUpAxes) {
   const double yaw = 2.0 * std::atan2(pose.q_world_body[2], pose.q_world_body[3]);
   EXPECT_NEAR(yaw, truth.yaw_rad, 0.02);
   EXPECT_GE(world->stats().natnet_connects, 1U);
+  // Motive's stamps say when the sample was taken: at least the 8 ms latency before the frame
+  // went out (plus up to a frame waiting for the next send; generous on a loaded machine).
+  ASSERT_TRUE(pose.has_system_latency);
+  EXPECT_GE(pose.system_latency_s, 0.0079F);
+  EXPECT_LT(pose.system_latency_s, 0.060F);
+  ASSERT_TRUE(pose.has_mid_exposure) << "the echo clock sync maps the stamp";
+  EXPECT_GE(pose.t_receive_ns - pose.t_mid_exposure_ns, 7 * kNsPerMs);
+  EXPECT_LT(pose.t_receive_ns - pose.t_mid_exposure_ns, 100 * kNsPerMs);
 }
 
 TEST(LiveWorld, ServesTheRenderedCameraAt30Hz) {
