@@ -49,13 +49,15 @@ TEST(SimConfig, NamesTheWorldsDefaultsAndThePaperSetup) {
                      served.data_port, served.unicast, served.body));
   EXPECT_EQ(m.body, defaults.rigid_body_name);
   EXPECT_EQ(m.up_axis, defaults.up_axis);
-  // The calibration is the file the world renders with (relative to the top directory).
-  EXPECT_EQ(config->vision.calibration_file, "config/calibration/sim_fisheye_120.yaml");
-  EXPECT_TRUE(fs::exists(kSource / config->vision.calibration_file));
+  // The calibration is the file the world renders with (written relative to the configuration's
+  // folder, which the loader resolves it against).
+  EXPECT_TRUE(fs::equivalent(config->vision.calibration_file,
+                             kSource / "config/calibration/sim_fisheye_120.yaml"))
+      << config->vision.calibration_file;
 
   // The paper's settings exactly as the experiment's setup has them for the paper arena.
-  auto world = load_world(kSource / "config/arenas/paper.toml",
-                          kSource / config->vision.calibration_file, 60.0);
+  auto world =
+      load_world(kSource / "config/arenas/paper.toml", config->vision.calibration_file, 60.0);
   ASSERT_TRUE(world) << world.error().message;
   const core::sim::TrialSetup& s = world->setup;
   EXPECT_EQ(config->fbpf.lambda, s.field.lambda);
