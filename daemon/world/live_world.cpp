@@ -28,6 +28,7 @@
 #include "core/sim/camera_renderer.hpp"
 #include "core/sim/mocap.hpp"
 #include "core/sim/quadrotor.hpp"
+#include "daemon/world/live_world_impl.hpp"
 #include "daemon/world/paper_setup.hpp"
 #include "drivers/camera/sim_stream_sender.hpp"
 #include "drivers/mocap/natnet/natnet_server.hpp"
@@ -39,41 +40,7 @@ namespace fbpf::world {
 
 namespace {
 
-namespace crtp = core::proto::crtp;
-namespace natnet = drivers::mocap::natnet;
-namespace platform = drivers::platform;
-namespace sim = core::sim;
-
-constexpr std::int64_t kPhysicsPeriodNs = core::kNsPerMs;
-// Packets between two physics steps: a 100 Hz setpoint stream and a 120 Hz external pose give
-// about 2 a millisecond; the ring holds a few hundred milliseconds of a burst.
-constexpr std::size_t kUplinkCapacity = 512;
-// The CRTP thread looks at its stop token this often while no datagram arrives.
-constexpr int kCrtpPollMs = 100;
-// A CRTP peer counts as connected while its datagrams are at most this old.
-constexpr std::int64_t kPeerActiveNs = core::kNsPerS;
-// Room for one byte more than a CRTP frame, so that an oversize datagram is seen as one.
-constexpr std::size_t kDatagramBytes = crtp::kMaxFrameBytes + 1;
-// How the world introduces itself to version queries (13:1): the modelled firmware's protocol
-// (core/sim/crazyflie_firmware.hpp), a release tag of that protocol and the Crazyflie 2.1.
-constexpr std::string_view kFirmwareTag = "2026.04";
-constexpr std::string_view kDeviceType = "CF2.1";
-// 15:1: the link source reply starts with this banner (30 bytes in all).
-constexpr std::string_view kLinkSourceBanner = "Bitcraze Crazyflie";
-constexpr std::uint8_t kVersionReplyHeader = 0xDD;  // 13:1 with the link bits
-
-// What one physics step publishes: plain words, so that the latest cell copies it bytewise.
-struct TruthWords {
-  LiveWorld::TruthScalars scalars;
-  double position_m[3] = {0.0, 0.0, 0.0};
-  double velocity_mps[3] = {0.0, 0.0, 0.0};
-};
-
-// One uplink packet on its way from the CRTP thread to the firmware, with its receive time.
-struct Uplink {
-  std::int64_t t_ns = 0;
-  crtp::Packet packet;
-};
+using namespace live;  // NOLINT(google-build-using-namespace): the world's own internals
 
 // The attitude the vehicle's stabilizer runs (as in the lockstep loop: the onboard velocity
 // controller is not modelled, so velocity setpoints leave the motors off).
@@ -134,89 +101,6 @@ core::proto::natnet::RigidBody streamed_body(const core::MocapPose& pose, natnet
 std::filesystem::path default_camera_socket() {
   return kDefaultCameraSocket;
 }
-
-struct LiveWorld::Impl {
-  LiveWorldOptions options;
-  World world;
-  Layout layout;
-  std::filesystem::path camera_socket;
-
-  // Sockets, opened by start().
-  int crtp_fd = -1;
-  std::uint16_t crtp_port = 0;
-  std::unique_ptr<natnet::NatNetServer> natnet_server;
-  std::uint16_t natnet_command_port = 0;
-  std::unique_ptr<drivers::camera::SimFrameSender> camera_sender;
-
-  // The physics thread's own (thread-bound once the threads run).
-  std::optional<sim::Quadrotor> vehicle;
-  sim::CrazyflieFirmware firmware;
-  std::optional<sim::MocapModel> mocap;
-  // The camera thread's own.
-  std::optional<sim::CameraRenderer> renderer;
-
-  // Between the threads.
-  core::rt::SpscRing<Uplink> uplink{kUplinkCapacity};     // CRTP thread -> physics
-  core::rt::LatestCell<TruthWords> truth;                 // physics -> any
-  core::rt::LatestCell<core::MocapPose> delivered_mocap;  // physics -> NatNet thread
-  platform::PeriodicLoop physics_loop{{.period_ns = kPhysicsPeriodNs}};
-
-  // Counters: each written by one thread, read by stats() from any (relaxed: plain tallies).
-  std::atomic<std::uint64_t> crtp_in{0};
-  std::atomic<std::uint64_t> crtp_out{0};
-  std::atomic<std::uint64_t> crtp_bad{0};
-  std::atomic<std::uint64_t> crtp_scans{0};
-  std::atomic<std::uint64_t> crtp_queue_full{0};
-  std::atomic<std::int64_t> crtp_last_ns{0};
-  std::atomic<std::uint64_t> natnet_frames{0};
-  std::atomic<std::uint64_t> natnet_connects{0};
-  std::atomic<std::uint64_t> natnet_model_requests{0};
-  std::atomic<std::uint64_t> camera_sent{0};
-  std::atomic<std::uint64_t> camera_skipped{0};
-  std::atomic<int> camera_clients{0};
-
-  // Last: started after everything they use, joined (destroyed) first.
-  std::optional<platform::RtThread> physics_thread;
-  std::optional<platform::RtThread> crtp_thread;
-  std::optional<platform::RtThread> natnet_thread;
-  std::optional<platform::RtThread> camera_thread;
-
-  ~Impl() {
-    stop_threads();
-    if (crtp_fd >= 0) {
-      close(crtp_fd);
-    }
-    camera_sender.reset();
-    if (!camera_socket.empty()) {
-      std::error_code ignored;
-      std::filesystem::remove(camera_socket, ignored);
-    }
-  }
-
-  void stop_threads() {
-    for (auto* t : {&camera_thread, &natnet_thread, &crtp_thread, &physics_thread}) {
-      if (*t) {
-        (*t)->request_stop();
-      }
-    }
-    for (auto* t : {&camera_thread, &natnet_thread, &crtp_thread, &physics_thread}) {
-      if (*t) {
-        (*t)->join();
-        t->reset();
-      }
-    }
-  }
-
-  Expected<void> open_sockets();
-  Expected<void> start_threads();
-  void run_physics(const std::stop_token& stop);
-  void run_crtp(const std::stop_token& stop);
-  void run_natnet(const std::stop_token& stop);
-  void run_camera(const std::stop_token& stop);
-  void answer(const std::uint8_t* datagram, std::size_t size, const sockaddr_in& from,
-              std::int64_t t_ns);
-  void send_to(const sockaddr_in& to, const std::uint8_t* data, std::size_t size);
-};
 
 Expected<void> LiveWorld::Impl::open_sockets() {
   const sim::Arena& arena = world.arena->arena;
@@ -339,103 +223,6 @@ void LiveWorld::Impl::run_physics(const std::stop_token& stop) {
                    .velocity_mps = {v.x(), v.y(), v.z()}});
     return true;
   });
-}
-
-void LiveWorld::Impl::send_to(const sockaddr_in& to, const std::uint8_t* data, std::size_t size) {
-  if (sendto(crtp_fd, data, size, MSG_DONTWAIT | MSG_NOSIGNAL,
-             reinterpret_cast<const sockaddr*>(&to), sizeof to) == static_cast<ssize_t>(size)) {
-    crtp_out.fetch_add(1, std::memory_order_relaxed);
-  }
-}
-
-void LiveWorld::Impl::answer(const std::uint8_t* datagram, std::size_t size,
-                             const sockaddr_in& from, std::int64_t t_ns) {
-  if (size == 1 && datagram[0] == crtp::kNullHeader) {
-    // cflib's scan probe: CrazySim's bridge answers a lone 0xFF with 0xFF.
-    crtp_scans.fetch_add(1, std::memory_order_relaxed);
-    send_to(from, datagram, 1);
-    return;
-  }
-  auto decoded = crtp::packet_from_frame({datagram, size});
-  if (!decoded) {
-    crtp_bad.fetch_add(1, std::memory_order_relaxed);
-    return;
-  }
-  const crtp::Packet& p = *decoded;
-  std::array<std::uint8_t, crtp::kMaxFrameBytes> reply{};
-  if (p.is(crtp::Port::kLink, 0)) {
-    send_to(from, datagram, size);  // echo: the packet back unchanged
-    return;
-  }
-  if (p.is(crtp::Port::kLink, 1)) {
-    reply[0] = crtp::make_header(crtp::Port::kLink, 1);
-    std::copy(kLinkSourceBanner.begin(), kLinkSourceBanner.end(), reply.begin() + 1);
-    send_to(from, reply.data(), reply.size());
-    return;
-  }
-  if (p.is(crtp::Port::kPlatform, 1) && p.size == 1) {
-    reply[0] = kVersionReplyHeader;
-    reply[1] = p.data[0];
-    std::size_t n = 2;
-    const auto put = [&](std::string_view text) {
-      std::copy(text.begin(), text.end(), reply.begin() + 2);
-      n += text.size();
-    };
-    switch (static_cast<crtp::VersionCommand>(p.data[0])) {
-      case crtp::VersionCommand::kProtocol: {
-        // An int32, little-endian, as the firmware writes it.
-        const auto v = static_cast<std::uint32_t>(world.setup.firmware.protocol_version);
-        for (std::size_t i = 0; i < 4; ++i) {
-          reply[2 + i] = static_cast<std::uint8_t>(v >> (8 * i));
-        }
-        n += 4;
-        break;
-      }
-      case crtp::VersionCommand::kFirmware:
-        put(kFirmwareTag);
-        break;
-      case crtp::VersionCommand::kDeviceType:
-        put(kDeviceType);
-        break;
-      default:
-        n = 0;  // unknown query: the firmware does not answer
-        break;
-    }
-    if (n > 0) {
-      send_to(from, reply.data(), n);
-    }
-    return;
-  }
-  if (!uplink.try_push(Uplink{t_ns, p})) {
-    crtp_queue_full.fetch_add(1, std::memory_order_relaxed);
-  }
-}
-
-void LiveWorld::Impl::run_crtp(const std::stop_token& stop) {
-  while (!stop.stop_requested()) {
-    pollfd p{crtp_fd, POLLIN, 0};
-    if (poll(&p, 1, kCrtpPollMs) <= 0 || (p.revents & POLLIN) == 0) {
-      continue;
-    }
-    for (;;) {
-      std::array<std::uint8_t, kDatagramBytes> buffer{};
-      sockaddr_in from{};
-      socklen_t from_size = sizeof from;
-      const ssize_t n = recvfrom(crtp_fd, buffer.data(), buffer.size(), MSG_DONTWAIT | MSG_TRUNC,
-                                 reinterpret_cast<sockaddr*>(&from), &from_size);
-      if (n < 0) {
-        break;  // nothing more waiting (or an ICMP error of an earlier reply's peer)
-      }
-      const std::int64_t t_ns = platform::now_ns();
-      crtp_in.fetch_add(1, std::memory_order_relaxed);
-      crtp_last_ns.store(t_ns, std::memory_order_relaxed);
-      if (n == 0 || static_cast<std::size_t>(n) > crtp::kMaxFrameBytes) {
-        crtp_bad.fetch_add(1, std::memory_order_relaxed);  // empty or oversize: dropped
-        continue;
-      }
-      answer(buffer.data(), static_cast<std::size_t>(n), from, t_ns);
-    }
-  }
 }
 
 void LiveWorld::Impl::run_natnet(const std::stop_token& stop) {
