@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "core/common/range_error.hpp"
+#include "tests/support/config_errors.hpp"
 
 namespace fbpf::config {
 namespace {
@@ -39,11 +40,7 @@ repulsive_weight = 0.25
   EXPECT_DOUBLE_EQ(c->fbpf.repulsive_weight, 0.25);
 }
 
-void expect_error(const std::string& text, const std::string& expected) {
-  const auto c = parse_config(text, "cfg.toml");
-  ASSERT_FALSE(c.has_value()) << text;
-  EXPECT_EQ(c.error().message, expected);
-}
+using testing::expect_error;
 
 TEST(Config, ErrorsNameFileLineAndKey) {
   expect_error("[fbpf]\nlambda = 1.5\n",

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "daemon/common/config.hpp"
+#include "tests/support/config_errors.hpp"
 
 namespace fbpf::config {
 namespace {
@@ -183,9 +184,7 @@ hover_ms = 1500
 }
 
 void expect_error(const std::string& text, const std::string& where) {
-  const auto c = parse_config(text, "cfg.toml");
-  ASSERT_FALSE(c.has_value()) << text;
-  EXPECT_NE(c.error().message.find(where), std::string::npos) << c.error().message;
+  testing::expect_error_naming(text, where);
 }
 
 TEST(ControlConfig, ErrorsNameFileLineAndKey) {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "daemon/common/config.hpp"
+#include "tests/support/config_errors.hpp"
 
 namespace fbpf::config {
 namespace {
@@ -41,16 +42,10 @@ poll_period_ms = 5
 }
 
 TEST(RadioConfig, Errors) {
-  const auto bad_uri = parse_config("[radio]\nuri = \"radio://0/200\"\n", "r.toml");
-  ASSERT_FALSE(bad_uri);
-  EXPECT_NE(bad_uri.error().message.find("r.toml:2: radio.uri"), std::string::npos)
-      << bad_uri.error().message;
-  const auto bad_arc = parse_config("[radio]\narc = 16\n", "r.toml");
-  ASSERT_FALSE(bad_arc);
-  EXPECT_NE(bad_arc.error().message.find("radio.arc"), std::string::npos);
-  const auto unknown = parse_config("[radio]\nchannel = 3\n", "r.toml");
-  ASSERT_FALSE(unknown);
-  EXPECT_NE(unknown.error().message.find("radio.channel"), std::string::npos);
+  using testing::expect_error_naming;
+  expect_error_naming("[radio]\nuri = \"radio://0/200\"\n", "r.toml:2: radio.uri", "r.toml");
+  expect_error_naming("[radio]\narc = 16\n", "r.toml:2: radio.arc", "r.toml");
+  expect_error_naming("[radio]\nchannel = 3\n", "r.toml:2: radio.channel", "r.toml");
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 
 #include "daemon/common/camera_calibration.hpp"
 #include "daemon/common/config.hpp"
+#include "tests/support/config_errors.hpp"
 
 namespace fbpf::config {
 namespace {
@@ -76,11 +77,7 @@ k4 = -0.002
   EXPECT_DOUBLE_EQ(c->vision.camera->fy_px, 210.0);
 }
 
-void expect_error(const std::string& text, const std::string& expected) {
-  const auto c = parse_config(text, "cfg.toml");
-  ASSERT_FALSE(c.has_value()) << text;
-  EXPECT_EQ(c.error().message, expected);
-}
+using config::testing::expect_error;
 
 TEST(VisionConfig, ErrorsNameFileLineAndKey) {
   expect_error("[vision]\npolicy = \"lazy\"\n",
