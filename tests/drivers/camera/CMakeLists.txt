@@ -18,7 +18,7 @@ if(NOT UMOCKDEV_FOUND)
 endif()
 
 fbpf_library(NAME camera_fake_v4l2
-  SOURCES fake_v4l2_device.cpp
+  SOURCES fake_v4l2_device.cpp fake_v4l2_ioctl.cpp
   PUBLIC PkgConfig::UMOCKDEV
   PRIVATE fbpf::opencv)
 
@@ -32,7 +32,7 @@ if(FBPF_SANITIZE MATCHES "address")
        "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:verify_asan_link_order=0")
 endif()
 fbpf_test(NAME test_camera_v4l2
-  SOURCES v4l2_camera_test.cpp
+  SOURCES v4l2_camera_test.cpp v4l2_field_test.cpp v4l2_tools_test.cpp
   LIBS fbpf::drivers_camera fbpf::camera_fake_v4l2 fbpf::opencv fbpf_test_alloc_counter
   LABELS umockdev unit
   WRAPPER umockdev-wrapper

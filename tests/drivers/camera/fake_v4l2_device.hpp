@@ -46,6 +46,25 @@ struct FakeFrameRecord {
   bool error = false;
 };
 
+// Faults, each applying to what happens next; inject() adds them to those still pending.
+struct FakeV4l2Faults {
+  std::uint32_t sequence_gap = 0;  // the next frame's number jumps by this much
+  int eagain = 0;                  // the next `eagain` DQBUFs say EAGAIN
+  int eintr = 0;                   // the next `eintr` ioctls say EINTR
+  int error_frames = 0;            // the next `error_frames` frames carry V4L2_BUF_FLAG_ERROR
+};
+
+// What the fake counted, at one instant.
+struct FakeV4l2Counts {
+  std::uint64_t lost_no_buffer = 0;  // frames due with no buffer queued
+  int eintr_pending = 0;             // injected EINTRs not yet returned
+  int eagain_pending = 0;            // injected EAGAINs not yet returned
+  int stream_ons = 0;
+  int opens = 0;
+  std::uint64_t standard_set = 0;  // last S_STD value, 0 if none
+  int input_set = -1;              // last S_INPUT value, -1 if none
+};
+
 class FakeV4l2Device {
  public:
   // Whether this process runs under umockdev's preload (the fake cannot work otherwise).
@@ -66,24 +85,14 @@ class FakeV4l2Device {
     return static_cast<std::uint8_t>(x + 2 * y + 37 * static_cast<int>(sequence));
   }
 
-  // Faults, each applying to what happens next.
-  void inject_sequence_gap(std::uint32_t frames);  // the next frame's number jumps by `frames`
-  void inject_eagain(int count);                   // the next `count` DQBUFs say EAGAIN
-  void inject_eintr(int count);                    // the next `count` ioctls say EINTR
-  void inject_error_frames(int count);  // the next `count` frames carry V4L2_BUF_FLAG_ERROR
-  void vanish();                        // unplugged: ioctls fail ENODEV, the node disappears
-  void reappear();                      // plugged in again, fresh state
+  void inject(const FakeV4l2Faults& faults);
+  void vanish();    // unplugged: ioctls fail ENODEV, the node disappears
+  void reappear();  // plugged in again, fresh state
 
   // What happened.
   [[nodiscard]] std::vector<FakeFrameRecord> completed() const;  // frames put into buffers
   [[nodiscard]] std::vector<FakeFrameRecord> dequeued() const;   // frames handed to a client
-  [[nodiscard]] std::uint64_t lost_no_buffer() const;            // frames due with no buffer queued
-  [[nodiscard]] int eintr_pending() const;
-  [[nodiscard]] int eagain_pending() const;
-  [[nodiscard]] int stream_ons() const;
-  [[nodiscard]] int opens() const;
-  [[nodiscard]] std::uint64_t standard_set() const;  // last S_STD value, 0 if none
-  [[nodiscard]] int input_set() const;               // last S_INPUT value, -1 if none
+  [[nodiscard]] FakeV4l2Counts counts() const;
 
   struct State;
 
