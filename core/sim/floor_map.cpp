@@ -1,6 +1,7 @@
 #include "core/sim/floor_map.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -11,6 +12,8 @@
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "core/common/enum_names.hpp"
 
 #ifdef __linux__
 #include <sys/mman.h>
@@ -71,8 +74,8 @@ cv::Mat gravel(cv::Size size, double stone_px, std::mt19937& rng) {
     const cv::Point c(static_cast<int>(centre.x * (1 << kShift)),
                       static_cast<int>(centre.y * (1 << kShift)));
     const cv::Size axes(static_cast<int>(a * (1 << kShift)), static_cast<int>(b * (1 << kShift)));
-    cv::ellipse(out, c, axes, angle(rng), 0.0, 360.0, cv::Scalar(grey(rng)), cv::FILLED,
-                cv::LINE_AA, kShift);
+    cv::ellipse(out, c, axes, angle(rng), 0.0, 360.0, cv::Scalar(static_cast<double>(grey(rng))),
+                cv::FILLED, cv::LINE_AA, kShift);
   }
   return out;
 }
@@ -124,8 +127,8 @@ cv::Mat speckle(cv::Size size, double dot_px, std::mt19937& rng) {
   std::uniform_real_distribution<float> grey(-1.5F, 1.5F);
   for (long i = 0; i < dots; ++i) {
     const cv::Point2d centre(ux(rng), uy(rng));
-    cv::circle(out, centre, std::max(1, static_cast<int>(radius(rng))), cv::Scalar(grey(rng)),
-               cv::FILLED, cv::LINE_AA);
+    cv::circle(out, centre, std::max(1, static_cast<int>(radius(rng))),
+               cv::Scalar(static_cast<double>(grey(rng))), cv::FILLED, cv::LINE_AA);
   }
   return out;
 }
@@ -184,38 +187,25 @@ Expected<void> check_texture(const Texture& t) {
   return {};
 }
 
+// The procedural textures, in TextureKind's order; kImage, the last kind, tiles its image.
+using Generator = cv::Mat (*)(cv::Size size, double scale_px, std::mt19937& rng);
+constexpr std::array<Generator, 7> kGenerators{value_noise, gravel,  carpet, fbm,
+                                               tiles,       speckle, wood};
+static_assert(kGenerators.size() == static_cast<std::size_t>(TextureKind::kImage));
+
+constexpr std::array<const char*, 8> kTextureKindNames{"plain", "gravel",  "carpet", "noise",
+                                                       "tiles", "speckle", "wood",   "image"};
+
 }  // namespace
 
 const char* texture_kind_name(TextureKind kind) {
-  switch (kind) {
-    case TextureKind::kPlain:
-      return "plain";
-    case TextureKind::kGravel:
-      return "gravel";
-    case TextureKind::kCarpet:
-      return "carpet";
-    case TextureKind::kNoise:
-      return "noise";
-    case TextureKind::kTiles:
-      return "tiles";
-    case TextureKind::kSpeckle:
-      return "speckle";
-    case TextureKind::kWood:
-      return "wood";
-    case TextureKind::kImage:
-      return "image";
-  }
-  return "?";
+  return enum_name(kTextureKindNames, kind);
 }
 
 bool parse_texture_kind(const std::string& name, TextureKind& out) {
-  for (TextureKind kind :
-       {TextureKind::kPlain, TextureKind::kGravel, TextureKind::kCarpet, TextureKind::kNoise,
-        TextureKind::kTiles, TextureKind::kSpeckle, TextureKind::kWood, TextureKind::kImage}) {
-    if (name == texture_kind_name(kind)) {
-      out = kind;
-      return true;
-    }
+  if (const auto kind = enum_from_name<TextureKind>(kTextureKindNames, name)) {
+    out = *kind;
+    return true;
   }
   return false;
 }
@@ -227,31 +217,10 @@ Expected<cv::Mat> draw_texture(const Texture& texture, cv::Size size, double res
   std::mt19937 rng(texture.seed);
   const double scale_px = texture.scale_m / resolution_m;
   cv::Mat pattern;
-  switch (texture.kind) {
-    case TextureKind::kPlain:
-      pattern = value_noise(size, scale_px, rng);
-      break;
-    case TextureKind::kGravel:
-      pattern = gravel(size, scale_px, rng);
-      break;
-    case TextureKind::kCarpet:
-      pattern = carpet(size, scale_px, rng);
-      break;
-    case TextureKind::kNoise:
-      pattern = fbm(size, scale_px, rng);
-      break;
-    case TextureKind::kTiles:
-      pattern = tiles(size, scale_px, rng);
-      break;
-    case TextureKind::kSpeckle:
-      pattern = speckle(size, scale_px, rng);
-      break;
-    case TextureKind::kWood:
-      pattern = wood(size, scale_px, rng);
-      break;
-    case TextureKind::kImage:
-      pattern = tiled_image(texture.image, size, scale_px);
-      break;
+  if (texture.kind == TextureKind::kImage) {
+    pattern = tiled_image(texture.image, size, scale_px);
+  } else {
+    pattern = kGenerators.at(static_cast<std::size_t>(texture.kind))(size, scale_px, rng);
   }
   // Standardize, then give the texture its mean and contrast exactly (before clipping).
   cv::Scalar mean;
@@ -296,12 +265,14 @@ void FloorMap::move_to_huge_pages() {
     bytes += padded_bytes(level);
   }
   bytes = (bytes + kHuge - 1) / kHuge * kHuge;
-  void* block = std::aligned_alloc(kHuge, bytes);
+  // A huge-page aligned block for madvise (no standard allocator aligns to 2 MiB), owned by
+  // storage_ with std::free as its deleter.
+  void* block = std::aligned_alloc(kHuge, bytes);  // NOLINT(*-no-malloc,*-owning-memory)
   if (block == nullptr) {
     return;  // the levels stay where they are
   }
   madvise(block, bytes, MADV_HUGEPAGE);  // advice only: without it the block still works
-  storage_.reset(block, [](void* p) { std::free(p); });
+  storage_.reset(block, [](void* p) { std::free(p); });  // NOLINT(*-no-malloc,*-owning-memory)
   auto* at = static_cast<std::uint8_t*>(block);
   for (cv::Mat& level : levels_) {
     cv::Mat moved(level.rows, level.cols, CV_8UC1, at);

@@ -25,6 +25,8 @@ enum class LensModel : std::uint8_t {
   kPinholeRadTan,         // OpenCV's default model, cv::undistortPoints
   kFisheyeKannalaBrandt,  // equidistant + k1..k4 polynomial, cv::fisheye
 };
+// The lens models' names in the configuration file ([camera_model] model), in LensModel's order.
+inline constexpr std::array<const char*, 2> kLensModelNames{"pinhole", "fisheye"};
 
 constexpr std::size_t kMaxDistortionCoefficients = 8;
 

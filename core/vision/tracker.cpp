@@ -5,6 +5,7 @@
 #include <limits>
 #include <string>
 
+#include "core/common/enum_names.hpp"
 #include "core/common/range_error.hpp"
 #include "core/vision/corners.hpp"
 #include "core/vision/lucas_kanade.hpp"
@@ -38,59 +39,29 @@ struct Active {
 }  // namespace
 
 std::string_view to_string(FeaturePolicy p) {
-  switch (p) {
-    case FeaturePolicy::kPaper:
-      return "paper";
-    case FeaturePolicy::kRefresh:
-      return "refresh";
-    case FeaturePolicy::kPersistent:
-      return "persistent";
-  }
-  return "?";
+  return enum_name(kFeaturePolicyNames, p);
 }
 
 std::string_view to_string(FeatureSelection s) {
-  return s == FeatureSelection::kGrid ? "grid" : "strongest";
+  return enum_name(kFeatureSelectionNames, s);
 }
 
 std::string_view to_string(InlierModel m) {
-  switch (m) {
-    case InlierModel::kFundamental:
-      return "fundamental";
-    case InlierModel::kHomography:
-      return "homography";
-    case InlierModel::kAuto:
-      return "auto";
-  }
-  return "?";
+  return enum_name(kInlierModelNames, m);
 }
 
 std::string_view to_string(HomographySolver s) {
-  return s == HomographySolver::kOpenCvMagsac ? "opencv_magsac" : "fbpf";
+  return enum_name(kHomographySolverNames, s);
 }
 
 std::string_view to_string(FittedModel m) {
-  switch (m) {
-    case FittedModel::kNone:
-      return "none";
-    case FittedModel::kFundamental:
-      return "fundamental";
-    case FittedModel::kHomography:
-      return "homography";
-  }
-  return "?";
+  return enum_name(kFittedModelNames, m);
 }
 
 std::string_view to_string(FrameStatus s) {
-  switch (s) {
-    case FrameStatus::kOk:
-      return "ok";
-    case FrameStatus::kWrongType:
-      return "wrong type (expected 8-bit single channel)";
-    case FrameStatus::kWrongSize:
-      return "wrong size";
-  }
-  return "?";
+  static constexpr std::array<const char*, 3> kNames{
+      "ok", "wrong type (expected 8-bit single channel)", "wrong size"};
+  return enum_name(kNames, s);
 }
 
 Expected<void> validate(const TrackerConfig& c) {
@@ -182,11 +153,13 @@ struct Tracker::Impl {
   explicit Impl(const CameraModel& model) : camera(model) {}
 
   cv::Point2f to_frame(cv::Point2f p) const {
-    return {p.x, static_cast<float>(CameraModel::field_to_frame_v(p.y, config.field))};
+    return {p.x, static_cast<float>(
+                     CameraModel::field_to_frame_v(static_cast<double>(p.y), config.field))};
   }
 
   cv::Point2f undistort(cv::Point2f raw) const {
-    const cv::Point2d u = camera.undistort_px(cv::Point2d(raw.x, raw.y));
+    const cv::Point2d u =
+        camera.undistort_px(cv::Point2d(static_cast<double>(raw.x), static_cast<double>(raw.y)));
     return {static_cast<float>(u.x), static_cast<float>(u.y)};
   }
 

@@ -14,6 +14,7 @@
 // results stay valid until the next process() or reset() on that thread.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string_view>
@@ -68,6 +69,13 @@ enum class HomographySolver : std::uint8_t {
 
 // The model the inlier test used for a frame.
 enum class FittedModel : std::uint8_t { kNone, kFundamental, kHomography };
+
+// Each enumeration's names in its order: to_string() and the configuration file's values.
+inline constexpr std::array<const char*, 3> kFeaturePolicyNames{"paper", "refresh", "persistent"};
+inline constexpr std::array<const char*, 2> kFeatureSelectionNames{"strongest", "grid"};
+inline constexpr std::array<const char*, 3> kInlierModelNames{"fundamental", "homography", "auto"};
+inline constexpr std::array<const char*, 2> kHomographySolverNames{"fbpf", "opencv_magsac"};
+inline constexpr std::array<const char*, 3> kFittedModelNames{"none", "fundamental", "homography"};
 
 [[nodiscard]] std::string_view to_string(FeaturePolicy policy);
 [[nodiscard]] std::string_view to_string(FeatureSelection selection);

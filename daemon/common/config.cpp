@@ -1,5 +1,6 @@
 #include "daemon/common/config.hpp"
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <functional>
@@ -140,9 +141,10 @@ void read_camera(TableReader& t, drivers::camera::Options& o) {
 }
 
 // An enumeration from its configuration name; `names[i]` names the value Enum(i).
-template <class Enum>
+template <class Enum, std::size_t N>
 void read_enum(TableReader& t, std::string_view key, Enum& out,
-               const std::vector<std::string_view>& names) {
+               const std::array<const char*, N>& name_table) {
+  const std::vector<std::string_view> names(name_table.begin(), name_table.end());
   std::string value(names[static_cast<std::size_t>(out)]);
   t.choice(key, value, names);
   for (std::size_t i = 0; i < names.size(); ++i) {
@@ -157,10 +159,10 @@ void read_vision(TableReader& t, VisionConfig& v) {
   read_numbers(t, {{"quality_level", &c.quality_level},
                    {"min_eigen_floor", &c.min_eigen_floor},
                    {"min_distance_px", &c.min_distance_px}});
-  read_enum(t, "selection", c.selection, {"strongest", "grid"});
+  read_enum(t, "selection", c.selection, kFeatureSelectionNames);
   read_int(t, "grid_cols", c.grid_cols);
   read_int(t, "grid_rows", c.grid_rows);
-  read_enum(t, "policy", c.policy, {"paper", "refresh", "persistent"});
+  read_enum(t, "policy", c.policy, kFeaturePolicyNames);
   read_int(t, "refresh_every_frames", c.refresh_every_frames);
   read_int(t, "persistent_min_tracks", c.persistent_min_tracks);
   read_int(t, "lk_window_px", c.lk_window_px);
@@ -169,8 +171,8 @@ void read_vision(TableReader& t, VisionConfig& v) {
   read_numbers(t, {{"lk_epsilon_px", &c.lk_epsilon_px},
                    {"lk_min_eigen", &c.lk_min_eigen},
                    {"fb_max_error_px", &c.fb_max_error_px}});
-  read_enum(t, "model", c.model, {"fundamental", "homography", "auto"});
-  read_enum(t, "homography_solver", c.homography_solver, {"fbpf", "opencv_magsac"});
+  read_enum(t, "model", c.model, kInlierModelNames);
+  read_enum(t, "homography_solver", c.homography_solver, kHomographySolverNames);
   read_numbers(t, {{"homography_threshold_px", &c.homography_threshold_px},
                    {"fundamental_threshold_px", &c.fundamental_threshold_px},
                    {"ransac_confidence", &c.ransac_confidence}});
@@ -203,7 +205,7 @@ void read_camera_model(TableReader& t, VisionConfig& v) {
   using namespace core::vision;
   if (!t.present()) return;
   CameraParams p;
-  read_enum(t, "model", p.lens, {"pinhole", "fisheye"});
+  read_enum(t, "model", p.lens, kLensModelNames);
   read_int(t, "width_px", p.width_px);
   read_int(t, "height_px", p.height_px);
   t.number("fx_px", p.fx_px);

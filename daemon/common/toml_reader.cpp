@@ -1,7 +1,10 @@
 #include "daemon/common/toml_reader.hpp"
 
+#include <array>
 #include <cmath>
 #include <sstream>
+
+#include "core/common/enum_names.hpp"
 
 namespace fbpf::config {
 
@@ -23,23 +26,15 @@ std::optional<double> as_number(const toml::node& node) {
   return std::nullopt;
 }
 
+// What a value of each toml::node_type is, in that enumeration's order.
+constexpr std::array<const char*, 10> kNodeTypeNames{
+    "nothing", "a table",   "an array",       "a string",       "an integer",
+    "a float", "a boolean", "a date or time", "a date or time", "a date or time"};
+static_assert(static_cast<std::size_t>(toml::node_type::boolean) == 6 &&
+              static_cast<std::size_t>(toml::node_type::date_time) == 9);
+
 const char* type_name(const toml::node& node) {
-  switch (node.type()) {
-    case toml::node_type::table:
-      return "a table";
-    case toml::node_type::array:
-      return "an array";
-    case toml::node_type::string:
-      return "a string";
-    case toml::node_type::integer:
-      return "an integer";
-    case toml::node_type::floating_point:
-      return "a float";
-    case toml::node_type::boolean:
-      return "a boolean";
-    default:
-      return "a date or time";
-  }
+  return enum_name(kNodeTypeNames, node.type());
 }
 
 }  // namespace
@@ -112,15 +107,23 @@ void TableReader::number(std::string_view key, double& out, const Range& range) 
   out = *value;
 }
 
-void TableReader::integer(std::string_view key, std::int64_t& out, std::int64_t min,
-                          std::int64_t max) {
+template <class T>
+const toml::value<T>* TableReader::typed(std::string_view key, const char* expected) {
   const toml::node* node = find(key);
   if (!node) {
-    return;
+    return nullptr;
   }
-  const auto* value = node->as_integer();
+  const auto* value = node->as<T>();
   if (!value) {
-    record(key, std::string("expected an integer, found ") + type_name(*node));
+    record(key, std::string("expected ") + expected + ", found " + type_name(*node));
+  }
+  return value;
+}
+
+void TableReader::integer(std::string_view key, std::int64_t& out, std::int64_t min,
+                          std::int64_t max) {
+  const auto* value = typed<std::int64_t>(key, "an integer");
+  if (!value) {
     return;
   }
   if (value->get() < min || value->get() > max) {
@@ -132,29 +135,15 @@ void TableReader::integer(std::string_view key, std::int64_t& out, std::int64_t 
 }
 
 void TableReader::boolean(std::string_view key, bool& out) {
-  const toml::node* node = find(key);
-  if (!node) {
-    return;
+  if (const auto* value = typed<bool>(key, "true or false")) {
+    out = value->get();
   }
-  const auto* value = node->as_boolean();
-  if (!value) {
-    record(key, std::string("expected true or false, found ") + type_name(*node));
-    return;
-  }
-  out = value->get();
 }
 
 void TableReader::string(std::string_view key, std::string& out) {
-  const toml::node* node = find(key);
-  if (!node) {
-    return;
+  if (const auto* value = typed<std::string>(key, "a string")) {
+    out = value->get();
   }
-  const auto* value = node->as_string();
-  if (!value) {
-    record(key, std::string("expected a string, found ") + type_name(*node));
-    return;
-  }
-  out = value->get();
 }
 
 void TableReader::choice(std::string_view key, std::string& out,

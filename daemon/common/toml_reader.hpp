@@ -61,6 +61,10 @@ class TableReader {
 
  private:
   const toml::node* find(std::string_view key);
+  // The value at `key` when it has type T; null when absent, or when of another type (then the
+  // error "expected <expected>, found <type>" is recorded).
+  template <class T>
+  const toml::value<T>* typed(std::string_view key, const char* expected);
   std::string where(std::string_view key) const;
   void record(std::string_view key, std::string_view message);
 

@@ -74,36 +74,6 @@ bool PayloadReader::take(void* out, std::size_t n) {
   return true;
 }
 
-std::uint8_t PayloadReader::u8() {
-  std::uint8_t v = 0;
-  take(&v, sizeof v);
-  return v;
-}
-
-std::uint16_t PayloadReader::u16() {
-  std::uint16_t v = 0;
-  take(&v, sizeof v);
-  return v;
-}
-
-std::int16_t PayloadReader::i16() {
-  return static_cast<std::int16_t>(u16());
-}
-
-std::uint32_t PayloadReader::u32() {
-  std::uint32_t v = 0;
-  take(&v, sizeof v);
-  return v;
-}
-
-std::int32_t PayloadReader::i32() {
-  return static_cast<std::int32_t>(u32());
-}
-
-float PayloadReader::f32() {
-  return std::bit_cast<float>(u32());
-}
-
 std::int16_t saturate_i16(double value) {
   if (!std::isfinite(value)) {
     return 0;

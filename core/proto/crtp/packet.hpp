@@ -139,18 +139,25 @@ class PayloadWriter {
 class PayloadReader {
  public:
   explicit PayloadReader(std::span<const std::uint8_t> bytes) : bytes_(bytes) {}
-  std::uint8_t u8();
-  std::uint16_t u16();
-  std::int16_t i16();
-  std::uint32_t u32();
-  std::int32_t i32();
-  float f32();
+  std::uint8_t u8() { return read<std::uint8_t>(); }
+  std::uint16_t u16() { return read<std::uint16_t>(); }
+  std::int16_t i16() { return read<std::int16_t>(); }
+  std::uint32_t u32() { return read<std::uint32_t>(); }
+  std::int32_t i32() { return read<std::int32_t>(); }
+  float f32() { return read<float>(); }
   [[nodiscard]] bool failed() const { return failed_; }
   [[nodiscard]] std::size_t remaining() const { return bytes_.size() - offset_; }
   [[nodiscard]] std::span<const std::uint8_t> rest() const { return bytes_.subspan(offset_); }
 
  private:
   bool take(void* out, std::size_t n);
+  // The next sizeof(T) bytes as a T (native bytes are little-endian), or 0 past the end.
+  template <class T>
+  T read() {
+    T v{};
+    take(&v, sizeof v);
+    return v;
+  }
   std::span<const std::uint8_t> bytes_;
   std::size_t offset_ = 0;
   bool failed_ = false;
