@@ -415,26 +415,28 @@ StepResponse step_response(double step, double band, double duration_s, Setup se
   return r;
 }
 
+// Records `r` as the test's properties, prints it (as `loop`), and checks it against the limits.
+void expect_step_response(const char* loop, const StepResponse& r, double max_overshoot,
+                          double max_settling_s) {
+  ::testing::Test::RecordProperty("overshoot", std::to_string(r.overshoot));
+  ::testing::Test::RecordProperty("settling_s", std::to_string(r.settling_s));
+  std::printf("%s overshoot %.3f settling %.2f s\n", loop, r.overshoot, r.settling_s);
+  EXPECT_LT(r.overshoot, max_overshoot);
+  EXPECT_LT(r.settling_s, max_settling_s);
+}
+
 TEST(StepResponse, VelocityLoop) {
   const StepResponse r = step_response(
       0.3, 0.05, 6.0, [](InnerLoopInput& in) { in.velocity_sp_mps = Vec2(0.3, 0.0); },
       [](const Plant& p) { return p.velocity_mps.x(); });
-  RecordProperty("overshoot", std::to_string(r.overshoot));
-  RecordProperty("settling_s", std::to_string(r.settling_s));
-  std::printf("velocity overshoot %.3f settling %.2f s\n", r.overshoot, r.settling_s);
-  EXPECT_LT(r.overshoot, 0.10);
-  EXPECT_LT(r.settling_s, 1.0);
+  expect_step_response("velocity", r, 0.10, 1.0);
 }
 
 TEST(StepResponse, AltitudeLoop) {
   const StepResponse r = step_response(
       0.3, 0.05, 8.0, [](InnerLoopInput& in) { in.z_sp_m = 0.8; },
       [](const Plant& p) { return p.position_m.z() - 0.5; });
-  RecordProperty("overshoot", std::to_string(r.overshoot));
-  RecordProperty("settling_s", std::to_string(r.settling_s));
-  std::printf("altitude overshoot %.3f settling %.2f s\n", r.overshoot, r.settling_s);
-  EXPECT_LT(r.overshoot, 0.10);
-  EXPECT_LT(r.settling_s, 2.0);
+  expect_step_response("altitude", r, 0.10, 2.0);
 }
 
 TEST(StepResponse, AltitudeLoopLearnsAHeavierVehicle) {

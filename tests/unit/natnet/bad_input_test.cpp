@@ -3,6 +3,7 @@
 #include <cstring>
 #include <random>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -222,6 +223,18 @@ TEST(NatNetBadInput, EveryFourByteWindowAsMinusOneOrIntMax) {
   }
 }
 
+// `r` is a failure with `code`, reported at `field`.
+::testing::AssertionResult fails_with(const DecodeResult& r, DecodeErrorCode code,
+                                      const char* field) {
+  if (r) {
+    return ::testing::AssertionFailure() << "decoded";
+  }
+  if (r.error().code != code || std::string_view(r.error().field) != field) {
+    return ::testing::AssertionFailure() << to_string(r.error());
+  }
+  return ::testing::AssertionSuccess();
+}
+
 TEST(NatNetBadInput, MissingNul) {
   // A frame whose marker-set name runs to the end of the datagram.
   Datagram d = {7, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 'a', 'b', 'c', 'd', 'e', 'f', 'g'};
@@ -239,24 +252,19 @@ TEST(NatNetBadInput, MissingNul) {
   ASSERT_TRUE(encode_server_info(s, info));
   std::memset(s.data() + 4, 'x', kNameFieldBytes);
   ServerInfo out;
-  auto rs = decode_server_info(s, out);
-  ASSERT_FALSE(rs);
-  EXPECT_EQ(rs.error().code, DecodeErrorCode::kMissingNul);
+  EXPECT_TRUE(
+      fails_with(decode_server_info(s, out), DecodeErrorCode::kMissingNul, "server_info.app_name"));
   // A request without its NUL.
   Datagram q = {2, 0, 0, 0, 'F', 'r'};
   set_payload_size(q);
   std::string_view text;
-  auto rq = decode_request(q, text);
-  ASSERT_FALSE(rq);
-  EXPECT_EQ(rq.error().code, DecodeErrorCode::kMissingNul);
+  EXPECT_TRUE(fails_with(decode_request(q, text), DecodeErrorCode::kMissingNul, "request.command"));
   // A model definition's rigid-body name without NUL.
   Datagram m = {5, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 'R', 'a', 'c', 'e'};
   set_payload_size(m);
   ModelDefinitions models;
-  auto rm = decode_model_definitions(m, kV30, models);
-  ASSERT_FALSE(rm);
-  EXPECT_EQ(rm.error().code, DecodeErrorCode::kMissingNul);
-  EXPECT_STREQ(rm.error().field, "rigid_body_description.name");
+  EXPECT_TRUE(fails_with(decode_model_definitions(m, kV30, models), DecodeErrorCode::kMissingNul,
+                         "rigid_body_description.name"));
 }
 
 TEST(NatNetBadInput, WrongSizeFields) {
@@ -274,10 +282,7 @@ TEST(NatNetBadInput, WrongSizeFields) {
   d = rich_frame(kV30);
   d.push_back(0);
   set_payload_size(d);
-  r = decode_frame(d, kV30, f);
-  ASSERT_FALSE(r);
-  EXPECT_EQ(r.error().code, DecodeErrorCode::kSizeMismatch);
-  EXPECT_STREQ(r.error().field, "frame.end");
+  EXPECT_TRUE(fails_with(decode_frame(d, kV30, f), DecodeErrorCode::kSizeMismatch, "frame.end"));
   // 4.1 byte counts off by one either way: the legacy-marker section at offset 20.
   for (const std::int32_t delta : {-1, 1, 1000}) {
     d = rich_frame(kV41);

@@ -18,6 +18,17 @@ std::vector<std::uint8_t> fixture(const char* name) {
   return read_bytes(natnet_fixture_dir() / name);
 }
 
+// `bytes` decoded as NatNet 3.0 by `decode` into `out` (whose names point into `bytes`).
+template <class Out>
+::testing::AssertionResult decodes_v30(DecodeResult (*decode)(Bytes, const Version&, Out&),
+                                       const std::vector<std::uint8_t>& bytes, Out& out) {
+  const auto ok = decode(bytes, kV30, out);
+  if (!ok) {
+    return ::testing::AssertionFailure() << to_string(ok.error());
+  }
+  return ::testing::AssertionSuccess();
+}
+
 TEST(NatNetFixtures, ServerInfo) {
   FBPF_REQUIRE_FIXTURE(natnet_fixture_dir() / "serverinfo_packet_v3.bin");
   const auto bytes = fixture("serverinfo_packet_v3.bin");
@@ -48,8 +59,7 @@ TEST(NatNetFixtures, Frame) {
   FBPF_REQUIRE_FIXTURE(natnet_fixture_dir() / "mocapframe_packet_v3.bin");
   const auto bytes = fixture("mocapframe_packet_v3.bin");
   FrameOfData f;
-  const auto ok = decode_frame(bytes, kV30, f);
-  ASSERT_TRUE(ok) << to_string(ok.error());
+  ASSERT_TRUE(decodes_v30(decode_frame, bytes, f));
   EXPECT_EQ(f.frame_number, 162734);
   EXPECT_EQ(f.marker_sets.size(), 0U);
   EXPECT_EQ(f.legacy_markers.size(), 5U);
@@ -105,8 +115,7 @@ TEST(NatNetFixtures, OccludedFrame) {
   FBPF_REQUIRE_FIXTURE(natnet_fixture_dir() / "mocapframe_packet_occluded_v3.bin");
   const auto bytes = fixture("mocapframe_packet_occluded_v3.bin");
   FrameOfData f;
-  const auto ok = decode_frame(bytes, kV30, f);
-  ASSERT_TRUE(ok) << to_string(ok.error());
+  ASSERT_TRUE(decodes_v30(decode_frame, bytes, f));
   ASSERT_EQ(f.marker_sets.size(), 2U);
   EXPECT_EQ(f.marker_sets[0].name, "FakeTree");
   EXPECT_EQ(f.marker_sets[1].name, "all");
@@ -125,8 +134,7 @@ TEST(NatNetFixtures, ModelDefinitions) {
   FBPF_REQUIRE_FIXTURE(natnet_fixture_dir() / "modeldef_packet_v3.bin");
   const auto bytes = fixture("modeldef_packet_v3.bin");
   ModelDefinitions m;
-  const auto ok = decode_model_definitions(bytes, kV30, m);
-  ASSERT_TRUE(ok) << to_string(ok.error());
+  ASSERT_TRUE(decodes_v30(decode_model_definitions, bytes, m));
   ASSERT_EQ(m.order.size(), 3U);
   EXPECT_EQ(m.order[0].type, DescriptionType::kRigidBody);
   EXPECT_EQ(m.order[1].type, DescriptionType::kMarkerSet);

@@ -200,20 +200,15 @@ TEST(CameraRendererReference, MatchesTheSlowPathOnSeveralPoses) {
 // its sigma, and consecutive frames' noise is uncorrelated (a frozen or slowly sliding pattern
 // would be correlated and would give the tracker corners to lock on to on a plain floor).
 TEST(CameraRendererReference, NoiseIsRedrawnEveryFrame) {
-  Arena arena;
-  arena.floor = {.kind = TextureKind::kPlain, .mean = 100.0, .contrast = 0.0};
-  auto floor = FloorMap::build(arena, {.margin_m = 0.6});
-  ASSERT_TRUE(floor);
-  auto renderer = CameraRenderer::create(testing::shipped_fisheye(),
-                                         {.noise_sigma = 2.5, .vignetting = 0.0}, 11);
-  ASSERT_TRUE(renderer);
-  const CameraPose pose = camera_pose({2.0, 1.5, 0.45}, Mat3::Identity(), downward_mounting());
+  auto scene = testing::noise_scene(2.5, 11);
+  ASSERT_TRUE(scene.floor);
+  ASSERT_TRUE(scene.renderer);
   constexpr int kFrames = 24;
   const cv::Rect patch(300, 200, 120, 80);
   std::vector<cv::Mat> noise;
   cv::Mat image;
   for (int f = 0; f < kFrames; ++f) {
-    renderer->render(*floor, pose, pose, image);
+    scene.render(image);
     cv::Mat n;
     image(patch).convertTo(n, CV_64F, 1.0, -100.0);
     noise.push_back(n);

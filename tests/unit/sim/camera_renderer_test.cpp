@@ -94,19 +94,14 @@ TEST(CameraRenderer, ImageAxesFollowTheMounting) {
 }
 
 TEST(CameraRenderer, NoiseHasItsSigmaAndChangesEveryFrame) {
-  Arena arena;
-  arena.floor = {.kind = TextureKind::kPlain, .mean = 100.0, .contrast = 0.0};
-  auto floor = FloorMap::build(arena, {.margin_m = 0.6});
-  ASSERT_TRUE(floor);
-  auto renderer = CameraRenderer::create(testing::shipped_fisheye(),
-                                         {.noise_sigma = 2.5, .vignetting = 0.0}, 3);
-  ASSERT_TRUE(renderer);
-  const CameraPose pose = camera_pose({2.0, 1.5, 0.45}, Mat3::Identity(), downward_mounting());
+  auto scene = testing::noise_scene(2.5, 3);
+  ASSERT_TRUE(scene.floor);
+  ASSERT_TRUE(scene.renderer);
   cv::Mat a;
   cv::Mat b;
-  renderer->render(*floor, pose, pose, a);
+  scene.render(a);
   a = a.clone();
-  renderer->render(*floor, pose, pose, b);
+  scene.render(b);
   cv::Scalar mean;
   cv::Scalar stddev;
   cv::meanStdDev(a, mean, stddev);

@@ -1,8 +1,13 @@
 // Shared fixtures of the core/sim tests: the shipped lens and small arenas.
 #pragma once
 
+#include <cstdint>
+
+#include <opencv2/core/mat.hpp>
+
 #include "core/sim/arena.hpp"
 #include "core/sim/camera_renderer.hpp"
+#include "core/sim/floor_map.hpp"
 
 namespace fbpf::core::sim::testing {
 
@@ -49,6 +54,27 @@ inline Arena marker_arena(const std::vector<Vec2>& markers, double marker_m) {
          .texture = {.kind = TextureKind::kPlain, .mean = 240.0, .contrast = 0.0}});
   }
   return arena;
+}
+
+// The noise tests' scene: a plain floor of grey 100 with no texture, seen level from 0.45 m
+// above (2.0, 1.5) through the shipped fisheye with photometric noise `noise_sigma` (seeded by
+// `noise_seed`) and no vignetting, so that every pixel reads 100 plus noise.
+struct NoiseScene {
+  Expected<FloorMap> floor;
+  Expected<CameraRenderer> renderer;
+  CameraPose pose;
+
+  // One frame (both fields from `pose`); floor and renderer must be valid.
+  void render(cv::Mat& out) { renderer->render(*floor, pose, pose, out); }
+};
+
+inline NoiseScene noise_scene(double noise_sigma, std::uint64_t noise_seed) {
+  Arena arena;
+  arena.floor = {.kind = TextureKind::kPlain, .mean = 100.0, .contrast = 0.0};
+  return {.floor = FloorMap::build(arena, {.margin_m = 0.6}),
+          .renderer = CameraRenderer::create(
+              shipped_fisheye(), {.noise_sigma = noise_sigma, .vignetting = 0.0}, noise_seed),
+          .pose = camera_pose({2.0, 1.5, 0.45}, Mat3::Identity(), downward_mounting())};
 }
 
 }  // namespace fbpf::core::sim::testing

@@ -26,6 +26,12 @@ const cv::Mat& texture() {
   return t;
 }
 
+// `n` frames of the test floor under the default motion with 2 DN of noise; their homographies
+// into `h` when given (the ground truth test::transfer takes).
+std::vector<cv::Mat> floor_frames(int n, std::vector<cv::Matx33d>* h = nullptr) {
+  return test::render_sequence(texture(), {}, n, kImage, 2.0, h);
+}
+
 Tracker make_tracker(const TrackerConfig& config = {}, ClockSource clock = {}) {
   auto t = Tracker::create(config, CameraModel::ideal(kImage.width, kImage.height), clock);
   EXPECT_TRUE(t.has_value()) << t.error().message;
@@ -66,7 +72,7 @@ SequenceStats run(Tracker& tracker, const std::vector<cv::Mat>& frames,
 
 TEST(Tracker, TexturedFloorTracksAccuratelyWithManyInliers) {
   std::vector<cv::Matx33d> h;
-  const auto frames = test::render_sequence(texture(), {}, 12, kImage, 2.0, &h);
+  const auto frames = floor_frames(12, &h);
   Tracker tracker = make_tracker();
   const SequenceStats s = run(tracker, frames, h);
   ASSERT_FALSE(s.errors_px.empty());
@@ -240,8 +246,7 @@ struct Pairs {
 };
 
 Pairs pairs_with_outliers(std::uint64_t seed) {
-  std::vector<cv::Matx33d> h;
-  const auto frames = test::render_sequence(texture(), {}, 6, kImage, 2.0, &h);
+  const auto frames = floor_frames(6);
   TrackerConfig config;
   config.model = InlierModel::kHomography;
   Tracker tracker = make_tracker(config);
@@ -319,8 +324,7 @@ TEST(Tracker, DefaultModelRejectsInjectedOutliers) {
 }
 
 TEST(Tracker, AutoPicksHomographyOnAFloorAndFundamentalRuns) {
-  std::vector<cv::Matx33d> h;
-  const auto frames = test::render_sequence(texture(), {}, 4, kImage, 2.0, &h);
+  const auto frames = floor_frames(4);
   for (InlierModel model : {InlierModel::kAuto, InlierModel::kFundamental}) {
     TrackerConfig config;
     config.model = model;
@@ -385,8 +389,7 @@ TEST(Tracker, InterlacedFieldModeBeatsWovenFrames) {
 }
 
 TEST(Tracker, FieldModeTakesTheFieldItself) {
-  std::vector<cv::Matx33d> h;
-  const auto frames = test::render_sequence(texture(), {}, 3, kImage, 2.0, &h);
+  const auto frames = floor_frames(3);
   TrackerConfig config;
   config.field = Field::kBottom;
   Tracker woven = make_tracker(config);
@@ -411,8 +414,7 @@ TEST(Tracker, FieldModeTakesTheFieldItself) {
 }
 
 TEST(Tracker, PaperPolicyDetectsAFreshSetEveryFrame) {
-  std::vector<cv::Matx33d> h;
-  const auto frames = test::render_sequence(texture(), {}, 5, kImage, 2.0, &h);
+  const auto frames = floor_frames(5);
   Tracker tracker = make_tracker();
   std::set<std::uint64_t> previous_new;
   std::uint64_t last_id = 0;
@@ -437,8 +439,7 @@ TEST(Tracker, PaperPolicyDetectsAFreshSetEveryFrame) {
 }
 
 TEST(Tracker, PersistentAndRefreshPoliciesKeepTracks) {
-  std::vector<cv::Matx33d> h;
-  const auto frames = test::render_sequence(texture(), {}, 10, kImage, 2.0, &h);
+  const auto frames = floor_frames(10);
   TrackerConfig persistent;
   persistent.policy = FeaturePolicy::kPersistent;
   Tracker p = make_tracker(persistent);
@@ -505,8 +506,7 @@ std::int64_t fake_clock(void* context) {
 }
 
 TEST(Tracker, StageTimesComeFromTheInjectedClock) {
-  std::vector<cv::Matx33d> h;
-  const auto frames = test::render_sequence(texture(), {}, 2, kImage, 2.0, &h);
+  const auto frames = floor_frames(2);
   std::int64_t t = 0;
   Tracker tracker = make_tracker({}, {.now_ns = &fake_clock, .context = &t});
   tracker.process(frames[0], 0);
@@ -523,8 +523,7 @@ TEST(Tracker, StageTimesComeFromTheInjectedClock) {
 }
 
 TEST(Tracker, BadFramesAreRejectedAndCountedWithoutLosingState) {
-  std::vector<cv::Matx33d> h;
-  const auto frames = test::render_sequence(texture(), {}, 3, kImage, 2.0, &h);
+  const auto frames = floor_frames(3);
   Tracker tracker = make_tracker();
   tracker.process(frames[0], 0);
   cv::Mat colour;
@@ -544,8 +543,7 @@ TEST(Tracker, BadFramesAreRejectedAndCountedWithoutLosingState) {
 }
 
 TEST(Tracker, ResultsAreReproducible) {
-  std::vector<cv::Matx33d> h;
-  const auto frames = test::render_sequence(texture(), {}, 4, kImage, 2.0, &h);
+  const auto frames = floor_frames(4);
   Tracker a = make_tracker();
   Tracker b = make_tracker();
   for (const cv::Mat& f : frames) {
