@@ -1,13 +1,8 @@
 #include "tests/drivers/radio/udp_crazyflie.hpp"
 
 #include <array>
+#include <cstddef>
 #include <vector>
-
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <poll.h>
-#include <sys/socket.h>
-#include <unistd.h>
 
 #include "core/proto/crtp/commander.hpp"
 #include "core/proto/crtp/packet.hpp"
@@ -16,22 +11,11 @@ namespace fbpf::tests {
 
 namespace crtp = core::proto::crtp;
 
-UdpCrazyflie::UdpCrazyflie() {
-  fd_ = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t n = sizeof a;
-  getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &n);
-  port_ = ntohs(a.sin_port);
-  thread_ = std::thread([this] { serve(); });
-}
+UdpCrazyflie::UdpCrazyflie() : thread_([this] { serve(); }) {}
 
 UdpCrazyflie::~UdpCrazyflie() {
   running_.store(false, std::memory_order_release);
   thread_.join();
-  close(fd_);
 }
 
 std::string UdpCrazyflie::commander_log() const {
@@ -46,16 +30,13 @@ void UdpCrazyflie::console_before_answers(const std::string& text) {
 
 void UdpCrazyflie::serve() {
   while (running_.load(std::memory_order_acquire)) {
-    pollfd p{fd_, POLLIN, 0};
-    if (poll(&p, 1, 20) <= 0) {
-      continue;
-    }
     std::array<std::uint8_t, 64> in{};
     sockaddr_in from{};
-    socklen_t n = sizeof from;
-    const ssize_t got =
-        recvfrom(fd_, in.data(), in.size(), 0, reinterpret_cast<sockaddr*>(&from), &n);
-    auto packet = crtp::packet_from_frame({in.data(), got > 0 ? static_cast<std::size_t>(got) : 0});
+    const std::size_t got = socket_.receive(in, 20, from);
+    if (got == 0) {
+      continue;  // nothing within 20 ms (or an empty datagram, which is no packet)
+    }
+    auto packet = crtp::packet_from_frame({in.data(), got});
     if (!packet) {
       continue;
     }
@@ -71,7 +52,7 @@ void UdpCrazyflie::serve() {
       }
     }
     if (q.is(crtp::Port::kLink, 0)) {
-      reply.assign(in.begin(), in.begin() + got);
+      reply.assign(in.begin(), in.begin() + static_cast<std::ptrdiff_t>(got));
     } else if (q.is(crtp::Port::kLink, 1)) {
       reply = {0xFD};
       const char banner[] = "Bitcraze Crazyflie";
@@ -104,9 +85,9 @@ void UdpCrazyflie::serve() {
     if (!console.empty()) {
       std::vector<std::uint8_t> text{0x00};  // port 0 (console), channel 0
       text.insert(text.end(), console.begin(), console.end());
-      sendto(fd_, text.data(), text.size(), 0, reinterpret_cast<sockaddr*>(&from), n);
+      socket_.send_to(text, from);
     }
-    sendto(fd_, reply.data(), reply.size(), 0, reinterpret_cast<sockaddr*>(&from), n);
+    socket_.send_to(reply, from);
   }
 }
 

@@ -12,6 +12,8 @@
 #include <string>
 #include <thread>
 
+#include "tests/support/loopback_udp.hpp"
+
 namespace fbpf::tests {
 
 class UdpCrazyflie {
@@ -19,8 +21,8 @@ class UdpCrazyflie {
   UdpCrazyflie();
   ~UdpCrazyflie();  // stops and joins the server thread
 
-  [[nodiscard]] std::uint16_t port() const { return port_; }
-  [[nodiscard]] std::string uri() const { return "udp://127.0.0.1:" + std::to_string(port_); }
+  [[nodiscard]] std::uint16_t port() const { return socket_.port(); }
+  [[nodiscard]] std::string uri() const { return "udp://127.0.0.1:" + std::to_string(port()); }
   [[nodiscard]] int setpoints() const { return setpoints_.load(std::memory_order_acquire); }
   [[nodiscard]] int stops() const { return stops_.load(std::memory_order_acquire); }
   // Requests (link, platform and echo packets) that reached it, answered or not.
@@ -38,8 +40,7 @@ class UdpCrazyflie {
   void serve();
   void note(char kind);
 
-  int fd_ = -1;
-  std::uint16_t port_ = 0;
+  test::LoopbackUdpSocket socket_;  // before thread_, which uses it
   mutable std::mutex mutex_;
   std::string log_;      // guarded by mutex_
   std::string console_;  // guarded by mutex_
