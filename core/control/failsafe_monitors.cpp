@@ -8,8 +8,11 @@ namespace {
 
 // A monitor's transition as its event: raised with `raised_reason`, cleared with
 // `cleared_reason`.
-void report(Transition t, Failsafe failsafe, Reason raised_reason, Reason cleared_reason,
-            std::int64_t t_ns, EventList& events) {
+inline void report(Transition t, Failsafe failsafe, Reason raised_reason, Reason cleared_reason,
+                   std::int64_t t_ns, EventList& events) {
+  if (t == Transition::kNone) {
+    return;  // the common case: no event
+  }
   if (t == Transition::kRaised) {
     events.push({.kind = EventKind::kFailsafeRaised,
                  .reason = raised_reason,
@@ -24,12 +27,6 @@ void report(Transition t, Failsafe failsafe, Reason raised_reason, Reason cleare
 }
 
 }  // namespace
-
-bool inside_fence(const GeofenceParams& g, const Eigen::Vector3d& p, double shrink_m) {
-  return p.x() >= g.x_min_m + shrink_m && p.x() <= g.x_max_m - shrink_m &&
-         p.y() >= g.y_min_m + shrink_m && p.y() <= g.y_max_m - shrink_m &&
-         p.z() <= g.z_max_m - shrink_m;
-}
 
 Eigen::Vector3d clamp_to_fence(const GeofenceParams& g, const Eigen::Vector3d& p) {
   const double m = 2.0 * g.margin_m;
@@ -68,24 +65,6 @@ void FailsafeMonitors::update(std::int64_t t_ns, const MonitorInputs& in, EventL
     report(fence_.update(t_ns, outside, well_inside), Failsafe::kGeofence, Reason::kGeofenceBreach,
            Reason::kNone, t_ns, events);
   }
-}
-
-bool FailsafeMonitors::active(Failsafe failsafe) const {
-  switch (failsafe) {
-    case Failsafe::kPoseStale:
-      return pose_.active();
-    case Failsafe::kVisionLost:
-      return vision_.active();
-    case Failsafe::kGeofence:
-      return fence_.active();
-  }
-  return false;
-}
-
-std::uint32_t FailsafeMonitors::bits() const {
-  return (pose_.active() ? failsafe_bit(Failsafe::kPoseStale) : 0U) |
-         (vision_.active() ? failsafe_bit(Failsafe::kVisionLost) : 0U) |
-         (fence_.active() ? failsafe_bit(Failsafe::kGeofence) : 0U);
 }
 
 }  // namespace fbpf::core::control

@@ -18,8 +18,13 @@
 namespace fbpf::core::control {
 
 // True when `p` lies inside the fence shrunk by `shrink_m` on every side (and below its top).
-[[nodiscard]] bool inside_fence(const GeofenceParams& fence, const Eigen::Vector3d& p,
-                                double shrink_m);
+// Inline, as are the accessors below: the controller asks them on every step.
+[[nodiscard]] inline bool inside_fence(const GeofenceParams& fence, const Eigen::Vector3d& p,
+                                       double shrink_m) {
+  return p.x() >= fence.x_min_m + shrink_m && p.x() <= fence.x_max_m - shrink_m &&
+         p.y() >= fence.y_min_m + shrink_m && p.y() <= fence.y_max_m - shrink_m &&
+         p.z() <= fence.z_max_m - shrink_m;
+}
 
 // The point inside the fence nearest `p`, twice its margin in (holding it clears the breach).
 [[nodiscard]] Eigen::Vector3d clamp_to_fence(const GeofenceParams& fence, const Eigen::Vector3d& p);
@@ -45,9 +50,23 @@ class FailsafeMonitors {
   // The pose (vision result) is younger than pose_stale (vision_stale) at the last update.
   [[nodiscard]] bool pose_fresh() const { return pose_fresh_; }
   [[nodiscard]] bool vision_fresh() const { return vision_fresh_; }
-  [[nodiscard]] bool active(Failsafe failsafe) const;
+  [[nodiscard]] bool active(Failsafe failsafe) const {
+    switch (failsafe) {
+      case Failsafe::kPoseStale:
+        return pose_.active();
+      case Failsafe::kVisionLost:
+        return vision_.active();
+      case Failsafe::kGeofence:
+        return fence_.active();
+    }
+    return false;
+  }
   // failsafe_bit(...) of every active failsafe.
-  [[nodiscard]] std::uint32_t bits() const;
+  [[nodiscard]] std::uint32_t bits() const {
+    return (pose_.active() ? failsafe_bit(Failsafe::kPoseStale) : 0U) |
+           (vision_.active() ? failsafe_bit(Failsafe::kVisionLost) : 0U) |
+           (fence_.active() ? failsafe_bit(Failsafe::kGeofence) : 0U);
+  }
 
  private:
   FailsafeParams failsafe_;

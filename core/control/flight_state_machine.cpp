@@ -47,14 +47,6 @@ FlightSubState FlightStateMachine::sub_state() const {
   }
 }
 
-bool FlightStateMachine::take_loops_reset() {
-  return std::exchange(loops_reset_, false);
-}
-
-bool FlightStateMachine::take_shaper_reset() {
-  return std::exchange(shaper_reset_, false);
-}
-
 // ---- helpers ------------------------------------------------------------------------------
 void FlightStateMachine::push(const Event& e) {
   Event copy = e;

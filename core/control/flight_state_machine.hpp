@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <utility>
 
 #include <Eigen/Core>
 
@@ -64,8 +65,8 @@ class FlightStateMachine {
 
   // Set when a take-off starts (the loops' integrators restart) and when a navigation starts
   // or resumes after a vision hold (the command shaper restarts); reading clears them.
-  [[nodiscard]] bool take_loops_reset();
-  [[nodiscard]] bool take_shaper_reset();
+  [[nodiscard]] bool take_loops_reset() { return std::exchange(loops_reset_, false); }
+  [[nodiscard]] bool take_shaper_reset() { return std::exchange(shaper_reset_, false); }
 
  private:
   void push(const Event& e);
