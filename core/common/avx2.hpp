@@ -22,7 +22,7 @@ namespace fbpf::simd {
 
 [[nodiscard]] inline bool cpu_has_avx2() {
 #if FBPF_HAVE_AVX2
-  return __builtin_cpu_supports("avx2") != 0;
+  return static_cast<bool>(__builtin_cpu_supports("avx2"));  // int in GCC, bool in Clang
 #else
   return false;
 #endif

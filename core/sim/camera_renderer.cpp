@@ -198,9 +198,13 @@ FBPF_AVX2 void render_row_avx2(const RowSetup& s, const RowTables& t, std::uint8
   constexpr std::size_t kSlots = kMaxImageSide / kSpanPx + 16;
   const int w = s.width;
   const int spans = span_count(w);
+  // Scratch rows that the loops below fill before they read them: left uninitialized, as zeroing
+  // them on every row would cost the renderer time for nothing.
+  // NOLINTBEGIN(cppcoreguidelines-pro-type-member-init)
   alignas(32) std::array<float, kSlots> node_x;
   alignas(32) std::array<float, kSlots> node_y;
   alignas(32) std::array<std::int32_t, kSlots> node_in;
+  // NOLINTEND(cppcoreguidelines-pro-type-member-init)
   const __m256 zero = _mm256_setzero_ps();
   const __m256 h0 = _mm256_set1_ps(s.hm[0]), h1 = _mm256_set1_ps(s.hm[1]);
   const __m256 h2 = _mm256_set1_ps(s.hm[2]), h3 = _mm256_set1_ps(s.hm[3]);
@@ -227,12 +231,14 @@ FBPF_AVX2 void render_row_avx2(const RowSetup& s, const RowTables& t, std::uint8
     _mm256_store_si256(reinterpret_cast<__m256i*>(node_in.data() + j), _mm256_castps_si256(in));
   }
   // The spans: level, fixed-point start and step, and what to do (0 black, 1 vector, 2 scalar).
+  // NOLINTBEGIN(cppcoreguidelines-pro-type-member-init): scratch as node_x above
   alignas(32) std::array<std::int32_t, kSlots> span_level;
   alignas(32) std::array<std::int32_t, kSlots> span_fx;
   alignas(32) std::array<std::int32_t, kSlots> span_fy;
   alignas(32) std::array<std::int32_t, kSlots> span_dfx;
   alignas(32) std::array<std::int32_t, kSlots> span_dfy;
   alignas(32) std::array<std::int32_t, kSlots> span_kind;
+  // NOLINTEND(cppcoreguidelines-pro-type-member-init)
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   const __m256 one = _mm256_set1_ps(kFixedOne);
   for (int k = 0; k < spans; k += 8) {
@@ -362,12 +368,12 @@ RenderGeometry::RenderGeometry(const vision::CameraModel& camera,
   const int w = k.width_px;
   const int h = k.height_px;
   const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
-  nodes_per_row = (span_count(w) + 1 + 7) / 8 * 8;
-  const std::size_t nodes = static_cast<std::size_t>(nodes_per_row) * static_cast<std::size_t>(h);
-  node_ray_x.assign(nodes, std::numeric_limits<float>::quiet_NaN());
-  node_ray_y.assign(nodes, std::numeric_limits<float>::quiet_NaN());
-  span_log16.assign(nodes, 0);
-  vignette_q8.resize(n);
+  nodes_per_row_ = (span_count(w) + 1 + 7) / 8 * 8;
+  const std::size_t nodes = static_cast<std::size_t>(nodes_per_row_) * static_cast<std::size_t>(h);
+  node_ray_x_.assign(nodes, std::numeric_limits<float>::quiet_NaN());
+  node_ray_y_.assign(nodes, std::numeric_limits<float>::quiet_NaN());
+  span_log16_.assign(nodes, 0);
+  vignette_q8_.resize(n);
   const double corner2 = std::pow(std::max(k.cx_px, w - 1 - k.cx_px), 2) +
                          std::pow(std::max(k.cy_px, h - 1 - k.cy_px), 2);
   // Each node's ray, and its footprint from its right and lower neighbours' rays: rays are
@@ -400,11 +406,11 @@ RenderGeometry::RenderGeometry(const vision::CameraModel& camera,
         const Eigen::Vector2d& ray = g.ray;
         const bool ok = g.ok;
         const std::size_t node =
-            static_cast<std::size_t>(r) * static_cast<std::size_t>(nodes_per_row) +
+            static_cast<std::size_t>(r) * static_cast<std::size_t>(nodes_per_row_) +
             static_cast<std::size_t>(c % kSpanPx == 0 ? c / kSpanPx : span_count(w));
         if (ok) {
-          node_ray_x[node] = static_cast<float>(ray.x());
-          node_ray_y[node] = static_cast<float>(ray.y());
+          node_ray_x_[node] = static_cast<float>(ray.x());
+          node_ray_y_[node] = static_cast<float>(ray.y());
         }
         // At unit height, level, the ray meets the floor at its normalized coordinates: the
         // footprint is the distance to the neighbours' floor points.
@@ -414,12 +420,13 @@ RenderGeometry::RenderGeometry(const vision::CameraModel& camera,
         if (ok && right.ok && down.ok) {
           footprint = std::max((right.ray - ray).norm(), (down.ray - ray).norm());
         }
-        span_log16[node] = static_cast<std::int16_t>(
+        span_log16_[node] = static_cast<std::int16_t>(
             std::clamp(std::lround(16.0 * std::log2(footprint)), -32000L, 32000L));
       }
       const double rho2 = (std::pow(c - k.cx_px, 2) + std::pow(r - k.cy_px, 2)) / corner2;
       const double fall_off = 1.0 - photometric.vignetting * rho2;
-      vignette_q8[i] = static_cast<std::uint16_t>(std::lround(256.0 * photometric.gain * fall_off));
+      vignette_q8_[i] =
+          static_cast<std::uint16_t>(std::lround(256.0 * photometric.gain * fall_off));
     }
     std::swap(row, below);
   }
@@ -515,9 +522,9 @@ void CameraRenderer::render_rows(const FloorMap& floor, const CameraPose& pose, 
   for (int r = first_row; r < geo.camera().height_px(); r += row_step) {
     const std::size_t row0 = static_cast<std::size_t>(r) * static_cast<std::size_t>(setup.width);
     const std::size_t node0 =
-        static_cast<std::size_t>(r) * static_cast<std::size_t>(geo.nodes_per_row);
-    const RowTables row{geo.node_ray_x.data() + node0, geo.node_ray_y.data() + node0,
-                        geo.span_log16.data() + node0, geo.vignette_q8.data() + row0};
+        static_cast<std::size_t>(r) * static_cast<std::size_t>(geo.nodes_per_row_);
+    const RowTables row{geo.node_ray_x_.data() + node0, geo.node_ray_y_.data() + node0,
+                        geo.span_log16_.data() + node0, geo.vignette_q8_.data() + row0};
 #if FBPF_HAVE_AVX2
     if (use_avx2_) {
       render_row_avx2(setup, row, out.ptr<std::uint8_t>(r));

@@ -76,16 +76,16 @@ class RenderGeometry {
   vision::CameraModel camera_;
   double gain_;        // the exposure the vignetting table holds
   double vignetting_;  // (PhotometricOptions)
-  // The rays are needed only where the mapping is exact: at span nodes. Per row `nodes_per_row`
+  // The rays are needed only where the mapping is exact: at span nodes. Per row `nodes_per_row_`
   // entries (padded to whole vectors), undistorted normalized coordinates, NaN where the lens
   // model has no ray (no comparison passes NaN).
-  int nodes_per_row = 0;
-  std::vector<float> node_ray_x;
-  std::vector<float> node_ray_y;
+  int nodes_per_row_ = 0;
+  std::vector<float> node_ray_x_;
+  std::vector<float> node_ray_y_;
   // 16·log2 of a span's floor footprint (at its first pixel, the larger axis) at unit height,
   // level camera: the pyramid level is this plus 16·log2(height / resolution), over 16.
-  std::vector<std::int16_t> span_log16;
-  std::vector<std::uint16_t> vignette_q8;  // per pixel: gain × fall-off, fixed point ×256
+  std::vector<std::int16_t> span_log16_;
+  std::vector<std::uint16_t> vignette_q8_;  // per pixel: gain × fall-off, fixed point ×256
 };
 
 class CameraRenderer {

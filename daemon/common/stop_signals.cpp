@@ -1,7 +1,8 @@
 #include "daemon/common/stop_signals.hpp"
 
+#include <ctime>
+
 #include <pthread.h>
-#include <time.h>
 
 namespace fbpf::common {
 
@@ -30,7 +31,7 @@ StopSignals::StopSignals() {
   default_action.sa_handler = SIG_DFL;
   sigaction(SIGINT, &default_action, &previous_int_);
   sigaction(SIGTERM, &default_action, &previous_term_);
-  waiter_ = std::jthread([this, set](std::stop_token own) {
+  waiter_ = std::jthread([this, set](const std::stop_token& own) {
     while (!own.stop_requested()) {
       const timespec slice{0, kWaitSliceNs};
       const int got = sigtimedwait(&set, nullptr, &slice);

@@ -107,6 +107,7 @@ Expected<ExperimentResult> run_experiment(
     }
   };
   std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(threads));
   for (int t = 0; t < threads; ++t) {
     pool.emplace_back(worker);
   }

@@ -37,7 +37,7 @@ struct ExperimentCli {
 // A relative path that does not exist here is looked up in the source tree's config/ as well,
 // so that the tool runs from any directory of a build tree.
 std::filesystem::path resolve(const std::string& path) {
-  const std::filesystem::path p(path);
+  std::filesystem::path p(path);
   if (p.is_absolute() || std::filesystem::exists(p)) {
     return p;
   }

@@ -250,11 +250,12 @@ double surface_corner_strength(const core::sim::Texture& texture, double resolut
     return 0.0;
   }
   std::vector<float> strengths;
+  strengths.reserve(static_cast<std::size_t>(selected));
   for (int i = 0; i < selected; ++i) {
     strengths.push_back(corners[static_cast<std::size_t>(i)].strength);
   }
   std::nth_element(strengths.begin(), strengths.begin() + selected / 2, strengths.end());
-  return strengths[static_cast<std::size_t>(selected / 2)];
+  return static_cast<double>(strengths[static_cast<std::size_t>(selected / 2)]);
 }
 
 ExperimentCost experiment_cost(const ExperimentResult& result) {

@@ -32,7 +32,6 @@ namespace crtp = core::proto::crtp;
 namespace radio = drivers::radio;
 
 using core::kNsPerMs;
-using core::kNsPerS;
 constexpr std::uint16_t kUdpScanFirstPort = 19850;
 constexpr int kUdpScanPorts = 10;
 constexpr int kUdpScanTimeoutMs = 100;

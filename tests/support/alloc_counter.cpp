@@ -19,7 +19,8 @@ __attribute__((tls_model("initial-exec"))) thread_local std::uint64_t t_new_call
 void* counted_new(std::size_t size) {
   g_new_calls.fetch_add(1, std::memory_order_relaxed);
   ++t_new_calls;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) {
+  // The replaced operator new takes its memory from malloc, as the default one does.
+  if (void* p = std::malloc(size == 0 ? 1 : size)) {  // NOLINT(*-no-malloc,*-owning-memory)
     return p;
   }
   throw std::bad_alloc();

@@ -133,21 +133,16 @@ TEST(Fbpfctl, SendsTheRequestTheCommandLineSays) {
   EXPECT_EQ(fbpfctl(socket + " get").exit_code, 0);
   EXPECT_EQ(fbpfctl(socket + " profile start").exit_code, 0);
   daemon.stop();
+  // Each request as fbpfctl sends it: one JSON line.
+  const auto line = [](const char* json) { return std::string(json) + "\n"; };
   const std::vector<std::string> expected = {
-      R"({"cmd":"goto","id":1,"x":3.5,"y":1.5})"
-      "\n",
-      R"({"cmd":"goto","id":1,"x":3.5,"y":1.5,"z":0.7})"
-      "\n",
-      R"({"cmd":"takeoff","height":0.8,"id":1})"
-      "\n",
-      R"({"cmd":"set","id":1,"key":"fbpf.lambda","value":0.3})"
-      "\n",
-      R"({"cmd":"set","id":1,"key":"fbpf.mode","value":"grid"})"
-      "\n",
-      R"({"cmd":"get","id":1})"
-      "\n",
-      R"({"action":"start","cmd":"profile","id":1})"
-      "\n",
+      line(R"({"cmd":"goto","id":1,"x":3.5,"y":1.5})"),
+      line(R"({"cmd":"goto","id":1,"x":3.5,"y":1.5,"z":0.7})"),
+      line(R"({"cmd":"takeoff","height":0.8,"id":1})"),
+      line(R"({"cmd":"set","id":1,"key":"fbpf.lambda","value":0.3})"),
+      line(R"({"cmd":"set","id":1,"key":"fbpf.mode","value":"grid"})"),
+      line(R"({"cmd":"get","id":1})"),
+      line(R"({"action":"start","cmd":"profile","id":1})"),
   };
   EXPECT_EQ(daemon.seen, expected);
 }

@@ -157,6 +157,7 @@ TEST(FieldCli, JsonAgreesWithTheEquations) {
     }
     std::vector<Feature> features;
     const int n = trial == 2 ? 0 : 1 + static_cast<int>(150 * unit(rng));
+    features.reserve(static_cast<std::size_t>(n) + 1);
     for (int i = 0; i < n; ++i) {
       features.push_back({u(rng), v(rng), unit(rng) > 0.2});
     }
@@ -228,8 +229,7 @@ TEST(FieldCli, BadInputGetsAClearError) {
   };
   expect_error("field --synthetic --json --goal-deg 0 --features " + csv.string(),
                csv.string() + ":2: expected u,v");
-  expect_error("field --synthetic --json --goal-deg 0 --lambda 1.5",
-               "lambda: 1.5 is out of range");
+  expect_error("field --synthetic --json --goal-deg 0 --lambda 1.5", "lambda: 1.5 is out of range");
   expect_error("field --synthetic --json --goal-deg 0 --theta-cs-deg 0", "theta_cs_deg");
   expect_error("field --synthetic --json --goal-deg 0 --s 0", "s_px");
   expect_error("field --synthetic --json --goal-deg 0 --pc 1", "--pc");

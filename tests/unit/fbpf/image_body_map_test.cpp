@@ -64,6 +64,7 @@ TEST(FieldMap, GridAndZones) {
   // Features only on the left: at p_c on the right of them with the goal to the right, the
   // field pulls back left strongly enough to beat λ = 0.1: feature-friendly.
   std::vector<Feature> features;
+  features.reserve(40);
   for (int i = 0; i < 40; ++i) {
     features.push_back({{20.0 + (i % 4) * 10.0, 40.0 + i * 10.0}, true});
   }

@@ -57,7 +57,8 @@ TEST(SpscRing, ZeroCapacityMeansOne) {
 TEST(SpscRing, HoldsMoveOnlyTypes) {
   SpscRing<std::unique_ptr<int>> ring(4);
   EXPECT_TRUE(ring.try_push(std::make_unique<int>(5)));
-  EXPECT_TRUE(ring.try_emplace(new int(6)));
+  // try_emplace builds the unique_ptr from the raw pointer in its slot: that is what is checked.
+  EXPECT_TRUE(ring.try_emplace(new int(6)));  // NOLINT(cppcoreguidelines-owning-memory)
   auto full = std::make_unique<int>(9);
   EXPECT_TRUE(ring.try_push(std::move(full)));
   std::unique_ptr<int> out;
@@ -211,7 +212,8 @@ TEST(FramePool, ConsumerGetsTheNewestOlderOnesAreDropped) {
     frame.meta().sequence = seq;
     frame.data()[0] = static_cast<std::byte>(seq);
     pool->publish(std::move(frame));
-    EXPECT_FALSE(frame);
+    // The moved-from handle is empty: that is what is checked.
+    EXPECT_FALSE(frame);  // NOLINT(bugprone-use-after-move)
   }
   FrameHandle newest = pool->take_newest();
   ASSERT_TRUE(newest);

@@ -22,7 +22,6 @@
 namespace {
 
 using fbpf::core::rt::EventLog;
-using fbpf::core::rt::EventRecord;
 using fbpf::core::rt::TraceBuffer;
 using fbpf::core::rt::TraceKind;
 using fbpf::core::rt::TraceTrack;

@@ -81,9 +81,10 @@ TEST(CameraModel, RadTanUndistortsPointsAsOpenCvAndRoundTrips) {
   const auto p = radtan_params(5);
   const auto model = CameraModel::create(p).value();
   std::vector<cv::Point2d> raw;
-  for (int v = 10; v < 480; v += 47)
+  for (int v = 10; v < 480; v += 47) {
     for (int u = 10; u < 720; u += 53)
       raw.emplace_back(u, v);
+  }
   std::vector<cv::Point2d> expected;
   cv::undistortPoints(
       raw, expected, k_of(p), d_of(p), cv::noArray(), k_of(p),

@@ -25,9 +25,9 @@ TEST(TrackerAllocations, SteadyStateAllocatesNothing) {
   }
   const cv::Mat texture = test::make_texture(1024, 3);
   std::vector<cv::Mat> frames = test::render_sequence(texture, {}, 12, kImage, 2.0);
-  frames.push_back(cv::Mat(kImage, CV_8U, cv::Scalar(128)));  // blank: nothing to track
-  frames.push_back(frames[3]);                                // a jump: tracks lost
-  frames.push_back(cv::Mat(10, 10, CV_8U));                   // rejected
+  frames.emplace_back(kImage, CV_8U, cv::Scalar(128));  // blank: nothing to track
+  frames.push_back(frames[3]);                          // a jump: tracks lost
+  frames.emplace_back(10, 10, CV_8U);                   // rejected
   const CameraModel camera = CameraModel::ideal(kImage.width, kImage.height);
   for (const Case c : {
            Case{FeaturePolicy::kPaper, FeatureSelection::kStrongest, InlierModel::kHomography,
