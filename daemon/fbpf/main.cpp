@@ -9,7 +9,9 @@
 
 #include "daemon/fbpf/commands.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int run(int argc, char** argv) {
   // Logs go to stderr: stdout carries the tools' results (JSON, tables).
   spdlog::set_default_logger(spdlog::stderr_color_mt("fbpf"));
   CLI::App app{
@@ -34,9 +36,20 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
-  } catch (const std::exception& e) {
-    std::cerr << "fbpf: " << e.what() << '\n';
-    return EXIT_FAILURE;
   }
   return exit_code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Whatever the set-up (the logger) or a command throws ends the program with a message.
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "fbpf: " << e.what() << '\n';
+  } catch (...) {
+    std::cerr << "fbpf: unknown exception\n";
+  }
+  return EXIT_FAILURE;
 }

@@ -61,11 +61,12 @@ TEST(AllocCounter, CountsMallocWhereItIsReplaced) {
     GTEST_SKIP() << "malloc is the sanitizer's in this build";
   }
   const std::uint64_t before = malloc_count();
-  void* p = std::malloc(64);
+  // What is counted is malloc itself.
+  void* p = std::malloc(64);  // NOLINT(*-no-malloc,*-owning-memory)
   g_sink = p;
   const std::uint64_t after = malloc_count();
   EXPECT_EQ(after - before, 1U);
-  std::free(p);
+  std::free(p);  // NOLINT(*-no-malloc,*-owning-memory)
 }
 
 }  // namespace

@@ -176,7 +176,7 @@ void NatNetServer::send_raw(std::span<const std::uint8_t> datagram) {
 }
 
 Expected<void> serve_frames(NatNetServer& server, const ServeFramesOptions& options,
-                            const FrameFill& fill, std::stop_token stop) {
+                            const FrameFill& fill, const std::stop_token& stop) {
   if (!(options.rate_hz > 0.0 && options.rate_hz <= 1000.0)) {
     return make_error("natnet server: frame rate must be in (0, 1000] Hz");
   }

@@ -106,6 +106,6 @@ using FrameFill =
 // answering commands while it waits for the next; returns after `count` frames, when `stop` is
 // requested (within stop_check_ns), or with the error of a frame that could not be encoded.
 [[nodiscard]] Expected<void> serve_frames(NatNetServer& server, const ServeFramesOptions& options,
-                                          const FrameFill& fill, std::stop_token stop);
+                                          const FrameFill& fill, const std::stop_token& stop);
 
 }  // namespace fbpf::drivers::mocap::natnet

@@ -44,24 +44,24 @@ Output run(const std::string& args) {
 class TrackCommand : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / ("fbpf_track_test_" + std::to_string(getpid()));
-    fs::create_directories(dir_ / "seq");
+    suite_dir = fs::temp_directory_path() / ("fbpf_track_test_" + std::to_string(getpid()));
+    fs::create_directories(suite_dir / "seq");
     const cv::Mat texture = fbpf::test::make_texture(1024, 11);
     const auto frames = fbpf::test::render_sequence(texture, {}, 6, cv::Size(720, 480), 2.0);
     for (std::size_t i = 0; i < frames.size(); ++i) {
       char name[32];
       std::snprintf(name, sizeof name, "frame_%03zu.png", i);
-      cv::imwrite((dir_ / "seq" / name).string(), frames[i]);
+      cv::imwrite((suite_dir / "seq" / name).string(), frames[i]);
     }
   }
-  static void TearDownTestSuite() { fs::remove_all(dir_); }
-  static fs::path dir_;
+  static void TearDownTestSuite() { fs::remove_all(suite_dir); }
+  static fs::path suite_dir;
 };
 
-fs::path TrackCommand::dir_;
+fs::path TrackCommand::suite_dir;
 
 TEST_F(TrackCommand, JsonHasOneObjectPerFrameInTheIssuesSchema) {
-  const Output o = run("track " + (dir_ / "seq").string() + " --json");
+  const Output o = run("track " + (suite_dir / "seq").string() + " --json");
   ASSERT_EQ(o.status, 0) << o.out;
   std::istringstream lines(o.out);
   std::string line;
@@ -111,9 +111,9 @@ TEST_F(TrackCommand, JsonHasOneObjectPerFrameInTheIssuesSchema) {
 }
 
 TEST_F(TrackCommand, SummaryAndOverlay) {
-  const fs::path overlay = dir_ / "overlay";
-  const Output o =
-      run("track " + (dir_ / "seq").string() + " --overlay " + overlay.string() + " --model auto");
+  const fs::path overlay = suite_dir / "overlay";
+  const Output o = run("track " + (suite_dir / "seq").string() + " --overlay " + overlay.string() +
+                       " --model auto");
   ASSERT_EQ(o.status, 0) << o.out;
   EXPECT_NE(o.out.find("frames 6"), std::string::npos) << o.out;
   EXPECT_NE(o.out.find("inliers per frame"), std::string::npos) << o.out;
@@ -124,18 +124,18 @@ TEST_F(TrackCommand, SummaryAndOverlay) {
 }
 
 TEST_F(TrackCommand, BadInputIsAClearError) {
-  EXPECT_NE(run("track " + (dir_ / "nothing_here").string()).status, 0);
-  fs::create_directories(dir_ / "empty");
-  EXPECT_EQ(run("track " + (dir_ / "empty").string()).status, 2);
-  const fs::path calib = dir_ / "calib.yaml";
+  EXPECT_NE(run("track " + (suite_dir / "nothing_here").string()).status, 0);
+  fs::create_directories(suite_dir / "empty");
+  EXPECT_EQ(run("track " + (suite_dir / "empty").string()).status, 2);
+  const fs::path calib = suite_dir / "calib.yaml";
   {
     cv::FileStorage fs_out(calib.string(), cv::FileStorage::WRITE);
     fs_out << "image_width" << 640 << "image_height" << 480 << "camera_matrix"
            << cv::Mat::eye(3, 3, CV_64F) * 300.0;
   }
   // The calibration is 640x480, the frames 720x480.
-  EXPECT_EQ(run("track " + (dir_ / "seq").string() + " --calib " + calib.string()).status, 2);
-  EXPECT_EQ(run("track " + (dir_ / "seq").string() + " --policy lazy").status, 2);
+  EXPECT_EQ(run("track " + (suite_dir / "seq").string() + " --calib " + calib.string()).status, 2);
+  EXPECT_EQ(run("track " + (suite_dir / "seq").string() + " --policy lazy").status, 2);
 }
 
 }  // namespace

@@ -2,11 +2,11 @@
 // started meanwhile inherit the block, and the signal mask comes back when the owner ends.
 #include "daemon/common/stop_signals.hpp"
 
+#include <csignal>
 #include <thread>
 
 #include <gtest/gtest.h>
 #include <pthread.h>
-#include <signal.h>
 #include <unistd.h>
 
 namespace fbpf::common {
