@@ -38,6 +38,15 @@ gboolean FakeV4l2Device::State::handle(UMockdevIoctlClient* client) {
     result = -1;
     err = e;
   };
+  // ENUM_FRAMESIZES and ENUM_FRAMEINTERVALS list one discrete entry (index 0) for each format
+  // offered; anything else is EINVAL.
+  const auto listed = [&](const auto* query) {
+    if (query->index != 0 || !has_format(query->pixel_format)) {
+      fail(EINVAL);
+      return false;
+    }
+    return true;
+  };
   if (gone) {
     fail(ENODEV);
   } else if (counts.eintr_pending > 0) {
@@ -114,10 +123,7 @@ gboolean FakeV4l2Device::State::handle(UMockdevIoctlClient* client) {
       }
       case VIDIOC_ENUM_FRAMESIZES: {
         auto* fs = static_cast<v4l2_frmsizeenum*>(arg);
-        if (fs->index != 0 || !has_format(fs->pixel_format)) {
-          fail(EINVAL);
-          break;
-        }
+        if (!listed(fs)) break;
         fs->type = V4L2_FRMSIZE_TYPE_DISCRETE;
         fs->discrete.width = static_cast<std::uint32_t>(config.width_px);
         fs->discrete.height = static_cast<std::uint32_t>(config.height_px);
@@ -125,10 +131,7 @@ gboolean FakeV4l2Device::State::handle(UMockdevIoctlClient* client) {
       }
       case VIDIOC_ENUM_FRAMEINTERVALS: {
         auto* iv = static_cast<v4l2_frmivalenum*>(arg);
-        if (iv->index != 0 || !has_format(iv->pixel_format)) {
-          fail(EINVAL);
-          break;
-        }
+        if (!listed(iv)) break;
         iv->type = V4L2_FRMIVAL_TYPE_DISCRETE;
         iv->discrete.numerator = 1001;
         iv->discrete.denominator = 30000;
