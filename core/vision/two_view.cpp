@@ -64,17 +64,19 @@ cv::Matx33d smallest_eigenvector(const Mat9& ata) {
 
 cv::Matx33d enforce_rank2(const cv::Matx33d& f) {
   Eigen::Matrix3d m;
-  for (int r = 0; r < 3; ++r)
+  for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < 3; ++c)
       m(r, c) = f(r, c);
+  }
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Vector3d s = svd.singularValues();
   s(2) = 0.0;
   const Eigen::Matrix3d r2 = svd.matrixU() * s.asDiagonal() * svd.matrixV().transpose();
   cv::Matx33d out;
-  for (int r = 0; r < 3; ++r)
+  for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < 3; ++c)
       out(r, c) = r2(r, c);
+  }
   return out;
 }
 
@@ -207,8 +209,8 @@ bool TwoViewEstimator::refit(bool homography, const std::vector<std::uint8_t>& m
   if (count < (homography ? kHomographySample : kFundamentalSample)) return false;
   cv::Matx33d m = smallest_eigenvector(ata);
   if (!homography) m = enforce_rank2(m);
-  for (int i = 0; i < 9; ++i) {
-    if (!std::isfinite(m.val[i])) return false;
+  for (const double v : m.val) {
+    if (!std::isfinite(v)) return false;
   }
   out = m;
   return true;

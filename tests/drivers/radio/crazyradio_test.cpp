@@ -22,7 +22,6 @@
 using namespace fbpf::drivers::radio;
 using fbpf::tests::ControlRequest;
 using fbpf::tests::FakeCrazyradio;
-using fbpf::tests::FakeRadioOptions;
 namespace crtp = fbpf::core::proto::crtp;
 using Bytes = std::vector<std::uint8_t>;
 
