@@ -50,7 +50,7 @@ class PeriodicLoop {
   // until the body returns false or `stop` is requested (checked once per cycle, so stopping
   // takes up to one period). The body must obey the RT rules.
   template <class Body>
-  void run(std::stop_token stop, Body&& body) {
+  void run(const std::stop_token& stop, Body&& body) {
     std::int64_t deadline_ns = now_ns() + options_.period_ns;
     std::uint64_t skipped_before_next = 0;  // counted once the next cycle runs
     for (std::uint64_t cycle = 0; !stop.stop_requested(); ++cycle) {

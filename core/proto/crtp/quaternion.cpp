@@ -36,7 +36,10 @@ std::uint32_t compress_quaternion(const Quaternion& q) {
       continue;
     }
     const std::uint32_t sign = (v[i] < 0.0F) != negate ? 1U : 0U;
+    // Rounded as the firmware's quatcompress rounds (+0.5 and truncation of a value >= 0), so
+    // that the bits are the firmware's own.
     auto magnitude = static_cast<std::uint32_t>(
+        // NOLINTNEXTLINE(bugprone-incorrect-roundings)
         static_cast<float>(kMagnitudeMask) * std::fabs(v[i]) / kSmallMax + 0.5F);
     magnitude = magnitude > kMagnitudeMask ? kMagnitudeMask : magnitude;
     compressed = (compressed << 10) | (sign << 9) | magnitude;

@@ -38,7 +38,6 @@ using fbpf::drivers::platform::MemoryLockOutcome;
 using fbpf::drivers::platform::PeriodicLoop;
 using fbpf::drivers::platform::RtThread;
 using fbpf::drivers::platform::SchedOutcome;
-using fbpf::drivers::platform::ThreadOptions;
 using fbpf::drivers::platform::Tick;
 
 using fbpf::test::drop_capability;
@@ -69,7 +68,7 @@ TEST(RtThread, NormalPriorityThreadIsNamedPrefaultedAndStops) {
   std::atomic<bool> ran{false};
   std::string seen_name;
   auto thread = RtThread::start({.name = "fbpf-a-very-long-thread-name", .fifo_priority = 0},
-                                [&](std::stop_token stop) {
+                                [&](const std::stop_token& stop) {
                                   char name[32] = {};
                                   pthread_getname_np(pthread_self(), name, sizeof name);
                                   seen_name = name;
@@ -99,7 +98,7 @@ TEST(RtThread, SchedFifoWhereThisMachinePermitsIt) {
   }
   std::atomic<int> policy{-1};
   auto thread = RtThread::start({.name = "fbpf-fifo", .fifo_priority = kTestPriority},
-                                [&](std::stop_token) { policy = sched_getscheduler(0); });
+                                [&](const std::stop_token&) { policy = sched_getscheduler(0); });
   ASSERT_TRUE(thread.has_value());
   thread->join();
   EXPECT_EQ(policy.load(), SCHED_FIFO);
@@ -113,10 +112,11 @@ TEST(RtThread, PriorityZeroIsSchedOtherEvenWhenStartedFromAnRtThread) {
     GTEST_SKIP() << "no SCHED_FIFO here to start from";
   }
   std::atomic<int> inner_policy{-1};
-  auto outer =
-      RtThread::start({.name = "fbpf-outer", .fifo_priority = kTestPriority}, [&](std::stop_token) {
-        auto inner = RtThread::start(
-            {.name = "fbpf-inner"}, [&](std::stop_token) { inner_policy = sched_getscheduler(0); });
+  auto outer = RtThread::start(
+      {.name = "fbpf-outer", .fifo_priority = kTestPriority}, [&](const std::stop_token&) {
+        auto inner = RtThread::start({.name = "fbpf-inner"}, [&](const std::stop_token&) {
+          inner_policy = sched_getscheduler(0);
+        });
         static_cast<void>(inner);
       });
   ASSERT_TRUE(outer.has_value());
@@ -134,7 +134,7 @@ TEST(RtThread, FallsBackToNormalPriorityAndSaysRlimitRtprio) {
     }
     std::atomic<int> policy{-1};
     auto thread = RtThread::start({.name = "fbpf-fallback", .fifo_priority = kTestPriority},
-                                  [&](std::stop_token) { policy = sched_getscheduler(0); });
+                                  [&](const std::stop_token&) { policy = sched_getscheduler(0); });
     if (!thread) {
       return 1;
     }
@@ -168,15 +168,15 @@ TEST(RtThread, PinsToACpuAndReportsAnImpossibleOne) {
   }
   std::atomic<int> cpu{-1};
   auto pinned = RtThread::start({.name = "fbpf-pin", .cpu = 0},
-                                [&](std::stop_token) { cpu = sched_getcpu(); });
+                                [&](const std::stop_token&) { cpu = sched_getcpu(); });
   ASSERT_TRUE(pinned.has_value());
   pinned->join();
   EXPECT_TRUE(pinned->report().pinned);
   EXPECT_EQ(cpu.load(), 0);
 
   std::atomic<bool> ran{false};
-  auto unpinned =
-      RtThread::start({.name = "fbpf-nopin", .cpu = 100000}, [&](std::stop_token) { ran = true; });
+  auto unpinned = RtThread::start({.name = "fbpf-nopin", .cpu = 100000},
+                                  [&](const std::stop_token&) { ran = true; });
   ASSERT_TRUE(unpinned.has_value());
   unpinned->join();
   EXPECT_FALSE(unpinned->report().pinned);
@@ -206,7 +206,7 @@ TEST(MemoryLock, LocksWithCapIpcLock) {
     }
     // Allocating and starting a thread still work after locking (the trap of §3 avoided).
     std::vector<char> big(64 << 20, 1);
-    auto thread = RtThread::start({.name = "after-lock"}, [](std::stop_token) {});
+    auto thread = RtThread::start({.name = "after-lock"}, [](const std::stop_token&) {});
     return thread.has_value() && big[1000] == 1 ? 0 : 2;
   });
   EXPECT_EQ(code, 0);
@@ -319,7 +319,7 @@ TEST(PeriodicLoop, StopsWhenAskedFromAnotherThread) {
   PeriodicLoop loop({.period_ns = 1 * kNsPerMs});
   auto thread = RtThread::start(
       {.name = "fbpf-loop", .fifo_priority = 0},
-      [&](std::stop_token stop) { loop.run(stop, [](const Tick&) { return true; }); });
+      [&](const std::stop_token& stop) { loop.run(stop, [](const Tick&) { return true; }); });
   ASSERT_TRUE(thread.has_value());
   while (loop.stats().cycles < 5) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
