@@ -249,6 +249,7 @@ TEST(GoalController, SaturatedProportionalWithSlowDownAndRadius) {
 // Features at image offsets from the optical centre (360, 240).
 std::vector<pf::Feature> features_at(const std::vector<Vec2>& offsets) {
   std::vector<pf::Feature> out;
+  out.reserve(offsets.size());
   for (const Vec2& o : offsets) {
     out.push_back({.p_px = Vec2(360.0, 240.0) + o, .inlier = true});
   }
