@@ -26,6 +26,7 @@ include(FbpfDependencies)
 add_subdirectory(core)
 add_subdirectory(drivers)
 add_subdirectory(daemon)
+include(FbpfInstall)
 
 if(FBPF_BUILD_TESTS)
   enable_testing()

@@ -5,6 +5,8 @@
 #   make build    release build only          make bench    run every benchmark program
 #   make debug    debug build                 make format   clang-format every source file
 #   make tidy     clang-tidy (.clang-tidy) over every source of the release build; fails on findings
+#   make install  the release build installed (cmake --install): PREFIX (default the configured
+#                 /usr/local; PREFIX=/usr puts the configuration in /etc), DESTDIR as usual
 # Variables: JOBS (parallel build jobs, default nproc), TIDY_JOBS (clang-tidy processes, default 2).
 
 JOBS ?= $(shell nproc)
@@ -13,7 +15,7 @@ SETUP := scripts/setup.sh -q
 FBPF := build/release/daemon/fbpf/fbpf
 
 .PHONY: all setup build release debug asan tsan fuzz test test-release test-asan test-tsan test-fuzz demo bench \
-        format format-check tidy clean
+        format format-check tidy clean install
 
 all: build
 
@@ -47,6 +49,9 @@ demo: release
 	@$(FBPF) experiment --arena config/arenas/paper.toml --trials 10 --out out/demo
 	@echo "demo: figures in out/demo/ (top_view.png, inliers.png, top_<mode>.png), table in out/demo/summary.md"
 	@scripts/demo-live.sh out/demo
+
+install: release
+	@cmake --install build/release $(if $(PREFIX),--prefix $(PREFIX))
 
 bench: release
 	@for b in build/release/bench/bench_*; do echo "== $$b"; $$b || exit 1; done

@@ -1,0 +1,30 @@
+# Runs at install time (cmake/FbpfInstall.cmake): the configuration and the systemd unit, whose
+# places depend on the install prefix in force now. GNUInstallDirs' rule for the configuration:
+# a relative SYSCONFDIR is /etc for the prefixes / and /usr, else PREFIX/SYSCONFDIR.
+function(fbpf_full_dir out dir)
+  if(IS_ABSOLUTE "${dir}")
+    set(full "${dir}")
+  else()
+    set(full "${CMAKE_INSTALL_PREFIX}/${dir}")
+  endif()
+  set(${out} "${full}" PARENT_SCOPE)
+endfunction()
+
+if(IS_ABSOLUTE "${FBPF_SYSCONFDIR}")
+  set(sysconfdir "${FBPF_SYSCONFDIR}")
+elseif(CMAKE_INSTALL_PREFIX STREQUAL "/" OR CMAKE_INSTALL_PREFIX STREQUAL "/usr")
+  set(sysconfdir "/etc")
+else()
+  set(sysconfdir "${CMAKE_INSTALL_PREFIX}/${FBPF_SYSCONFDIR}")
+endif()
+fbpf_full_dir(bindir "${FBPF_BINDIR}")
+fbpf_full_dir(unitdir "${FBPF_SYSTEMD_UNITDIR}")
+
+# file(INSTALL) puts $DESTDIR in front of these absolute paths and records them in the manifest.
+file(INSTALL DESTINATION "${sysconfdir}/fbpf" TYPE FILE FILES "${FBPF_SOURCE_DIR}/config/fbpf.toml")
+
+set(FBPF_FBPFD "${bindir}/fbpfd")
+set(FBPF_CONFIG "${sysconfdir}/fbpf/fbpf.toml")
+configure_file("${FBPF_SOURCE_DIR}/systemd/fbpfd.service.in"
+               "${FBPF_BINARY_DIR}/systemd/fbpfd.service" @ONLY)
+file(INSTALL DESTINATION "${unitdir}" TYPE FILE FILES "${FBPF_BINARY_DIR}/systemd/fbpfd.service")

@@ -1,0 +1,6 @@
+# `cmake --install` into a DESTDIR with prefix /usr: the tree in its FHS places, the unit naming
+# the installed paths, and the installed fbpfd accepting the installed configuration.
+add_test(NAME test_install
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/destdir)
+set_tests_properties(test_install PROPERTIES LABELS integration TIMEOUT 120)

@@ -1,0 +1,42 @@
+#!/bin/sh
+# install_test.sh BUILD_DIR DESTDIR: installs BUILD_DIR with prefix /usr into DESTDIR, checks
+# the tree, then runs the installed fbpfd --check-config on the installed configuration.
+set -eu
+build=$1
+dest=$2
+rm -rf "$dest"
+DESTDIR=$dest cmake --install "$build" --prefix /usr >"$dest.log" 2>&1 || {
+  cat "$dest.log"; echo "FAIL: cmake --install"; exit 1; }
+
+fail=0
+want() { # want TEST PATH: the path exists as TEST says (-x, -f, -d)
+  if ! test "$1" "$dest$2"; then echo "FAIL: missing $2 ($1)"; fail=1; fi
+}
+for exe in fbpfd fbpfctl fbpf; do want -x /usr/bin/$exe; done
+want -f /etc/fbpf/fbpf.toml
+want -f /usr/share/fbpf/sim.toml
+want -f /usr/share/fbpf/arenas/paper.toml
+want -f /usr/share/fbpf/calibration/sim_fisheye_120.yaml
+want -f /usr/lib/systemd/system/fbpfd.service
+want -f /usr/lib/sysusers.d/fbpf.conf
+want -f /usr/lib/udev/rules.d/99-fbpf-crazyradio.rules
+# Nothing lands beside the FHS places (no /usr/etc, no /usr/local).
+for bad in /usr/etc /usr/local; do
+  if test -e "$dest$bad"; then echo "FAIL: $bad installed"; fail=1; fi
+done
+unit=$dest/usr/lib/systemd/system/fbpfd.service
+if ! grep -qx 'ExecStart=/usr/bin/fbpfd --config /etc/fbpf/fbpf.toml' "$unit"; then
+  echo "FAIL: ExecStart of the unit:"; grep ExecStart "$unit" || true; fail=1
+fi
+if ! grep -q '^u fbpf ' "$dest/usr/lib/sysusers.d/fbpf.conf"; then
+  echo "FAIL: no user fbpf in sysusers.d"; fail=1
+fi
+
+# The installed daemon and configuration; also sim.toml, whose calibration is beside it.
+for config in "$dest/etc/fbpf/fbpf.toml" "$dest/usr/share/fbpf/sim.toml"; do
+  if ! "$dest/usr/bin/fbpfd" --check-config --config "$config"; then
+    echo "FAIL: fbpfd --check-config --config $config"; fail=1
+  fi
+done
+test $fail -eq 0 && echo "install tree ok: $dest"
+exit $fail
