@@ -9,6 +9,8 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+# sd_notify(3): fbpfd tells systemd READY, STATUS, WATCHDOG and STOPPING (daemon/fbpfd/notify.hpp).
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 
 add_library(fbpf_opencv INTERFACE)
 target_link_libraries(fbpf_opencv INTERFACE ${OpenCV_LIBS})

@@ -7,9 +7,9 @@ fbpf_library(NAME command_server
   PUBLIC fbpf::core_proto_command)
 
 fbpf_library(NAME daemon
-  SOURCES daemon.cpp control_loop.cpp devices.cpp command_handler.cpp status.cpp
+  SOURCES daemon.cpp control_loop.cpp devices.cpp command_handler.cpp status.cpp notify.cpp
   PUBLIC fbpf::app_config fbpf::command_server
-  PRIVATE fbpf::core_adapters fbpf::platform spdlog::spdlog)
+  PRIVATE fbpf::core_adapters fbpf::platform spdlog::spdlog PkgConfig::SYSTEMD)
 target_compile_definitions(fbpf_daemon PRIVATE FBPF_VERSION="${PROJECT_VERSION}")
 
 fbpf_executable(NAME fbpfd

@@ -204,12 +204,15 @@ Expected<void> Daemon::start() {
 
 int Daemon::run(std::stop_token graceful, std::stop_token urgent) {
   DaemonCore& d = impl_->d;
+  d.notifier.ready(service_status(status_object(d)));
   while (!graceful.stop_requested() && !urgent.stop_requested()) {
     platform::sleep_for_ns(kShutdownPollNs * 5);
   }
   ControlSnapshot s;
   d.snapshot.read(s);
-  if (!urgent.stop_requested() && control::airborne(s.state)) {
+  const bool land_first = !urgent.stop_requested() && control::airborne(s.state);
+  d.notifier.stopping(land_first ? "stopping: landing first" : "stopping");
+  if (land_first) {
     spdlog::info("stopping: landing first (at most {} ms; a second signal stops the motors now)",
                  d.config.daemon.land_timeout_ms);
     d.land_requested.store(true, std::memory_order_release);

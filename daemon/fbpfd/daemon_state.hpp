@@ -5,6 +5,7 @@
 //   devices.cpp         the log thread: opening devices with back-off, driver events, rates
 //   command_handler.cpp the command thread: requests, deferred replies, tuning
 //   status.cpp          the status and telemetry objects
+//   notify.cpp          systemd's notify protocol (READY, STATUS, WATCHDOG, STOPPING)
 //
 // Ownership. RT threads touch only their own members, the cells and the rings. The log and
 // command threads share DeviceSlot's text under `devices_mutex` (neither is RT). Device objects
@@ -38,6 +39,7 @@
 #include "core/vision/tracker.hpp"
 #include "daemon/common/config.hpp"
 #include "daemon/fbpfd/command_server.hpp"
+#include "daemon/fbpfd/notify.hpp"
 #include "drivers/camera/camera.hpp"
 #include "drivers/camera/capture_thread.hpp"
 #include "drivers/mocap/natnet/natnet_receiver.hpp"
@@ -235,6 +237,7 @@ struct DaemonCore {
   std::uint64_t last_vision_frames = 0, last_camera_frames = 0, last_control_cycles = 0,
                 last_mocap_frames = 0, last_setpoints = 0, last_poses = 0;
   std::int64_t last_rates_ns = 0;
+  ServiceNotifier notifier;  // update() here; ready() and stopping() from the main thread
 };
 
 // ---- thread bodies and helpers (one file each, see above) ----

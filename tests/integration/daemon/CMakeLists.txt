@@ -16,3 +16,8 @@ if(TARGET fbpf::fake_crazyradio)
     LIBS fbpf::daemon fbpf::world_live fbpf::fake_crazyradio
     LABELS umockdev integration WRAPPER ${FBPF_UMOCKDEV_WRAPPER} TIMEOUT 240)
 endif()
+# The notify protocol (READY, STATUS, WATCHDOG, STOPPING) with the test as systemd.
+fbpf_test(NAME test_fbpfd_notify SOURCES notify_test.cpp
+  LIBS fbpf::daemon
+  LABELS integration
+  DEPENDS fbpfd TIMEOUT 120)

@@ -38,5 +38,24 @@ for config in "$dest/etc/fbpf/fbpf.toml" "$dest/usr/share/fbpf/sim.toml"; do
     echo "FAIL: fbpfd --check-config --config $config"; fail=1
   fi
 done
+# The installed unit, its ExecStart pointed at the installed fbpfd (verify checks that it
+# exists): `systemd-analyze verify` clean, `security` exposure at most 2.5 (issue #16).
+if command -v systemd-analyze >/dev/null; then
+  checked=$dest.unit/fbpfd.service
+  mkdir -p "$dest.unit"
+  sed "s|^ExecStart=/usr/bin/fbpfd|ExecStart=$dest/usr/bin/fbpfd|" "$unit" >"$checked"
+  # Clean: an unknown or misspelt key is only a warning (exit 0), so any output fails too.
+  if ! systemd-analyze verify "$checked" >"$dest.verify" 2>&1 || test -s "$dest.verify"; then
+    cat "$dest.verify"; echo "FAIL: systemd-analyze verify"; fail=1
+  fi
+  if ! systemd-analyze security --offline=yes --threshold=25 "$checked" >"$dest.security" 2>&1; then
+    tail -1 "$dest.security"; echo "FAIL: exposure above 2.5"; fail=1
+  fi
+  tail -1 "$dest.security"
+  rm -rf "$dest.unit"
+else
+  echo "systemd-analyze not found: the unit's verify and security checks skipped"
+fi
+
 test $fail -eq 0 && echo "install tree ok: $dest"
 exit $fail
