@@ -27,6 +27,7 @@ add_subdirectory(core)
 add_subdirectory(drivers)
 add_subdirectory(daemon)
 include(FbpfInstall)
+include(FbpfPackage)
 
 if(FBPF_BUILD_TESTS)
   enable_testing()

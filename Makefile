@@ -5,6 +5,7 @@
 #   make build    release build only          make bench    run every benchmark program
 #   make debug    debug build                 make format   clang-format every source file
 #   make tidy     clang-tidy (.clang-tidy) over every source of the release build; fails on findings
+#   make package  the Debian package of the release build (cpack): build/release/fbpf_*.deb
 #   make install  the release build installed (cmake --install): PREFIX (default the configured
 #                 /usr/local; PREFIX=/usr puts the configuration in /etc), DESTDIR as usual
 # Variables: JOBS (parallel build jobs, default nproc), TIDY_JOBS (clang-tidy processes, default 2).
@@ -15,7 +16,7 @@ SETUP := scripts/setup.sh -q
 FBPF := build/release/daemon/fbpf/fbpf
 
 .PHONY: all setup build release debug asan tsan fuzz test test-release test-asan test-tsan test-fuzz demo bench \
-        format format-check tidy clean install
+        format format-check tidy clean install package
 
 all: build
 
@@ -52,6 +53,9 @@ demo: release
 
 install: release
 	@cmake --install build/release $(if $(PREFIX),--prefix $(PREFIX))
+
+package: release
+	@cd build/release && cpack -G DEB
 
 bench: release
 	@for b in build/release/bench/bench_*; do echo "== $$b"; $$b || exit 1; done

@@ -4,3 +4,8 @@ add_test(NAME test_install
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/destdir)
 set_tests_properties(test_install PROPERTIES LABELS integration TIMEOUT 120)
+# The Debian package (`make package`): dependencies, conffile, maintainer scripts.
+add_test(NAME test_package
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package_test.sh ${PROJECT_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/package)
+set_tests_properties(test_package PROPERTIES LABELS integration TIMEOUT 300)

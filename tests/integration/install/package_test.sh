@@ -1,0 +1,33 @@
+#!/bin/sh
+# package_test.sh BUILD_DIR OUT_DIR: builds the Debian package with cpack (as `make package`
+# does) into OUT_DIR and checks its control data: dependencies computed by dpkg-shlibdeps, the
+# configuration a conffile, maintainer scripts that never enable or start the service.
+set -eu
+build=$1
+out=$2
+rm -rf "$out"
+mkdir -p "$out"
+if ! command -v dpkg-deb >/dev/null || ! command -v dpkg-shlibdeps >/dev/null; then
+  echo "dpkg-deb or dpkg-shlibdeps not found: skipped"; exit 0
+fi
+cpack -G DEB --config "$build/CPackConfig.cmake" -B "$out" >"$out.log" 2>&1 || {
+  cat "$out.log"; echo "FAIL: cpack"; exit 1; }
+deb=$(ls "$out"/fbpf_*.deb)
+fail=0
+depends=$(dpkg-deb -f "$deb" Depends)
+for lib in libc6 libsystemd0 libusb-1.0-0 libopencv-core; do
+  case "$depends" in *"$lib"*) ;; *) echo "FAIL: Depends lacks $lib: $depends"; fail=1 ;; esac
+done
+if [ "$(dpkg-deb -I "$deb" conffiles)" != "/etc/fbpf/fbpf.toml" ]; then
+  echo "FAIL: conffiles"; dpkg-deb -I "$deb" conffiles || true; fail=1
+fi
+dpkg-deb -c "$deb" | grep ' ./etc/fbpf/fbpf.toml$' >/dev/null || { echo "FAIL: no /etc/fbpf/fbpf.toml"; fail=1; }
+for script in postinst prerm postrm; do
+  text=$(dpkg-deb -I "$deb" $script) || { echo "FAIL: no $script"; fail=1; continue; }
+  if printf '%s\n' "$text" | grep -v '^ *#' | grep -Eq 'systemctl +(enable|start|restart)'; then
+    echo "FAIL: $script enables or starts the service"; fail=1
+  fi
+done
+dpkg-deb -I "$deb" postinst | grep 'systemd-sysusers fbpf.conf' >/dev/null || { echo "FAIL: postinst makes no user"; fail=1; }
+test $fail -eq 0 && echo "package ok: $deb"
+exit $fail
