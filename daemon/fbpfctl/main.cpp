@@ -253,9 +253,7 @@ cmd::ParamValue parse_value(const std::string& text) {
   return text;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   CLI::App app{"fbpfctl: command-line client of the fbpfd flight daemon"};
   app.set_version_flag("--version", "fbpfctl 0.1.0");
   app.require_subcommand(1);
@@ -347,4 +345,18 @@ int main(int argc, char** argv) {
   }
   request.id = 1;
   return run(request, options);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // An exception (out of memory, a bug) ends the client with a message, never an abort.
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "fbpfctl: " << e.what() << '\n';
+  } catch (...) {
+    std::cerr << "fbpfctl: unknown exception\n";
+  }
+  return kExitRefused;
 }

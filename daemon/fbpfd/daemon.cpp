@@ -202,7 +202,7 @@ Expected<void> Daemon::start() {
   return {};
 }
 
-int Daemon::run(std::stop_token graceful, std::stop_token urgent) {
+int Daemon::run(const std::stop_token& graceful, const std::stop_token& urgent) {
   DaemonCore& d = impl_->d;
   d.notifier.ready(service_status(status_object(d)));
   while (!graceful.stop_requested() && !urgent.stop_requested()) {

@@ -55,7 +55,7 @@ class Daemon {
   // Serves until `graceful` is requested (or the daemon ends on its own): lands if airborne,
   // then stops the motors and every thread. `urgent` cuts the landing short: motors off now.
   // Returns the exit status: 0.
-  int run(std::stop_token graceful, std::stop_token urgent);
+  int run(const std::stop_token& graceful, const std::stop_token& urgent);
 
   // The command socket's path.
   [[nodiscard]] const std::filesystem::path& socket_path() const;

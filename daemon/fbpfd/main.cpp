@@ -21,9 +21,7 @@ constexpr int kExitFailure = 1;
 constexpr int kExitBadConfig = 2;
 constexpr const char* kDefaultConfig = "/etc/fbpf/fbpf.toml";
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   CLI::App app{
       "fbpfd: flies a Crazyflie through feature-rich regions with the Feature Based Potential "
       "Field (camera, motion capture, radio), commanded over a UNIX socket with fbpfctl.\n"
@@ -80,4 +78,19 @@ int main(int argc, char** argv) {
   const int status = (*daemon)->run(signals.token(), signals.urgent_token());
   daemon->reset();
   return status;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Whatever the set-up (the logger, a thread) throws ends the program with a message; the
+  // daemon's destructor has then stopped the motors and every thread.
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "fbpfd: " << e.what() << '\n';
+  } catch (...) {
+    std::cerr << "fbpfd: unknown exception\n";
+  }
+  return kExitFailure;
 }

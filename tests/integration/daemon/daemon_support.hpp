@@ -14,30 +14,19 @@
 #include <thread>
 
 #include <gtest/gtest.h>
-#include <netinet/in.h>
 #include <nlohmann/json.hpp>
-#include <sys/socket.h>
-#include <unistd.h>
 
 #include "daemon/common/config.hpp"
 #include "daemon/fbpfd/daemon.hpp"
 #include "tests/integration/command/socket_client.hpp"
+#include "tests/support/loopback_udp.hpp"
 
 namespace fbpf::test {
 
 // A UDP port on 127.0.0.1 that was free a moment ago (for URIs that must name one up front).
 inline std::uint16_t free_udp_port() {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-reinterpret-cast): the sockets API
-  ::bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a);
-  socklen_t size = sizeof a;
-  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-reinterpret-cast): the sockets API
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size);
-  ::close(fd);
-  return ntohs(a.sin_port);
+  const LoopbackUdpSocket probe;
+  return probe.port();
 }
 
 // The [daemon] table of a test daemon: its socket, every thread SCHED_OTHER and unpinned.
