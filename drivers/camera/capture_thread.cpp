@@ -29,6 +29,10 @@ void CaptureThread::run(const std::stop_token& stop) noexcept {
     const Status status = camera_.next(frame, timeout_ns_);
     if (status == Status::kFrame) {
       camera_.publish(frame);
+      // Frames again after a timeout or a lost device: the status says so (stored on change only).
+      if (last_status_.load(std::memory_order_relaxed) != Status::kFrame) {
+        last_status_.store(Status::kFrame, std::memory_order_relaxed);
+      }
       continue;
     }
     last_status_.store(status, std::memory_order_relaxed);

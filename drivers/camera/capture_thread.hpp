@@ -43,7 +43,8 @@ class CaptureThread {
   void stop();
 
   [[nodiscard]] const platform::ThreadReport& report() const { return thread_->report(); }
-  // The last status next() gave other than a frame (kFrame while there was none yet).
+  // The last status next() gave: kFrame while frames arrive (and before the first call), else
+  // the timeout, lost device or end that interrupted them, until frames come again.
   [[nodiscard]] Status last_status() const noexcept {
     return last_status_.load(std::memory_order_relaxed);
   }

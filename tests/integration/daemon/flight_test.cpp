@@ -231,6 +231,64 @@ TEST(LiveFlightStartup, StartedWithNoMocapServerItWaitsThenFliesWhenOneAppears) 
   land(client, w);
 }
 
+// The devices go away in the air (the whole world stops: no pose, no frames, no link) and come
+// back: the pose failsafe starts the controlled descent, vision is lost, and when a world is there
+// again the daemon's camera reconnects and the poses flow, with no restart.
+TEST(LiveFlightStartup, DevicesLostInTheAirTriggerTheFailsafesAndAreReopened) {
+  SocketDir dir;
+  world::LiveWorldOptions o = world_options(dir);
+  o.crtp_port = free_udp_port();
+  o.natnet_command_port = free_udp_port();
+  const std::string mocap = "natnet://127.0.0.1:" + std::to_string(o.natnet_command_port) +
+                            "?local=127.0.0.1&data_port=" + std::to_string(o.natnet_data_port);
+  auto first = world::LiveWorld::start(o);
+  ASSERT_TRUE(first) << first.error().message;
+  InProcessDaemon d(flight_config("udp://127.0.0.1:" + std::to_string(o.crtp_port), mocap,
+                                  "sim://" + o.camera_socket.string(), dir));
+  ASSERT_TRUE(d.daemon);
+  Client client(d.socket());
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const json s = status(client);
+        return s["flight"].value("pose_valid", false) &&
+               device(s, "camera").value("state", "") == "streaming";
+      },
+      30.0));
+  take_off(client, **first);
+
+  first->reset();  // every device gone at once, in the air
+  json s;
+  bool descent = false;
+  bool vision_lost = false;
+  EXPECT_TRUE(wait_until(
+      [&] {
+        s = status(client);
+        descent = descent || s.value("sub_state", "") == "blind_descent";
+        for (const auto& f : s.value("failsafes", json::array())) {
+          vision_lost = vision_lost || f == "vision_lost";
+        }
+        return descent && vision_lost;
+      },
+      10.0))
+      << s.dump(2);
+  EXPECT_TRUE(wait_until([&] { return status(client).value("state", "") == "idle"; }, 20.0))
+      << status(client).dump(2);  // the blind descent ends with the motors off
+
+  auto second = world::LiveWorld::start(o);
+  ASSERT_TRUE(second) << second.error().message;
+  EXPECT_TRUE(wait_until(
+      [&] {
+        s = status(client);
+        const json camera = device(s, "camera");
+        return s["flight"].value("pose_valid", false) && camera.value("state", "") == "streaming" &&
+               camera.value("reopens", 0) >= 1;
+      },
+      30.0))
+      << s.dump(2);
+  take_off(client, **second);  // and it flies again
+  land(client, **second);
+}
+
 // fbpfd as its executable, flying the live world in the air: the test sends it signals.
 struct DaemonProcess {
   SocketDir dir;
