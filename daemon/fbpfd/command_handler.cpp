@@ -188,9 +188,12 @@ void drain_events(DaemonCore& d) {
     ControlSnapshot s;
     d.snapshot.read(s);
     if (e.kind == control::EventKind::kCommandAccepted) {
-      d.server->send(p.client,
-                     command::encode_ok(p.request_id, {{"accepted", command::command_name(p.kind)},
-                                                       {"state", control::to_string(s.state)}}));
+      d.server->send(
+          p.client,
+          command::encode_ok(p.request_id, {{"accepted", command::command_name(p.kind)},
+                                            {"state", control::to_string(s.state)},
+                                            // The control step that took it (CLOCK_MONOTONIC).
+                                            {"t_s", static_cast<double>(e.t_ns) / 1e9}}));
     } else {
       d.server->send(
           p.client, command::encode_error(p.request_id, ErrorCode::kRejected,

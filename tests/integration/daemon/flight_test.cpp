@@ -182,12 +182,28 @@ TEST_F(LiveFlight, StraightModeLosesLocalizationAndTheStatusSaysVisionLost) {
 // A short flight every build runs (TSan included): take-off, a hop, `stop` in the air.
 TEST_F(LiveFlight, StopMidFlightCutsTheMotorsAndTheyStayOff) {
   take_off(*client, *world);
-  const json reply = command(*client, {{"cmd", "stop"}});
-  ASSERT_TRUE(reply.value("ok", false)) << reply.dump();
-  EXPECT_EQ(reply.value("state", ""), "emergency");
-  // The setpoint of the step that took the stop is the motors-off one; the world sees it as soon
-  // as the link delivers it (bounded here only by the machine, generously).
-  EXPECT_TRUE(wait_until([&] { return !world->truth().motors_on; }, 1.0));
+  // The request goes out; the world's truth is sampled (it steps at 1 kHz) until the motors stop.
+  ASSERT_TRUE(client->send(R"({"id":77,"cmd":"stop"})"
+                           "\n"));
+  std::int64_t off_ns = 0;
+  for (int i = 0; i < 20000 && off_ns == 0; ++i) {
+    const world::LiveWorld::Truth t = world->truth();
+    off_ns = t.motors_on ? 0 : t.t_ns;
+    std::this_thread::sleep_for(std::chrono::microseconds(100));
+  }
+  const json accepted = json::parse(client->line(5000).value_or("{}"), nullptr, false);
+  ASSERT_NE(off_ns, 0) << "the motors never stopped";
+  ASSERT_TRUE(accepted.value("ok", false)) << accepted.dump();
+  EXPECT_EQ(accepted.value("state", ""), "emergency");
+  // The setpoint of the step that took the stop is the motors-off one: from that step to the
+  // firmware model's motors off is the link's delivery, well inside one control period on an idle
+  // machine (printed); the bound here is only the shared machine's, generously.
+  {
+    const double step_s = accepted.value("t_s", 0.0);
+    const double after_ms = (static_cast<double>(off_ns) / 1e9 - step_s) * 1e3;
+    std::cout << "stop: motors off " << after_ms << " ms after the control step that took it\n";
+    EXPECT_LT(after_ms, 100.0);
+  }
   const double z0 = world->truth().position_m.z();
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   EXPECT_FALSE(world->truth().motors_on);
