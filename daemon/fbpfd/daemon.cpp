@@ -204,7 +204,7 @@ Expected<void> Daemon::start() {
 
 int Daemon::run(const std::stop_token& graceful, const std::stop_token& urgent) {
   DaemonCore& d = impl_->d;
-  d.notifier.ready(service_status(status_object(d)));
+  d.notifier.ready(service_status(status_object(d, /*command_stats=*/false)));
   while (!graceful.stop_requested() && !urgent.stop_requested()) {
     platform::sleep_for_ns(kShutdownPollNs * 5);
   }

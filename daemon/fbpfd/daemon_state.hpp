@@ -247,7 +247,9 @@ void run_log(DaemonCore& d, const std::stop_token& stop);
 void run_command(DaemonCore& d, const std::stop_token& stop);
 
 // Status and telemetry (status.cpp).
-[[nodiscard]] nlohmann::json status_object(const DaemonCore& d);
+// `command_stats`: the command server's counters, which only the command thread may read (the
+// main and log threads pass false: systemd's STATUS= line needs none of them).
+[[nodiscard]] nlohmann::json status_object(const DaemonCore& d, bool command_stats = true);
 [[nodiscard]] nlohmann::json telemetry_object(const ControlSnapshot& s);
 [[nodiscard]] const char* failsafe_name(control::Failsafe f);
 [[nodiscard]] nlohmann::json failsafe_list(std::uint32_t bits);

@@ -228,7 +228,9 @@ void run_log(DaemonCore& d, const std::stop_token& stop) {
     measure_rates(d, platform::now_ns());
     if (const std::int64_t t = platform::now_ns(); d.notifier.active()) {
       d.notifier.update(t, d.control_loop.stats().cycles,
-                        d.notifier.status_due(t) ? service_status(status_object(d)) : "");
+                        d.notifier.status_due(t)
+                            ? service_status(status_object(d, /*command_stats=*/false))
+                            : "");
     }
     nap(stop, kTurnNs);
   }

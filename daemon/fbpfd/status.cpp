@@ -150,7 +150,7 @@ json telemetry_object(const ControlSnapshot& s) {
   return o;
 }
 
-json status_object(const DaemonCore& d) {
+json status_object(const DaemonCore& d, bool command_stats) {
   const std::int64_t now = platform::now_ns();
   ControlSnapshot s;
   const bool stepped = d.snapshot.read(s) != 0;
@@ -237,6 +237,9 @@ json status_object(const DaemonCore& d) {
                  {"rejected", d.vision_rejected.load()},
                  {"inliers", s.inliers},
                  {"process", histogram_object(d.vision_process)}};
+  if (!command_stats) {
+    return o;
+  }
   const CommandServerStats c = d.server->stats();
   o["command"] = {{"socket", d.server->options().socket_path.string()},
                   {"group", d.server->options().group},
