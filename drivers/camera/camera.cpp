@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstring>
 
 #include "core/common/enum_names.hpp"
 
@@ -121,7 +122,9 @@ platform::DeviceStatus device_status(const Camera& camera, Status last, std::str
       break;
   }
   if (last != Status::kFrame) {
-    const char* detail = camera.last_error();
+    // Another thread than the camera's reads the published copy, never the buffer being written.
+    std::array<char, 256> published{};
+    const char* detail = camera.published_error(published) ? published.data() : camera.last_error();
     out.set_error(static_cast<int>(last),
                   detail != nullptr && *detail != '\0' ? detail : to_string(last));
   }
@@ -135,6 +138,17 @@ platform::DeviceStatus device_status(const Camera& camera, Status last, std::str
   out.counters.timeouts = s.timeouts;
   out.counters.reopens = s.reopened;
   return out;
+}
+
+void Camera::publish_error() noexcept {
+  std::array<char, 256> copy{};
+  std::memcpy(copy.data(), error_, sizeof error_);
+  copy.back() = '\0';
+  published_error_.publish(copy);
+}
+
+bool Camera::published_error(std::array<char, 256>& out) const noexcept {
+  return published_error_.read(out) != 0;
 }
 
 }  // namespace fbpf::drivers::camera

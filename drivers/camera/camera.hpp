@@ -14,12 +14,14 @@
 // thread (the capture thread, the pool's producer). stats() may be called from any thread.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <string>
 
 #include "core/common/expected.hpp"
 #include "core/rt/frame_pool.hpp"
+#include "core/rt/latest_cell.hpp"
 #include "core/vision/field.hpp"
 #include "drivers/camera/luma_pool.hpp"
 #include "drivers/platform/device_status.hpp"
@@ -127,6 +129,12 @@ class Camera {
   [[nodiscard]] const Format& format() const { return format_; }
   // The last failure, as static or preformatted text (no allocation on the capture thread).
   [[nodiscard]] const char* last_error() const noexcept { return error_; }
+  // The capture thread (the camera's own thread) hands last_error() to other threads: a copy
+  // published through a latest cell (CaptureThread does it after every status but a frame).
+  void publish_error() noexcept;
+  // Any thread: the last published copy, or false when none was published (then last_error(),
+  // on the camera's own thread, is the text).
+  [[nodiscard]] bool published_error(std::array<char, 256>& out) const noexcept;
   // A snapshot of the counters. Any thread.
   [[nodiscard]] Stats stats() const noexcept;
 
@@ -145,6 +153,7 @@ class Camera {
   LumaPool pool_;
   Format format_;         // what start() settled on; the backend fills it
   char error_[256] = "";  // last_error(): the backend writes it in place
+  core::rt::LatestCell<std::array<char, 256>> published_error_;
   // next() before start(): says so in last_error(), naming the source (`scheme` + `path`).
   Status refuse_before_start(const char* scheme, const char* path) noexcept;
 };

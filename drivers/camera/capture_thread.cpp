@@ -35,6 +35,7 @@ void CaptureThread::run(const std::stop_token& stop) noexcept {
       }
       continue;
     }
+    camera_.publish_error();  // before the status that points at it
     last_status_.store(status, std::memory_order_relaxed);
     if (status == Status::kEndOfStream || status == Status::kError) {
       // Release: what the camera wrote (last_error, stats) is visible to whoever sees ended().
