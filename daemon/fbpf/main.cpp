@@ -7,6 +7,7 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include "daemon/common/guarded_main.hpp"
 #include "daemon/fbpf/commands.hpp"
 
 namespace {
@@ -44,13 +45,5 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Whatever the set-up (the logger) or a command throws ends the program with a message.
-  try {
-    return run(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "fbpf: " << e.what() << '\n';
-  } catch (...) {
-    std::cerr << "fbpf: unknown exception\n";
-  }
-  return EXIT_FAILURE;
+  return fbpf::common::guarded_main("fbpf", EXIT_FAILURE, [&] { return run(argc, argv); });
 }

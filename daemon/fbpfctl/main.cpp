@@ -19,6 +19,7 @@
 
 #include "core/proto/command/command.hpp"
 #include "core/proto/command/line_assembler.hpp"
+#include "daemon/common/guarded_main.hpp"
 
 namespace {
 
@@ -350,13 +351,5 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // An exception (out of memory, a bug) ends the client with a message, never an abort.
-  try {
-    return run(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "fbpfctl: " << e.what() << '\n';
-  } catch (...) {
-    std::cerr << "fbpfctl: unknown exception\n";
-  }
-  return kExitRefused;
+  return fbpf::common::guarded_main("fbpfctl", kExitRefused, [&] { return run(argc, argv); });
 }

@@ -12,6 +12,7 @@
 #include <spdlog/spdlog.h>
 
 #include "daemon/common/config.hpp"
+#include "daemon/common/guarded_main.hpp"
 #include "daemon/common/stop_signals.hpp"
 #include "daemon/fbpfd/daemon.hpp"
 
@@ -83,14 +84,5 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Whatever the set-up (the logger, a thread) throws ends the program with a message; the
-  // daemon's destructor has then stopped the motors and every thread.
-  try {
-    return run(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "fbpfd: " << e.what() << '\n';
-  } catch (...) {
-    std::cerr << "fbpfd: unknown exception\n";
-  }
-  return kExitFailure;
+  return fbpf::common::guarded_main("fbpfd", kExitFailure, [&] { return run(argc, argv); });
 }

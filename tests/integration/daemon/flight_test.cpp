@@ -211,17 +211,31 @@ TEST_F(LiveFlight, StopMidFlightCutsTheMotorsAndTheyStayOff) {
   EXPECT_EQ(status(*client).value("state", ""), "emergency");
 }
 
+// A world whose ports are chosen before it starts, so that a daemon can be configured for it
+// (and started) while no world is there yet.
+struct FixedPorts {
+  world::LiveWorldOptions options;
+  std::string mocap_uri;
+
+  explicit FixedPorts(const SocketDir& dir) : options(world_options(dir)) {
+    options.crtp_port = free_udp_port();
+    options.natnet_command_port = free_udp_port();
+    mocap_uri = "natnet://127.0.0.1:" + std::to_string(options.natnet_command_port) +
+                "?local=127.0.0.1&data_port=" + std::to_string(options.natnet_data_port);
+  }
+  [[nodiscard]] std::string config(const SocketDir& dir) const {
+    return flight_config("udp://127.0.0.1:" + std::to_string(options.crtp_port), mocap_uri,
+                         "sim://" + options.camera_socket.string(), dir);
+  }
+};
+
 // A service starts before Motive streams: the daemon waits, then flies once poses arrive.
 TEST(LiveFlightStartup, StartedWithNoMocapServerItWaitsThenFliesWhenOneAppears) {
   SocketDir dir;
-  world::LiveWorldOptions o = world_options(dir);
-  o.crtp_port = free_udp_port();
-  o.natnet_command_port = free_udp_port();
-  const std::string mocap = "natnet://127.0.0.1:" + std::to_string(o.natnet_command_port) +
-                            "?local=127.0.0.1&data_port=" + std::to_string(o.natnet_data_port);
-  InProcessDaemon d(flight_config("udp://127.0.0.1:" + std::to_string(o.crtp_port), mocap,
-                                  "sim://" + o.camera_socket.string(), dir) +
-                    "");
+  const FixedPorts fixed(dir);
+  const world::LiveWorldOptions& o = fixed.options;
+  const std::string& mocap = fixed.mocap_uri;
+  InProcessDaemon d(fixed.config(dir));
   ASSERT_TRUE(d.daemon);
   Client client(d.daemon->socket_path());
   ASSERT_TRUE(wait_until(
@@ -252,15 +266,11 @@ TEST(LiveFlightStartup, StartedWithNoMocapServerItWaitsThenFliesWhenOneAppears) 
 // again the daemon's camera reconnects and the poses flow, with no restart.
 TEST(LiveFlightStartup, DevicesLostInTheAirTriggerTheFailsafesAndAreReopened) {
   SocketDir dir;
-  world::LiveWorldOptions o = world_options(dir);
-  o.crtp_port = free_udp_port();
-  o.natnet_command_port = free_udp_port();
-  const std::string mocap = "natnet://127.0.0.1:" + std::to_string(o.natnet_command_port) +
-                            "?local=127.0.0.1&data_port=" + std::to_string(o.natnet_data_port);
+  const FixedPorts fixed(dir);
+  const world::LiveWorldOptions& o = fixed.options;
   auto first = world::LiveWorld::start(o);
   ASSERT_TRUE(first) << first.error().message;
-  InProcessDaemon d(flight_config("udp://127.0.0.1:" + std::to_string(o.crtp_port), mocap,
-                                  "sim://" + o.camera_socket.string(), dir));
+  InProcessDaemon d(fixed.config(dir));
   ASSERT_TRUE(d.daemon);
   Client client(d.socket());
   ASSERT_TRUE(wait_until(
