@@ -209,11 +209,6 @@ void run_control(DaemonCore& d, const std::stop_token& stop) {
     const std::int64_t step_ns = platform::now_ns() - s0;
     d.step_time.record(step_ns);
     c.step_events_dropped += out.events.dropped();
-    for (const control::Event& e : out.events) {
-      if (!d.events.try_push(e)) {
-        d.events_dropped.add();
-      }
-    }
     note_navigation(c, out, command, t, new_vision, d.vision_local.inliers);
     if (d.motors_off_requested.load(std::memory_order_acquire)) {
       d.motors_off_steps.fetch_add(1, std::memory_order_acq_rel);
@@ -231,6 +226,13 @@ void run_control(DaemonCore& d, const std::stop_token& stop) {
       }
     }
     publish_snapshot(d, c, out, t, step_ns);
+    // The events after the snapshot: whoever answers a command from them reads a state at least
+    // as new as the step that took it.
+    for (const control::Event& e : out.events) {
+      if (!d.events.try_push(e)) {
+        d.events_dropped.add();
+      }
+    }
     return true;
   });
 }
