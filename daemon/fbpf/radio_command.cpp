@@ -319,8 +319,10 @@ int run_setpoint(const SetpointOptions& o) {
 }
 
 void add_common(CLI::App* cmd, CommonOptions& o) {
-  cmd->add_option("URI", o.uri,
-                  "radio://DONGLE/CHANNEL/RATE/ADDRESS[?safelink=0|1] or udp://HOST:PORT")
+  cmd->add_option(
+         "URI", o.uri,
+         "radio://DONGLE/CHANNEL/RATE/ADDRESS[?safelink=0|1&autoping=0|1] (DONGLE an index, * "
+         "or a serial; docs/crtp.md §8) or udp://HOST:PORT")
       ->required();
   cmd->add_option("--config", o.config, "Configuration file; its [radio] table sets the radio")
       ->check(CLI::ExistingFile);

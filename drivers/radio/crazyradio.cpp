@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cstring>
+#include <string_view>
 
 #include <libusb-1.0/libusb.h>
 
@@ -165,6 +167,16 @@ Expected<std::vector<DongleInfo>> Crazyradio::list(UsbContext& usb) {
   return out;
 }
 
+namespace {
+// USB serials are hex digits; cflib upper-cases the one in a URI before comparing.
+bool same_serial(std::string_view a, std::string_view b) {
+  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
+           return std::toupper(static_cast<unsigned char>(x)) ==
+                  std::toupper(static_cast<unsigned char>(y));
+         });
+}
+}  // namespace
+
 Expected<std::unique_ptr<Crazyradio>> Crazyradio::open(UsbContext& usb, const RadioUri& uri,
                                                        UsbTimeouts timeouts) {
   DeviceList list;
@@ -177,7 +189,7 @@ Expected<std::unique_ptr<Crazyradio>> Crazyradio::open(UsbContext& usb, const Ra
   std::string last_error = "no Crazyradio (1915:7777) found";
   for (std::size_t i = 0; i < found.size(); ++i) {
     const bool by_index = uri.dongle_serial.empty();
-    if (by_index && static_cast<int>(i) != uri.dongle_index) {
+    if (by_index && uri.dongle_index != kAnyDongle && static_cast<int>(i) != uri.dongle_index) {
       continue;
     }
     libusb_device_handle* handle = nullptr;
@@ -187,7 +199,7 @@ Expected<std::unique_ptr<Crazyradio>> Crazyradio::open(UsbContext& usb, const Ra
       continue;
     }
     DongleInfo info = describe(found[i], static_cast<int>(i), handle);
-    if (!by_index && info.serial != uri.dongle_serial) {
+    if (!by_index && !same_serial(info.serial, uri.dongle_serial)) {
       libusb_close(handle);
       continue;
     }
@@ -209,6 +221,10 @@ Expected<std::unique_ptr<Crazyradio>> Crazyradio::open(UsbContext& usb, const Ra
   }
   if (!uri.dongle_serial.empty()) {
     return make_error("no Crazyradio with serial " + uri.dongle_serial + " (" + last_error + ")");
+  }
+  if (uri.dongle_index == kAnyDongle && !found.empty()) {
+    return make_error("no free Crazyradio among the " + std::to_string(found.size()) + " found (" +
+                      last_error + ")");
   }
   if (found.empty() || uri.dongle_index >= static_cast<int>(found.size())) {
     return make_error("no Crazyradio number " + std::to_string(uri.dongle_index) + " (" +

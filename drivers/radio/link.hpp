@@ -68,6 +68,9 @@ class Link {
 
   // True when downlink needs polling with null packets (radio), false for UDP.
   [[nodiscard]] virtual bool needs_polling() const = 0;
+  // True when the radio thread polls with null packets while it has nothing else to send (the
+  // URI's autoping, default on). Requests that wait for a reply poll regardless.
+  [[nodiscard]] virtual bool polls_when_idle() const { return needs_polling(); }
   // A descriptor that polls readable when receive() has a packet waiting (UDP: the socket), or
   // -1 (radio: downlink only in acks). The radio thread waits on it beside its wake-up.
   [[nodiscard]] virtual int readable_fd() const { return -1; }

@@ -36,6 +36,7 @@ class RadioLink final : public Link {
   Exchange exchange(const crtp::Packet& up, std::int64_t now_ns) override;
   bool receive(crtp::Packet& out, std::int64_t timeout_ns) override;
   [[nodiscard]] bool needs_polling() const override { return true; }
+  [[nodiscard]] bool polls_when_idle() const override { return options_.uri.autoping; }
   [[nodiscard]] const LinkCounters& counters() const override { return counters_; }
 
   [[nodiscard]] const DongleInfo& dongle() const { return dongle_; }

@@ -211,7 +211,7 @@ void RadioWorker::run(const std::stop_token& stop) {
       send_latest(latest, Kind::kPose);
     } else if (uplink_.try_pop(packet)) {
       send({packet, now_ns}, Kind::kQueued, now_ns);
-    } else if (link_->needs_polling() && now_ns - last_send_ns_ >= options_.poll_period_ns) {
+    } else if (link_->polls_when_idle() && now_ns - last_send_ns_ >= options_.poll_period_ns) {
       send({crtp::null_packet(), now_ns}, Kind::kQueued, now_ns);
     } else if (crtp::Packet down; !link_->needs_polling() && link_->receive(down, 0)) {
       if (!downlink_.try_push(down)) {
@@ -219,7 +219,7 @@ void RadioWorker::run(const std::stop_token& stop) {
       }
     } else {
       // Idle: until a publish, a downlink datagram, the next null packet or idle_wait_ns.
-      const std::int64_t until_poll_ns = link_->needs_polling()
+      const std::int64_t until_poll_ns = link_->polls_when_idle()
                                              ? last_send_ns_ + options_.poll_period_ns - now_ns
                                              : options_.idle_wait_ns;
       wait_for_work(std::min(options_.idle_wait_ns, until_poll_ns));

@@ -1,5 +1,6 @@
 #include "drivers/radio/uri.hpp"
 
+#include <cctype>
 #include <charconv>
 #include <cstdio>
 #include <vector>
@@ -32,42 +33,118 @@ bool parse_number(std::string_view text, T& out, int base = 10) {
   return ec == std::errc() && end == text.data() + text.size();
 }
 
+bool equals_ignoring_case(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) {
+    return false;
+  }
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (std::toupper(static_cast<unsigned char>(a[i])) !=
+        std::toupper(static_cast<unsigned char>(b[i]))) {
+      return false;
+    }
+  }
+  return true;
+}
+
+std::string upper(std::string_view text) {
+  std::string out(text);
+  for (char& c : out) {
+    c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  }
+  return out;
+}
+
+// One query key of a radio URI applied to `r`, or the reason it cannot be.
+Expected<void> apply_radio_option(const core::QueryParam& option, RadioUri& r) {
+  const auto flag = [&](bool& out) -> Expected<void> {
+    if (option.value != "0" && option.value != "1") {
+      return make_error(option.key + ": expected 0 or 1, got \"" + option.value + "\"");
+    }
+    out = option.value == "1";
+    return {};
+  };
+  if (option.key == "safelink") {
+    return flag(r.safelink);
+  }
+  if (option.key == "autoping") {
+    return flag(r.autoping);
+  }
+  if (option.key == "ackfilter") {
+    bool on = true;
+    if (auto ok = flag(on); !ok) {
+      return ok;
+    }
+    if (!on) {
+      return make_error("ackfilter=0 is not supported: fbpf never delivers empty acks");
+    }
+    return {};
+  }
+  if (option.key == "broadcast") {
+    bool on = false;
+    if (auto ok = flag(on); !ok) {
+      return ok;
+    }
+    if (on) {
+      return make_error(
+          "broadcast=1 is not supported: a broadcast link has no acks (fbpf flies one vehicle a "
+          "link)");
+    }
+    return {};
+  }
+  if (option.key == "rate_limit") {
+    return make_error(
+        "rate_limit is not supported: fbpf sends one setpoint a control period (100 Hz) and "
+        "polls at [radio] poll_period_ms when idle");
+  }
+  return make_error("unknown option \"" + option.key +
+                    "\" (known: safelink=0|1, autoping=0|1, ackfilter=1, broadcast=0)");
+}
+
 Expected<LinkUri> parse_radio(std::string_view uri, std::string_view rest) {
   RadioUri r;
+  r.channel = kDefaultChannel;
   std::string_view query;
   if (const auto q = rest.find('?'); q != std::string_view::npos) {
     query = rest.substr(q + 1);
     rest = rest.substr(0, q);
   }
   const auto parts = split(rest, '/');
-  if (parts.size() < 2 || parts.size() > 4 || parts[0].empty()) {
-    return make_error(std::string(uri) + ": expected radio://DONGLE/CHANNEL[/RATE[/ADDRESS]]");
+  if (parts.size() > 4 || parts[0].empty()) {
+    return make_error(std::string(uri) + ": expected radio://DONGLE[/CHANNEL[/RATE[/ADDRESS]]]");
   }
-  if (!parse_number(parts[0], r.dongle_index)) {
-    r.dongle_serial = std::string(parts[0]);
-    r.dongle_index = -1;
+  if (parts[0] == "*") {
+    r.dongle_index = kAnyDongle;
+  } else if (!parse_number(parts[0], r.dongle_index)) {
+    r.dongle_serial = upper(parts[0]);
+    r.dongle_index = kAnyDongle;
   } else if (r.dongle_index < 0) {
     return make_error(std::string(uri) + ": dongle index must be >= 0");
   }
-  unsigned channel = 0;
-  if (!parse_number(parts[1], channel) || channel > kMaxChannel) {
-    return make_error(std::string(uri) + ": channel must be 0-125");
+  if (parts.size() >= 2) {
+    unsigned channel = 0;
+    if (!parse_number(parts[1], channel) || channel > kMaxChannel) {
+      return make_error(std::string(uri) + ": channel must be 0-125");
+    }
+    r.channel = static_cast<std::uint8_t>(channel);
   }
-  r.channel = static_cast<std::uint8_t>(channel);
   if (parts.size() >= 3) {
-    if (parts[2] == "250K") {
+    if (equals_ignoring_case(parts[2], "250K")) {
       r.datarate = Datarate::k250K;
-    } else if (parts[2] == "1M") {
+    } else if (equals_ignoring_case(parts[2], "1M")) {
       r.datarate = Datarate::k1M;
-    } else if (parts[2] == "2M") {
+    } else if (equals_ignoring_case(parts[2], "2M")) {
       r.datarate = Datarate::k2M;
     } else {
       return make_error(std::string(uri) + ": rate must be 250K, 1M or 2M");
     }
   }
   if (parts.size() == 4) {
-    if (parts[3].size() != 10 || !parse_number(parts[3], r.address, 16)) {
-      return make_error(std::string(uri) + ": address must be 10 hex digits (e.g. E7E7E7E7E7)");
+    if (parts[3] == "*") {
+      return make_error(std::string(uri) +
+                        ": address \"*\" (sniffing every address) is not supported");
+    }
+    if (parts[3].size() > 10 || !parse_number(parts[3], r.address, 16)) {
+      return make_error(std::string(uri) + ": address must be 1-10 hex digits (e.g. E7E7E7E7E7)");
     }
   }
   auto options = core::parse_uri_query(query);
@@ -75,15 +152,9 @@ Expected<LinkUri> parse_radio(std::string_view uri, std::string_view rest) {
     return make_error(std::string(uri) + ": " + options.error().message);
   }
   for (const core::QueryParam& option : *options) {
-    if (option.key != "safelink") {
-      return make_error(std::string(uri) + ": unknown option \"" + option.key +
-                        "\" (known: safelink=0|1)");
+    if (auto ok = apply_radio_option(option, r); !ok) {
+      return make_error(std::string(uri) + ": " + ok.error().message);
     }
-    if (option.value != "0" && option.value != "1") {
-      return make_error(std::string(uri) + ": safelink: expected 0 or 1, got \"" + option.value +
-                        "\"");
-    }
-    r.safelink = option.value == "1";
   }
   return LinkUri{r};
 }
@@ -113,6 +184,11 @@ Expected<LinkUri> parse_udp(std::string_view uri, std::string_view rest) {
 Expected<LinkUri> parse_link_uri(std::string_view uri) {
   constexpr std::string_view kRadio = "radio://";
   constexpr std::string_view kUdp = "udp://";
+  if (uri.starts_with("usb://")) {
+    return make_error(std::string(uri) +
+                      ": a Crazyflie on a USB cable is not supported; use a Crazyradio "
+                      "(radio://...) or CrazySim (udp://...)");
+  }
   if (uri.starts_with(kRadio)) {
     return parse_radio(uri, uri.substr(kRadio.size()));
   }
@@ -141,9 +217,19 @@ std::string to_string(const LinkUri& uri) {
   const auto& r = std::get<RadioUri>(uri);
   char address[16];
   std::snprintf(address, sizeof address, "%010llX", static_cast<unsigned long long>(r.address));
-  return "radio://" + (r.dongle_serial.empty() ? std::to_string(r.dongle_index) : r.dongle_serial) +
-         "/" + std::to_string(r.channel) + "/" + to_string(r.datarate) + "/" + address +
-         (r.safelink ? "" : "?safelink=0");
+  std::string dongle = r.dongle_serial;
+  if (dongle.empty()) {
+    dongle = r.dongle_index == kAnyDongle ? "*" : std::to_string(r.dongle_index);
+  }
+  std::string query;
+  if (!r.safelink) {
+    query += "safelink=0";
+  }
+  if (!r.autoping) {
+    query += std::string(query.empty() ? "" : "&") + "autoping=0";
+  }
+  return "radio://" + dongle + "/" + std::to_string(r.channel) + "/" + to_string(r.datarate) + "/" +
+         address + (query.empty() ? "" : "?" + query);
 }
 
 }  // namespace fbpf::drivers::radio

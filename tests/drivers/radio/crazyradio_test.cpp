@@ -433,3 +433,16 @@ TEST_F(CrazyradioTest, OpenFailsCleanlyWithoutTheDongle) {
   auto by_serial = RadioLink::open(options("radio://NOPE/80"), 0);
   EXPECT_FALSE(by_serial);
 }
+
+// `radio://*/...` (crazyflie-link-cpp's "any dongle") opens the first free one; a serial in
+// lower case (as people copy it) finds the dongle as cflib's upper-case comparison does.
+TEST_F(CrazyradioTest, AnyDongleAndSerialInEitherCase) {
+  FakeCrazyradio fake({.serial = "FBPF00AB"});
+  auto any = RadioLink::open(options("radio://*/80/2M/E7E7E7E7E7"), 0);
+  ASSERT_TRUE(any) << any.error().message;
+  EXPECT_EQ(any.value()->dongle().serial, "FBPF00AB");
+  any.value().reset();
+  auto lower = RadioLink::open(options("radio://fbpf00ab/80"), 0);
+  ASSERT_TRUE(lower) << lower.error().message;
+  EXPECT_EQ(lower.value()->dongle().serial, "FBPF00AB");
+}

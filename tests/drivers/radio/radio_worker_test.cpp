@@ -38,9 +38,10 @@ class RadioWorkerTest : public ::testing::Test {
   }
 
   // A started worker on the fake's radio link.
-  std::unique_ptr<RadioWorker> start(const WorkerOptions& options) {
+  std::unique_ptr<RadioWorker> start(const WorkerOptions& options,
+                                     const char* uri = "radio://0/80/2M/E7E7E7E7E7") {
     RadioLinkOptions o;
-    o.uri = std::get<RadioUri>(*parse_link_uri("radio://0/80/2M/E7E7E7E7E7"));
+    o.uri = std::get<RadioUri>(*parse_link_uri(uri));
     o.timeouts.in_ms = 500;
     auto link = RadioLink::open(o, platform::now_ns());
     EXPECT_TRUE(link) << link.error().message;
@@ -180,4 +181,27 @@ TEST_F(RadioWorkerTest, FailingSetpointIsDroppedOnceOlderThanItsMaxAge) {
   EXPECT_EQ(s.setpoints_dropped, 1U);
   EXPECT_EQ(s.setpoints_superseded, 0U);
   EXPECT_EQ(accepted(fake_), (Accepted{{'S', 2}}));
+}
+
+// The URI's autoping (crazyflie-link-cpp's key): on by default, an idle worker polls the downlink
+// with null packets; `autoping=0` sends nothing while there is nothing to send, and a publish
+// still goes out at once.
+TEST_F(RadioWorkerTest, AutopingOffSendsNothingWhileIdle) {
+  auto polling = start({});
+  ASSERT_TRUE(polling);
+  const std::uint64_t sent0 = polling->status().counters.sent;
+  const LinkStatus polled =
+      stop_when(*polling, [sent0](const LinkStatus& l) { return l.counters.sent > sent0 + 3; });
+  EXPECT_GT(polled.counters.sent, sent0 + 3) << "null polls while idle";
+
+  auto quiet = start({}, "radio://0/80/2M/E7E7E7E7E7?autoping=0");
+  ASSERT_TRUE(quiet);
+  const std::uint64_t sent1 = quiet->status().counters.sent;
+  // Fifty poll periods of nothing to send.
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_EQ(quiet->status().counters.sent, sent1) << "no null packet with autoping=0";
+  quiet->publish_pose(pose(1.0F), platform::now_ns());
+  const LinkStatus s = stop_when(*quiet, [](const LinkStatus& l) { return l.poses_sent == 1; });
+  EXPECT_EQ(s.poses_sent, 1U);
+  EXPECT_EQ(s.counters.sent, sent1 + 1) << "the pose, and nothing else";
 }

@@ -29,9 +29,9 @@ TEST(LinkUri, RadioForms) {
 
 TEST(LinkUri, RadioErrors) {
   for (const char* bad :
-       {"radio://", "radio://0", "radio://0/126", "radio://0/80/3M", "radio://0/80/2M/E7E7",
+       {"radio://", "radio://0/126", "radio://0/80/3M", "radio://0/80/2M/E7E7E7E7E7E7",
         "radio://0/80/2M/E7E7E7E7EG", "radio://0/80/2M/E7E7E7E7E7?safelink=2", "radio://-1/80",
-        "radio://0/80/2M/E7E7E7E7E7/x", "serial://x"}) {
+        "radio://0/80/2M/E7E7E7E7E7/x", "radio://0/80/2M/", "radio:///80", "serial://x"}) {
     EXPECT_FALSE(parse_link_uri(bad)) << bad;
   }
 }
@@ -73,4 +73,65 @@ TEST(LinkUri, Udp) {
   EXPECT_FALSE(parse_link_uri("udp://host:0"));
   EXPECT_FALSE(parse_link_uri("udp://host:70000"));
   EXPECT_FALSE(parse_link_uri("udp://:19850"));
+}
+
+// The forms crazyflie-link-cpp (Crazyswarm2) and cflib write: `*` for any dongle, `radio://0`
+// alone, either case for the rate and the address, short addresses zero-padded.
+TEST(LinkUri, RadioFormsOfTheEcosystem) {
+  auto any = parse_link_uri("radio://*/80/2M/E7E7E7E7E7");
+  ASSERT_TRUE(any) << any.error().message;
+  EXPECT_EQ(std::get<RadioUri>(*any).dongle_index, kAnyDongle);
+  EXPECT_TRUE(std::get<RadioUri>(*any).dongle_serial.empty()) << "`*` is not a serial";
+  EXPECT_EQ(to_string(*any), "radio://*/80/2M/E7E7E7E7E7");
+
+  auto bare = parse_link_uri("radio://0");
+  ASSERT_TRUE(bare) << bare.error().message;
+  EXPECT_EQ(std::get<RadioUri>(*bare).channel, kDefaultChannel) << "cflib's channel 2";
+  EXPECT_EQ(std::get<RadioUri>(*bare).datarate, Datarate::k2M);
+  EXPECT_EQ(std::get<RadioUri>(*bare).address, kDefaultAddress);
+
+  auto lower = parse_link_uri("radio://0/80/2m/e7e7e7e7e7");
+  ASSERT_TRUE(lower) << lower.error().message;
+  EXPECT_EQ(std::get<RadioUri>(*lower).datarate, Datarate::k2M);
+  EXPECT_EQ(std::get<RadioUri>(*lower).address, 0xE7E7E7E7E7U);
+  EXPECT_EQ(std::get<RadioUri>(*parse_link_uri("radio://0/80/250k")).datarate, Datarate::k250K);
+  EXPECT_EQ(std::get<RadioUri>(*parse_link_uri("radio://0/80/1m")).datarate, Datarate::k1M);
+
+  auto short_address = parse_link_uri("radio://0/80/2M/E7");
+  ASSERT_TRUE(short_address) << short_address.error().message;
+  EXPECT_EQ(std::get<RadioUri>(*short_address).address, 0xE7U);
+  EXPECT_EQ(to_string(*short_address), "radio://0/80/2M/00000000E7");
+
+  auto serial = parse_link_uri("radio://fbpf0001/80");
+  ASSERT_TRUE(serial);
+  EXPECT_EQ(std::get<RadioUri>(*serial).dongle_serial, "FBPF0001") << "compared upper-case";
+}
+
+namespace {
+// The URI is refused with a message that starts with it and says `says`.
+void expect_refused(const char* uri, const char* says) {
+  const auto e = parse_link_uri(uri);
+  ASSERT_FALSE(e) << uri;
+  EXPECT_NE(e.error().message.find(says), std::string::npos) << e.error().message;
+  EXPECT_EQ(e.error().message.rfind(uri, 0), 0U) << "the URI first: " << e.error().message;
+}
+}  // namespace
+
+// link-cpp's and cflib's query keys: each works or is refused with a message naming it.
+TEST(LinkUri, RadioQueryKeysOfTheEcosystem) {
+  auto keys =
+      parse_link_uri("radio://*/80/2M/E7E7E7E7E7?safelink=0&autoping=0&ackfilter=1&broadcast=0");
+  ASSERT_TRUE(keys) << keys.error().message;
+  const auto& r = std::get<RadioUri>(*keys);
+  EXPECT_FALSE(r.safelink);
+  EXPECT_FALSE(r.autoping);
+  EXPECT_EQ(to_string(*keys), "radio://*/80/2M/E7E7E7E7E7?safelink=0&autoping=0");
+  EXPECT_TRUE(std::get<RadioUri>(*parse_link_uri("radio://0/80")).autoping) << "on by default";
+
+  expect_refused("radio://0/80/2M/E7E7E7E7E7?ackfilter=0", "ackfilter=0 is not supported");
+  expect_refused("radio://0/80/2M/E7E7E7E7E7?broadcast=1", "broadcast=1 is not supported");
+  expect_refused("radio://0/80/2M/E7E7E7E7E7?rate_limit=100", "rate_limit is not supported");
+  expect_refused("radio://0/80/2M/E7E7E7E7E7?autoping=yes", "autoping: expected 0 or 1");
+  expect_refused("radio://*/80/2M/*", "address \"*\"");
+  expect_refused("usb://0", "USB cable is not supported");
 }
