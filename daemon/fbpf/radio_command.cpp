@@ -99,6 +99,17 @@ radio::RequestOptions request_options(int timeout_ms) {
 }
 
 void print_counters(const radio::LinkCounters& c) {
+  if (!c.has_acks) {
+    // CRTP over UDP: nothing is acked, so there is no ack rate or quality to report; the echo
+    // replies (ping) are the measure of delivery.
+    std::printf(
+        "link: udp sent=%llu received=%llu errors=%llu (UDP has no acks: delivery is measured by "
+        "replies)\n",
+        static_cast<unsigned long long>(c.sent),
+        static_cast<unsigned long long>(c.downlink_packets),
+        static_cast<unsigned long long>(c.io_errors + c.bad_responses));
+    return;
+  }
   std::printf(
       "link: sent=%llu acked=%llu no_ack=%llu timeouts=%llu errors=%llu ack_rate=%.3f "
       "link_quality_pct=%.1f safelink=%s\n",
@@ -350,7 +361,8 @@ void add_radio_command(CLI::App& app, int& exit_code) {
 
   auto ping = std::make_shared<PingOptions>();
   CLI::App* p = radio_cmd->add_subcommand(
-      "ping", "Echo round trips on link port 15:0: times, ack rate, link quality");
+      "ping",
+      "Echo round trips on link port 15:0: times; on a radio also ack rate and link quality");
   add_common(p, ping->common);
   p->add_option("--count", ping->count, "Number of echoes (default 10)")
       ->check(CLI::Range(1, 100000));

@@ -211,9 +211,12 @@ json status_object(const DaemonCore& d, bool command_stats) {
 
   if (drivers::radio::RadioWorker* radio = d.radio_ptr.load(std::memory_order_acquire)) {
     const drivers::radio::LinkStatus l = radio->status();
+    // Over UDP nothing is acked: no quality, no ack rate (null), and "acks" says why.
+    const bool acks = l.counters.has_acks;
     o["link"] = {{"connected", l.counters.connected},
-                 {"quality_pct", r3(l.counters.link_quality_pct)},
-                 {"ack_rate", r3(l.counters.ack_rate)},
+                 {"acks", acks},
+                 {"quality_pct", acks ? json(r3(l.counters.link_quality_pct)) : json(nullptr)},
+                 {"ack_rate", acks ? json(r3(l.counters.ack_rate)) : json(nullptr)},
                  {"last_error", drivers::radio::to_string(l.last_error)},
                  {"setpoints_sent", l.setpoints_sent},
                  {"setpoints_overwritten", l.setpoints_overwritten},

@@ -52,6 +52,9 @@ struct LinkCounters {
   float ack_rate = 0.0F;
   bool connected = false;
   bool safelink = false;
+  // False for UDP: nothing is acked there, `acked` counts datagrams the socket took, and quality
+  // and ack rate mean nothing (replies to echo packets are what can be measured).
+  bool has_acks = true;
 };
 
 class Link {

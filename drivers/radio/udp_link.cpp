@@ -58,14 +58,24 @@ Expected<std::unique_ptr<UdpLink>> UdpLink::open(const UdpUri& uri) {
   if (!fd) {
     return Unexpected(fd.error());
   }
-  std::unique_ptr<UdpLink> link(new UdpLink(*fd));
+  std::unique_ptr<UdpLink> link(new UdpLink(*fd, uri.handshake));
   link->counters_.connected = true;
-  link->counters_.link_quality_pct = 100.0F;
-  link->counters_.ack_rate = 1.0F;
+  link->counters_.has_acks = false;
+  if (uri.handshake) {
+    constexpr std::uint8_t kConnect = 0xF3;
+    if (send(*fd, &kConnect, 1, MSG_DONTWAIT | MSG_NOSIGNAL) != 1) {
+      return make_error(to_string(LinkUri{uri}) +
+                        ": sending the handshake: " + std::strerror(errno));
+    }
+  }
   return link;
 }
 
 UdpLink::~UdpLink() {
+  if (handshake_) {
+    constexpr std::uint8_t kDisconnect = 0xF4;
+    (void)send(fd_, &kDisconnect, 1, MSG_DONTWAIT | MSG_NOSIGNAL);
+  }
   close(fd_);
 }
 

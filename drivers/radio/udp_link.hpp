@@ -1,5 +1,7 @@
 // CRTP over UDP (docs/crtp.md §5): one datagram = one CRTP packet (header + 0..30 bytes),
-// no acks, no safelink, no polling, as cflib's current udp driver and CrazySim speak it.
+// no acks, no safelink, no polling, as cflib's current udp driver and CrazySim speak it. With
+// `?handshake=1` (CrazySim's older Gazebo plugin) a lone 0xF3 is sent on open and a lone 0xF4
+// on close; both are also CRTP packets a firmware ignores (a null packet, an empty echo).
 // Thread context: thread-bound. exchange() and receive() do not allocate; open() resolves the
 // host (allocates).
 #pragma once
@@ -30,12 +32,13 @@ class UdpLink final : public Link {
   [[nodiscard]] const LinkCounters& counters() const override { return counters_; }
 
  private:
-  explicit UdpLink(int fd) : fd_(fd) {}
+  UdpLink(int fd, bool handshake) : fd_(fd), handshake_(handshake) {}
   // One datagram if any is waiting (or arrives within timeout_ns); malformed ones are counted
   // and skipped.
   bool read_one(crtp::Packet& out, std::int64_t timeout_ns);
 
   int fd_;
+  bool handshake_;
   LinkCounters counters_;
 };
 

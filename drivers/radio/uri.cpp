@@ -161,6 +161,24 @@ Expected<LinkUri> parse_radio(std::string_view uri, std::string_view rest) {
 
 Expected<LinkUri> parse_udp(std::string_view uri, std::string_view rest) {
   UdpUri u;
+  if (const auto q = rest.find('?'); q != std::string_view::npos) {
+    auto options = core::parse_uri_query(rest.substr(q + 1));
+    if (!options) {
+      return make_error(std::string(uri) + ": " + options.error().message);
+    }
+    for (const core::QueryParam& option : *options) {
+      if (option.key != "handshake") {
+        return make_error(std::string(uri) + ": unknown option \"" + option.key +
+                          "\" (known: handshake=0|1)");
+      }
+      if (option.value != "0" && option.value != "1") {
+        return make_error(std::string(uri) + ": handshake: expected 0 or 1, got \"" + option.value +
+                          "\"");
+      }
+      u.handshake = option.value == "1";
+    }
+    rest = rest.substr(0, q);
+  }
   if (rest.empty()) {
     return make_error(std::string(uri) + ": expected udp://HOST[:PORT]");
   }
@@ -212,7 +230,8 @@ const char* to_string(Datarate rate) {
 
 std::string to_string(const LinkUri& uri) {
   if (const auto* u = std::get_if<UdpUri>(&uri)) {
-    return "udp://" + u->host + ":" + std::to_string(u->port);
+    return "udp://" + u->host + ":" + std::to_string(u->port) +
+           (u->handshake ? "?handshake=1" : "");
   }
   const auto& r = std::get<RadioUri>(uri);
   char address[16];

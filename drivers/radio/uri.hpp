@@ -11,6 +11,7 @@
 //            downlink when nothing else is sent), ackfilter=1 (empty acks are never delivered;
 //            0 is refused), broadcast=0 (1 is refused: no acks, nothing to poll), rate_limit=N
 //            (cflib's packets per second: refused, the daemon sends at its control rate).
+// `udp://HOST[:PORT][?handshake=0|1]`: see UdpUri.
 // `usb://N` (a Crazyflie on a USB cable) is refused with a message saying so.
 // The query follows core/common/uri_query.hpp (percent-decoded); unknown keys are errors naming
 // the key. Thread context: any (start-up and tools; allocates).
@@ -49,6 +50,10 @@ struct RadioUri {
 struct UdpUri {
   std::string host = "127.0.0.1";
   std::uint16_t port = kDefaultUdpPort;
+  // `?handshake=1`: CrazySim's older Gazebo plugin, which forwards nothing until the client
+  // sends a lone 0xF3 and takes a lone 0xF4 as its disconnect. Off: the current cflib
+  // convention (no handshake; a lone 0xFF is the scan probe).
+  bool handshake = false;
 };
 
 using LinkUri = std::variant<RadioUri, UdpUri>;

@@ -108,6 +108,29 @@ TEST(UdpLink, ScanFindsAPeerThatAnswersTheProbe) {
   EXPECT_EQ(found[0], peer.port());
 }
 
+// CrazySim's older Gazebo plugin forwards nothing until a lone 0xF3 came, and takes a lone 0xF4
+// as the client's disconnect: with `?handshake=1` the link opens with the one and closes with
+// the other; its packets come between, unchanged. Nothing is acked over UDP, and the counters
+// say so.
+TEST(UdpLink, HandshakeOfTheOlderGazeboPlugin) {
+  Peer peer;
+  auto link = open_link(uri_of(peer) + "?handshake=1", {}, 0);
+  ASSERT_TRUE(link) << link.error().message;
+  EXPECT_EQ(peer.receive(), Bytes{0xF3}) << "the handshake first";
+  const auto setpoint = crtp::encode_legacy_setpoint({.thrust = 0});
+  EXPECT_EQ((*link)->exchange(setpoint, 0).error, LinkError::kNone);
+  EXPECT_EQ(peer.receive(), frame(setpoint));
+  EXPECT_FALSE((*link)->counters().has_acks);
+  link->reset();
+  EXPECT_EQ(peer.receive(), Bytes{0xF4}) << "the disconnect last";
+
+  Peer plain;  // the current convention: the first datagram is the first packet
+  auto quiet = open_link(uri_of(plain), {}, 0);
+  ASSERT_TRUE(quiet);
+  EXPECT_EQ((*quiet)->exchange(setpoint, 0).error, LinkError::kNone);
+  EXPECT_EQ(plain.receive(), frame(setpoint));
+}
+
 TEST(UdpLink, OpenLinkByUri) {
   Peer peer;
   auto link = open_link(uri_of(peer), {}, 0);

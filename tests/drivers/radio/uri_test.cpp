@@ -4,6 +4,16 @@
 
 using namespace fbpf::drivers::radio;
 
+namespace {
+// The URI is refused with a message that starts with it and says `says`.
+void expect_refused(const char* uri, const char* says) {
+  const auto e = parse_link_uri(uri);
+  ASSERT_FALSE(e) << uri;
+  EXPECT_NE(e.error().message.find(says), std::string::npos) << e.error().message;
+  EXPECT_EQ(e.error().message.rfind(uri, 0), 0U) << "the URI first: " << e.error().message;
+}
+}  // namespace
+
 TEST(LinkUri, RadioForms) {
   auto full = parse_link_uri("radio://0/80/2M/E7E7E7E7E7");
   ASSERT_TRUE(full) << full.error().message;
@@ -73,6 +83,18 @@ TEST(LinkUri, Udp) {
   EXPECT_FALSE(parse_link_uri("udp://host:0"));
   EXPECT_FALSE(parse_link_uri("udp://host:70000"));
   EXPECT_FALSE(parse_link_uri("udp://:19850"));
+  EXPECT_FALSE(std::get<UdpUri>(*p).handshake) << "the current cflib convention by default";
+}
+
+// CrazySim's older Gazebo plugin wants a handshake: `?handshake=1`.
+TEST(LinkUri, UdpHandshakeForTheOlderGazeboPlugin) {
+  auto h = parse_link_uri("udp://127.0.0.1:19850?handshake=1");
+  ASSERT_TRUE(h) << h.error().message;
+  EXPECT_TRUE(std::get<UdpUri>(*h).handshake);
+  EXPECT_EQ(std::get<UdpUri>(*h).port, 19850);
+  EXPECT_EQ(to_string(*h), "udp://127.0.0.1:19850?handshake=1");
+  expect_refused("udp://127.0.0.1:19850?handshake=yes", "handshake: expected 0 or 1");
+  expect_refused("udp://127.0.0.1:19850?safelink=0", "unknown option \"safelink\"");
 }
 
 // The forms crazyflie-link-cpp (Crazyswarm2) and cflib write: `*` for any dongle, `radio://0`
@@ -106,16 +128,6 @@ TEST(LinkUri, RadioFormsOfTheEcosystem) {
   ASSERT_TRUE(serial);
   EXPECT_EQ(std::get<RadioUri>(*serial).dongle_serial, "FBPF0001") << "compared upper-case";
 }
-
-namespace {
-// The URI is refused with a message that starts with it and says `says`.
-void expect_refused(const char* uri, const char* says) {
-  const auto e = parse_link_uri(uri);
-  ASSERT_FALSE(e) << uri;
-  EXPECT_NE(e.error().message.find(says), std::string::npos) << e.error().message;
-  EXPECT_EQ(e.error().message.rfind(uri, 0), 0U) << "the URI first: " << e.error().message;
-}
-}  // namespace
 
 // link-cpp's and cflib's query keys: each works or is refused with a message naming it.
 TEST(LinkUri, RadioQueryKeysOfTheEcosystem) {

@@ -16,6 +16,7 @@
 #include "core/proto/crtp/commander.hpp"
 #include "tests/drivers/radio/fake_crazyradio.hpp"
 #include "tests/drivers/radio/udp_crazyflie.hpp"
+#include "tests/support/loopback_udp.hpp"
 
 using fbpf::tests::FakeCrazyradio;
 using fbpf::tests::UdpCrazyflie;
@@ -57,6 +58,26 @@ TEST(RadioTool, VersionAndPingOverUdp) {
   const std::string ping = run(fbpf_tool() + " radio ping " + uri + " --count 3", status);
   EXPECT_EQ(status, 0) << ping;
   EXPECT_NE(ping.find("sent=3 received=3"), std::string::npos) << ping;
+  EXPECT_NE(ping.find("UDP has no acks"), std::string::npos) << ping;
+}
+
+// Over UDP nothing is acked: with nobody listening, ping reports every echo lost and fails, and
+// claims no ack or link quality.
+TEST(RadioTool, PingOverUdpWithNoPeerSaysSo) {
+  std::uint16_t port = 0;
+  {
+    const fbpf::test::LoopbackUdpSocket taken;  // a port nobody answers on once it is freed
+    port = taken.port();
+  }
+  int status = 0;
+  const std::string ping = run(fbpf_tool() + " radio ping udp://127.0.0.1:" + std::to_string(port) +
+                                   " --count 2 --timeout-ms 100",
+                               status);
+  EXPECT_EQ(status, 1) << ping;
+  EXPECT_NE(ping.find("sent=2 received=0 loss_pct=100.0"), std::string::npos) << ping;
+  EXPECT_NE(ping.find("UDP has no acks"), std::string::npos) << ping;
+  EXPECT_EQ(ping.find("link_quality_pct"), std::string::npos) << ping;
+  EXPECT_EQ(ping.find("acked="), std::string::npos) << ping;
 }
 
 TEST(RadioTool, SetpointStreamsUnlockThenStops) {
