@@ -2,6 +2,7 @@
 
 #include <string>
 
+#include "core/vision/calibration_file.hpp"
 #include "drivers/platform/read_file.hpp"
 
 namespace fbpf::config {
@@ -19,9 +20,9 @@ Expected<core::vision::CameraModel> load_camera_model(const std::filesystem::pat
     }
     return core::vision::CameraModel::create(*config->vision.camera);
   }
-  auto params = core::vision::parse_opencv_calibration(*text, path.string());
-  if (!params) return Unexpected(params.error());
-  return core::vision::CameraModel::create(*params);
+  auto file = core::vision::parse_calibration(*text, path.string());
+  if (!file) return Unexpected(file.error());
+  return core::vision::CameraModel::create(file->params);
 }
 
 Expected<core::vision::CameraModel> camera_model_from(const VisionConfig& vision, int width_px,

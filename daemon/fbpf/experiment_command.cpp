@@ -141,7 +141,8 @@ void add_experiment_command(CLI::App& app, int& exit_code) {
       "Fly the paper's experiment in simulation: N trials per mode, metrics, figures");
   sub->add_option("--arena", cli->arena, "Arena file (config/arenas/*.toml)")
       ->capture_default_str();
-  sub->add_option("--calib", cli->calibration, "Camera calibration (OpenCV YAML/XML)")
+  sub->add_option("--calib", cli->calibration,
+                  "Camera calibration (OpenCV YAML/XML, ROS camera_info YAML or Kalibr camchain)")
       ->capture_default_str();
   sub->add_option("--trials", cli->trials, "Trials per mode")
       ->capture_default_str()

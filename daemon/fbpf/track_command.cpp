@@ -347,8 +347,10 @@ void add_track_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--overlay", o->overlay,
                   "Write frames with the features drawn: a video (.avi, .mp4, .mkv, .mov) or a "
                   "directory of PNGs");
-  cmd->add_option("--calib", o->calib,
-                  "Camera model: OpenCV calibration YAML/XML, or TOML with [camera_model]")
+  cmd->add_option(
+         "--calib", o->calib,
+         "Camera model: OpenCV YAML/XML, ROS camera_info YAML, Kalibr camchain, or TOML with "
+         "[camera_model]")
       ->check(CLI::ExistingFile);
   cmd->add_option("--config", o->config, "Configuration file; its [vision] table sets defaults")
       ->check(CLI::ExistingFile);

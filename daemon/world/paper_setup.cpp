@@ -6,6 +6,7 @@
 
 #include "core/fbpf/params.hpp"
 #include "core/sim/camera_renderer.hpp"
+#include "core/vision/calibration_file.hpp"
 #include "daemon/common/config.hpp"
 #include "drivers/platform/read_file.hpp"
 
@@ -32,7 +33,11 @@ Expected<vision::CameraParams> load_calibration(const std::filesystem::path& pat
   if (!text) {
     return Unexpected(text.error());
   }
-  return vision::parse_opencv_calibration(*text, path.string());
+  auto file = vision::parse_calibration(*text, path.string());
+  if (!file) {
+    return Unexpected(file.error());
+  }
+  return file->params;
 }
 
 Expected<TrialSetup> paper_setup(const ArenaFile& arena, const core::sim::FloorMap& floor,

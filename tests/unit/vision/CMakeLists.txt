@@ -3,7 +3,7 @@ target_link_libraries(fbpf_test_vision_render PUBLIC fbpf::opencv PRIVATE fbpf::
 target_include_directories(fbpf_test_vision_render PUBLIC ${PROJECT_SOURCE_DIR})
 
 fbpf_test(NAME test_vision
-  SOURCES tracker_test.cpp camera_model_test.cpp
+  SOURCES tracker_test.cpp camera_model_test.cpp calibration_file_test.cpp
   LIBS fbpf::core_vision fbpf_test_vision_render)
 
 # Its own program: the counting malloc replaces the allocator of the whole process.
