@@ -27,6 +27,7 @@ add_subdirectory(core)
 add_subdirectory(drivers)
 add_subdirectory(daemon)
 include(FbpfInstall)
+include(FbpfReference)
 include(FbpfPackage)
 
 if(FBPF_BUILD_TESTS)

@@ -4,3 +4,9 @@ fbpf_library(NAME app_config
   PUBLIC fbpf::core_fbpf fbpf::core_vision fbpf::core_control fbpf::tomlpp
          fbpf::drivers_mocap_natnet fbpf::drivers_radio fbpf::drivers_camera
   PRIVATE fbpf::platform)
+
+# The tools' man pages and bash completion, generated from their CLI11 definitions; the version.
+fbpf_library(NAME cli_reference
+  SOURCES cli_reference.cpp
+  PUBLIC CLI11::CLI11)
+target_compile_definitions(fbpf_cli_reference PUBLIC FBPF_VERSION="${PROJECT_VERSION}")

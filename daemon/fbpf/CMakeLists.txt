@@ -13,7 +13,7 @@ fbpf_executable(NAME fbpf
   experiment_command.cpp
   sim_command.cpp
   LIBS fbpf::experiment fbpf::world_live fbpf::core_fbpf fbpf::app_config fbpf::opencv spdlog::spdlog
-       nlohmann_json::nlohmann_json CLI11::CLI11
+       nlohmann_json::nlohmann_json CLI11::CLI11 fbpf::cli_reference
        fbpf::drivers_mocap_natnet
        fbpf::drivers_radio
        fbpf::drivers_camera

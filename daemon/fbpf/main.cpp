@@ -7,6 +7,7 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include "daemon/common/cli_reference.hpp"
 #include "daemon/common/guarded_main.hpp"
 #include "daemon/fbpf/commands.hpp"
 
@@ -17,7 +18,7 @@ int run(int argc, char** argv) {
   spdlog::set_default_logger(spdlog::stderr_color_mt("fbpf"));
   CLI::App app{
       "fbpf: offline and bench-side tools of the Feature Based Potential Field flight stack"};
-  app.set_version_flag("--version", "fbpf 0.1.0");
+  app.set_version_flag("--version", "fbpf " + std::string(fbpf::common::kVersion));
   app.require_subcommand(1);
   int verbosity = 0;
   app.add_flag("-v,--verbose", verbosity, "More log output (-v debug, -vv trace)");
@@ -34,6 +35,9 @@ int run(int argc, char** argv) {
                       : verbosity == 1 ? spdlog::level::debug
                                        : spdlog::level::info);
   });
+  if (fbpf::common::print_reference_if_asked(argc, argv, app, "fbpf", "fbpfd(1), fbpfctl(1)")) {
+    return EXIT_SUCCESS;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -19,6 +19,7 @@
 
 #include "core/proto/command/command.hpp"
 #include "core/proto/command/line_assembler.hpp"
+#include "daemon/common/cli_reference.hpp"
 #include "daemon/common/guarded_main.hpp"
 
 namespace {
@@ -256,7 +257,7 @@ cmd::ParamValue parse_value(const std::string& text) {
 
 int run(int argc, char** argv) {
   CLI::App app{"fbpfctl: command-line client of the fbpfd flight daemon"};
-  app.set_version_flag("--version", "fbpfctl 0.1.0");
+  app.set_version_flag("--version", "fbpfctl " + std::string(fbpf::common::kVersion));
   app.require_subcommand(1);
   app.footer(
       "Exit codes: 0 done, 1 refused or failed, 2 usage, 3 no daemon (or no answer in time).");
@@ -336,6 +337,9 @@ int run(int argc, char** argv) {
                                          : cmd::ProfileAction::kReport;
   });
 
+  if (fbpf::common::print_reference_if_asked(argc, argv, app, "fbpfctl", "fbpfd(1), fbpf(1)")) {
+    return 0;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {

@@ -14,5 +14,5 @@ target_compile_definitions(fbpf_daemon PRIVATE FBPF_VERSION="${PROJECT_VERSION}"
 
 fbpf_executable(NAME fbpfd
   SOURCES main.cpp
-  LIBS fbpf::daemon fbpf::app_config CLI11::CLI11 spdlog::spdlog)
+  LIBS fbpf::daemon fbpf::app_config fbpf::cli_reference CLI11::CLI11 spdlog::spdlog)
 target_compile_definitions(fbpfd PRIVATE FBPF_VERSION="${PROJECT_VERSION}")

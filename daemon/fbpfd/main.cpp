@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "daemon/common/cli_reference.hpp"
 #include "daemon/common/config.hpp"
 #include "daemon/common/guarded_main.hpp"
 #include "daemon/common/stop_signals.hpp"
@@ -42,6 +43,9 @@ int run(int argc, char** argv) {
   app.add_option("--socket", socket, "Command socket path (overrides [daemon] socket)");
   app.add_flag("-v,--verbose", verbosity, "More log output (-vv: trace)");
   app.set_version_flag("--version", std::string("fbpfd ") + FBPF_VERSION);
+  if (fbpf::common::print_reference_if_asked(argc, argv, app, "fbpfd", "fbpfctl(1), fbpf(1)")) {
+    return 0;
+  }
   CLI11_PARSE(app, argc, argv);
 
   spdlog::set_level(verbosity >= 2   ? spdlog::level::trace

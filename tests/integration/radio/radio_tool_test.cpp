@@ -17,6 +17,7 @@
 #include "tests/drivers/radio/fake_crazyradio.hpp"
 #include "tests/drivers/radio/udp_crazyflie.hpp"
 #include "tests/support/loopback_udp.hpp"
+#include "tests/support/run_command.hpp"
 
 using fbpf::tests::FakeCrazyradio;
 using fbpf::tests::UdpCrazyflie;
@@ -27,21 +28,8 @@ std::string fbpf_tool() {
   return std::string(FBPF_BINARY_DIR) + "/daemon/fbpf/fbpf";
 }
 
-// Runs a command; returns its stdout and sets `status` to its exit code.
 std::string run(const std::string& command, int& status) {
-  std::string out;
-  FILE* pipe = popen((command + " 2>/dev/null").c_str(), "r");
-  if (pipe == nullptr) {
-    status = -1;
-    return out;
-  }
-  std::array<char, 256> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe) != nullptr) {
-    out += buffer.data();
-  }
-  const int rc = pclose(pipe);
-  status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  return out;
+  return fbpf::test::run_command(command, status);
 }
 
 }  // namespace
