@@ -57,17 +57,11 @@ std::string complete(const std::string& name, const std::string& words) {
                              words + "); COMP_CWORD=$((${#COMP_WORDS[@]} - 1)); _" + name +
                              "; printf '%s\\n' \"${COMPREPLY[@]}\"";
   int status = 0;
-  const std::string out = run(
-      "bash -c '" +
-          [&] {
-            std::string quoted;
-            for (const char c : script) {
-              quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
-            }
-            return quoted;
-          }() +
-          "'",
-      status);
+  std::string quoted;  // the script inside single quotes
+  for (const char c : script) {
+    quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  }
+  std::string out = run("bash -c '" + quoted + "'", status);
   EXPECT_EQ(status, 0) << script;
   return out;
 }
