@@ -352,6 +352,21 @@ std::string trials_csv(const ExperimentResult& result) {
   return csv.str();
 }
 
+// The data behind top_view.png and inliers.png: every sample of every trial (true position,
+// inliers, |v̄| and λ), time from the goal command.
+std::string samples_csv(const ExperimentResult& result) {
+  std::ostringstream csv;
+  csv << "mode,trial,t_s,x_m,y_m,z_m,inliers,vbar,lambda\n";
+  for (const TrialRecord& r : result.trials) {
+    for (const core::sim::TrialSample& s : r.result.samples) {
+      csv << r.mode << ',' << r.trial << ',' << fixed(s.t_s, 3) << ',' << fixed(s.position_m.x(), 4)
+          << ',' << fixed(s.position_m.y(), 4) << ',' << fixed(s.position_m.z(), 4) << ','
+          << s.inliers << ',' << fixed(s.vbar, 4) << ',' << fixed(s.lambda, 4) << '\n';
+    }
+  }
+  return csv.str();
+}
+
 std::string mode_table(const std::vector<ModeSummary>& summary) {
   std::ostringstream t;
   t << "| mode | trials | reached | localized | reached + localized | median min inliers | "
@@ -454,7 +469,8 @@ std::string summary_markdown(const ExperimentResult& result, const FloorMap& flo
      << fixed(frames > 0 ? cost.track_ns / frames / 1e6 : 0.0, 2) << " ms (thread time, "
      << "shared 2-core machine).\n\n"
      << "Figures: `top_view.png` (every mode from above, trajectories coloured by inlier "
-        "count), `top_<mode>.png`, `inliers.png` (inliers over time per mode).\n";
+        "count), `top_<mode>.png`, `inliers.png` (inliers over time per mode); the data behind "
+        "them, every sample of every trial, in `samples.csv`.\n";
   return md.str();
 }
 
@@ -476,6 +492,9 @@ Expected<std::vector<std::filesystem::path>> write_report(const ExperimentResult
     return {};
   };
   if (auto ok = write_text(dir / "trials.csv", trials_csv(result)); !ok) {
+    return Unexpected(ok.error());
+  }
+  if (auto ok = write_text(dir / "samples.csv", samples_csv(result)); !ok) {
     return Unexpected(ok.error());
   }
   if (auto ok = write_text(dir / "summary.md", summary_markdown(result, floor)); !ok) {

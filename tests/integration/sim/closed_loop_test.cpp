@@ -156,6 +156,14 @@ TEST(ClosedLoop, ExperimentToolIsDeterministicPerSeed) {
   EXPECT_EQ(a.rfind("mode,trial,seed,reached,localized,min_inliers,time_s,path_m", 0), 0U);
   EXPECT_EQ(a, slurp(out / "b" / "trials.csv"));
   EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 5);  // header + 2 modes × 2 trials
+  // The data behind the figures: the samples of every trial, the same per seed.
+  const std::string samples = slurp(out / "a" / "samples.csv");
+  EXPECT_EQ(samples.rfind("mode,trial,t_s,x_m,y_m,z_m,inliers,vbar,lambda\n", 0), 0U);
+  EXPECT_EQ(samples, slurp(out / "b" / "samples.csv"));
+  EXPECT_GT(std::count(samples.begin(), samples.end(), '\n'), 4 * 10) << "samples of 4 trials";
+  for (const char* trial_start : {"\nstraight,0,", "\nstraight,1,", "\nfbpf,0,", "\nfbpf,1,"}) {
+    EXPECT_NE(samples.find(trial_start), std::string::npos) << trial_start;
+  }
   for (const char* figure : {"top_view.png", "inliers.png", "top_fbpf.png", "summary.md"}) {
     EXPECT_TRUE(std::filesystem::exists(out / "a" / figure)) << figure;
   }
