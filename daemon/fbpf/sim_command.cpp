@@ -52,6 +52,8 @@ struct SimCli {
   std::string beside;
   std::string beside_mode = "fbpf";
   double duration_s = 0.0;
+  int vehicles = 1;
+  double vehicle_spacing_m = 0.3;
 };
 
 // Whether config/sim.toml names what this world serves; prints what differs.
@@ -93,16 +95,21 @@ void check_sim_config(const world::LiveWorld& w) {
   }
 }
 
-// One status line: where the vehicle is, what its firmware does, what flows.
+// One status line: where the vehicle is, what its firmware does, what flows. With several
+// vehicles, one line each (named, never overwritten in place).
 struct StatusLine {
   std::uint64_t setpoints = 0;
   std::uint64_t frames = 0;
   std::uint64_t mocap = 0;
   std::int64_t t_ns = 0;
 
-  void print(const world::LiveWorld& w, bool tty) {
-    const world::LiveWorld::Truth t = w.truth();
-    const world::LiveWorld::Stats s = w.stats();
+  void print(const world::LiveWorld& w, int k, bool tty) {
+    const world::LiveWorld::Truth t = w.truth(k);
+    const world::LiveWorld::Stats s = w.stats(k);
+    if (w.vehicles() > 1) {
+      tty = false;
+      std::printf("%s: ", w.body_name(k).c_str());
+    }
     const std::uint64_t sp = t.link.rpyt + t.link.velocity_world + t.link.stop;
     const std::int64_t now = now_ns();
     const double dt_s = t_ns > 0 ? static_cast<double>(now - t_ns) / 1e9 : 0.0;
@@ -133,8 +140,17 @@ std::string fixed(double v, int digits) {
   return text;
 }
 
-// top_view_live.png, and live_vs_lockstep.png beside the experiment's top view of `mode`.
-int write_figures(const SimCli& cli, const std::vector<core::sim::Vec2>& path, double flown_s) {
+// The name of vehicle k's output file "stem.ext": vehicle 0's as it is, the others' with their
+// rigid body's name ("truth_cf2.csv").
+std::filesystem::path vehicle_file(const SimCli& cli, const world::LiveWorld& w, int k,
+                                   const std::string& stem, const std::string& ext) {
+  return std::filesystem::path(cli.out) / (k == 0 ? stem + ext : stem + "_" + w.body_name(k) + ext);
+}
+
+// Vehicle k's top_view_live.png, and for vehicle 0 live_vs_lockstep.png beside the experiment's
+// top view of `mode`.
+int write_figures(const SimCli& cli, const world::LiveWorld& w, int k,
+                  const std::vector<core::sim::Vec2>& path, double flown_s) {
   auto arena = world::load_arena(resolve(cli.arena));
   if (!arena) {
     std::cerr << "fbpf sim: " << arena.error().message << '\n';
@@ -150,18 +166,19 @@ int write_figures(const SimCli& cli, const std::vector<core::sim::Vec2>& path, d
     path_m += (path[i] - path[i - 1]).norm();
   }
   const double to_goal_m = path.empty() ? 0.0 : (path.back() - arena->arena.goal_m).norm();
-  const cv::Mat live =
-      path_top_view(arena->arena, *floor, path, arena->arena.name + ": live (fbpf sim, real time)",
-                    "path " + fixed(path_m, 2) + " m in " + fixed(flown_s, 1) + " s; ends " +
-                        fixed(to_goal_m, 2) + " m from the goal");
+  const std::string who = w.vehicles() > 1 ? ", " + w.body_name(k) : "";
+  const cv::Mat live = path_top_view(arena->arena, *floor, path,
+                                     arena->arena.name + ": live (fbpf sim, real time" + who + ")",
+                                     "path " + fixed(path_m, 2) + " m in " + fixed(flown_s, 1) +
+                                         " s; ends " + fixed(to_goal_m, 2) + " m from the goal");
   const std::filesystem::path out(cli.out);
-  const auto live_path = out / "top_view_live.png";
+  const auto live_path = vehicle_file(cli, w, k, "top_view_live", ".png");
   if (!cv::imwrite(live_path.string(), live)) {
     std::cerr << "fbpf sim: " << live_path.string() << ": cannot write\n";
     return 1;
   }
   std::printf("figure: %s\n", live_path.c_str());
-  if (cli.beside.empty()) {
+  if (cli.beside.empty() || k > 0) {
     return 0;
   }
   const auto lockstep_path =
@@ -181,35 +198,27 @@ int write_figures(const SimCli& cli, const std::vector<core::sim::Vec2>& path, d
   return 0;
 }
 
-int run(const SimCli& cli) {
-  // Before any thread starts: the world's threads inherit the blocked signals.
-  const common::StopSignals stop;
-  world::LiveWorldOptions o;
-  o.arena = resolve(cli.arena);
-  o.calibration = resolve(cli.calibration);
-  o.crtp_port = cli.crtp_port;
-  o.natnet_command_port = cli.natnet_port;
-  o.natnet_data_port = cli.natnet_data_port;
-  o.camera_socket = cli.camera_socket;
-  o.seed = cli.seed;
-  o.perturb_start = !cli.exact_start;
+// What is recorded of one vehicle while the world runs: truth.csv's rows and the flown path.
+struct Recording {
   std::ofstream csv;
-  if (!cli.out.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(cli.out, ec);
-    csv.open(std::filesystem::path(cli.out) / "truth.csv");
-    if (ec || !csv) {
-      std::cerr << "fbpf sim: " << cli.out << ": cannot write truth.csv\n";
-      return 1;
+  std::vector<core::sim::Vec2> path;
+  std::int64_t flown_ns = 0;
+  StatusLine status;
+
+  void record(const world::LiveWorld::Truth& t, std::int64_t start_ns) {
+    csv << fixed(static_cast<double>(t.t_ns - start_ns) / 1e9, 3) << ','
+        << fixed(t.position_m.x(), 4) << ',' << fixed(t.position_m.y(), 4) << ','
+        << fixed(t.position_m.z(), 4) << ',' << fixed(t.yaw_rad, 4) << ',' << (t.motors_on ? 1 : 0)
+        << '\n';
+    if (t.position_m.z() > 0.0) {
+      path.emplace_back(t.position_m.head<2>());  // the flight, not the time on the floor
+      flown_ns += kRecordPeriodNs;
     }
-    csv << "t_s,x,y,z,yaw,motors_on\n";
   }
-  auto started = world::LiveWorld::start(o);
-  if (!started) {
-    std::cerr << "fbpf sim: " << started.error().message << '\n';
-    return 2;
-  }
-  world::LiveWorld& w = **started;
+};
+
+// The start-up lines: the arena, where each vehicle stands, the URIs for each fbpfd.
+void print_world(const world::LiveWorld& w, const world::LiveWorldOptions& o) {
   const world::LiveWorld::Layout& layout = w.layout();
   const world::LiveWorld::Truth t0 = w.truth();
   std::printf(
@@ -224,34 +233,78 @@ int run(const SimCli& cli) {
       "  [camera] uri = \"%s\"\n",
       w.radio_uri().c_str(), w.mocap_uri().c_str(), w.camera_uri().c_str());
   check_sim_config(w);
+  for (int k = 1; k < w.vehicles(); ++k) {
+    const world::LiveWorld::Truth t = w.truth(k);
+    std::printf(
+        "vehicle %s on the floor at (%.2f, %.2f), yaw %.1f deg; URIs for its fbpfd (a copy of "
+        "%s with [daemon] socket its own):\n  [radio]  uri = \"%s\"\n  [mocap]  uri = \"%s\"\n"
+        "  [camera] uri = \"%s\"\n",
+        w.body_name(k).c_str(), t.position_m.x(), t.position_m.y(), t.yaw_rad * 180.0 / M_PI,
+        kSimConfig, w.radio_uri(k).c_str(), w.mocap_uri(k).c_str(), w.camera_uri(k).c_str());
+  }
   std::fflush(stdout);
+}
 
-  const bool tty = isatty(STDOUT_FILENO) != 0;
+int run(const SimCli& cli) {
+  // Before any thread starts: the world's threads inherit the blocked signals.
+  const common::StopSignals stop;
+  world::LiveWorldOptions o;
+  o.arena = resolve(cli.arena);
+  o.calibration = resolve(cli.calibration);
+  o.crtp_port = cli.crtp_port;
+  o.natnet_command_port = cli.natnet_port;
+  o.natnet_data_port = cli.natnet_data_port;
+  o.camera_socket = cli.camera_socket;
+  o.seed = cli.seed;
+  o.perturb_start = !cli.exact_start;
+  o.vehicles = cli.vehicles;
+  o.vehicle_spacing_m = cli.vehicle_spacing_m;
+  std::vector<Recording> recordings(static_cast<std::size_t>(cli.vehicles));
+  if (!cli.out.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(cli.out, ec);
+    for (int k = 0; k < cli.vehicles; ++k) {
+      // The names vehicle_file() gives, before the world (and its names) exist.
+      const std::string name =
+          k == 0 ? "truth.csv" : "truth_" + world::vehicle_body_name(o.rigid_body_name, k) + ".csv";
+      Recording& r = recordings[static_cast<std::size_t>(k)];
+      r.csv.open(std::filesystem::path(cli.out) / name);
+      if (ec || !r.csv) {
+        std::cerr << "fbpf sim: " << cli.out << ": cannot write " << name << "\n";
+        return 1;
+      }
+      r.csv << "t_s,x,y,z,yaw,motors_on\n";
+    }
+  }
+  auto started = world::LiveWorld::start(o);
+  if (!started) {
+    std::cerr << "fbpf sim: " << started.error().message << '\n';
+    return 2;
+  }
+  world::LiveWorld& w = **started;
+  print_world(w, o);
+
+  const bool tty = isatty(STDOUT_FILENO) != 0 && w.vehicles() == 1;
   // truth.csv's time 0: the first physics step this command saw.
-  const std::int64_t start_ns = t0.t_ns > 0 ? t0.t_ns : now_ns();
+  const std::int64_t t0_ns = w.truth().t_ns;
+  const std::int64_t start_ns = t0_ns > 0 ? t0_ns : now_ns();
   const std::int64_t end_ns =
       cli.duration_s > 0.0 ? start_ns + static_cast<std::int64_t>(cli.duration_s * 1e9) : 0;
-  std::vector<core::sim::Vec2> path;
-  StatusLine status;
   std::int64_t next_status_ns = start_ns;
   std::int64_t next_record_ns = start_ns;
-  std::int64_t flown_ns = 0;
   while (!stop.token().stop_requested() && (end_ns == 0 || now_ns() < end_ns)) {
     drivers::platform::sleep_until_ns(next_record_ns);
     next_record_ns += kRecordPeriodNs;
-    const world::LiveWorld::Truth t = w.truth();
-    if (t.t_ns > 0 && !cli.out.empty()) {
-      csv << fixed(static_cast<double>(t.t_ns - start_ns) / 1e9, 3) << ','
-          << fixed(t.position_m.x(), 4) << ',' << fixed(t.position_m.y(), 4) << ','
-          << fixed(t.position_m.z(), 4) << ',' << fixed(t.yaw_rad, 4) << ','
-          << (t.motors_on ? 1 : 0) << '\n';
-      if (t.position_m.z() > 0.0) {
-        path.emplace_back(t.position_m.head<2>());  // the flight, not the time on the floor
-        flown_ns += kRecordPeriodNs;
+    for (int k = 0; k < w.vehicles(); ++k) {
+      const world::LiveWorld::Truth t = w.truth(k);
+      if (t.t_ns > 0 && !cli.out.empty()) {
+        recordings[static_cast<std::size_t>(k)].record(t, start_ns);
       }
     }
     if (now_ns() >= next_status_ns) {
-      status.print(w, tty);
+      for (int k = 0; k < w.vehicles(); ++k) {
+        recordings[static_cast<std::size_t>(k)].status.print(w, k, tty);
+      }
       next_status_ns += kNsPerS;
     }
   }
@@ -259,21 +312,29 @@ int run(const SimCli& cli) {
     std::printf("\n");
   }
   w.stop();
-  const world::LiveWorld::Stats s = w.stats();
-  const core::sim::FirmwareCounts link = w.truth().link;
-  spdlog::info(
-      "fbpf sim: {} CRTP datagrams in ({} bad), {} out; firmware read {} RPYT, {} velocity, {} "
-      "stop, {} external poses; {} NatNet frames; {} camera frames ({} client deliveries "
-      "skipped); {} physics steps, {} overruns",
-      s.crtp_datagrams_in, s.crtp_bad_datagrams, s.crtp_datagrams_out, link.rpyt,
-      link.velocity_world, link.stop, link.external_pose, s.natnet_frames_sent,
-      s.camera_frames_sent, s.camera_frames_skipped, s.physics_steps, s.physics_overruns);
+  for (int k = 0; k < w.vehicles(); ++k) {
+    const world::LiveWorld::Stats s = w.stats(k);
+    const core::sim::FirmwareCounts link = w.truth(k).link;
+    spdlog::info(
+        "fbpf sim: {}{} CRTP datagrams in ({} bad), {} out; firmware read {} RPYT, {} velocity, "
+        "{} stop, {} external poses; {} NatNet frames; {} camera frames ({} client deliveries "
+        "skipped); {} physics steps, {} overruns",
+        w.vehicles() > 1 ? w.body_name(k) + ": " : "", s.crtp_datagrams_in, s.crtp_bad_datagrams,
+        s.crtp_datagrams_out, link.rpyt, link.velocity_world, link.stop, link.external_pose,
+        s.natnet_frames_sent, s.camera_frames_sent, s.camera_frames_skipped, s.physics_steps,
+        s.physics_overruns);
+  }
   if (cli.out.empty()) {
     return 0;
   }
-  csv.close();
-  std::printf("truth: %s\n", (std::filesystem::path(cli.out) / "truth.csv").c_str());
-  return write_figures(cli, path, static_cast<double>(flown_ns) / 1e9);
+  int result = 0;
+  for (int k = 0; k < w.vehicles() && result == 0; ++k) {
+    Recording& r = recordings[static_cast<std::size_t>(k)];
+    r.csv.close();
+    std::printf("truth: %s\n", vehicle_file(cli, w, k, "truth", ".csv").c_str());
+    result = write_figures(cli, w, k, r.path, static_cast<double>(r.flown_ns) / 1e9);
+  }
+  return result;
 }
 
 }  // namespace
@@ -296,6 +357,17 @@ void add_sim_command(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   sub->add_option("--camera-socket", cli->camera_socket, "UNIX socket of the sim:// camera")
       ->capture_default_str();
+  sub->add_option("--vehicles", cli->vehicles,
+                  "Vehicles in the world, one fbpfd each: vehicle k (from 0) on CRTP port "
+                  "crtp-port + k, camera socket NAME-cfK+1.sock, rigid body cfK+1, in one NatNet "
+                  "stream")
+      ->capture_default_str()
+      ->check(CLI::Range(1, world::kMaxVehicles));
+  sub->add_option("--vehicle-spacing", cli->vehicle_spacing_m,
+                  "Metres between the vehicles' starts, to the left of the start seen towards the "
+                  "goal")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 10.0));
   sub->add_option("--seed", cli->seed,
                   "Seed of the noise and of the start offset and yaw (as the experiment's trial 0)")
       ->capture_default_str();
@@ -303,7 +375,8 @@ void add_sim_command(CLI::App& app, int& exit_code) {
                 "Start exactly at the arena's start and yaw (no trial-0 offset)");
   sub->add_option("--out", cli->out,
                   "Write DIR/truth.csv (t_s,x,y,z,yaw,motors_on at 100 Hz) and, on exit, "
-                  "DIR/top_view_live.png");
+                  "DIR/top_view_live.png; the other vehicles' truth_cf2.csv, "
+                  "top_view_live_cf2.png, ...");
   sub->add_option(
       "--beside", cli->beside,
       "With --out: also draw DIR2/top_<mode>.png of `fbpf experiment --out DIR2` beside "

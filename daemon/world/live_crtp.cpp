@@ -3,6 +3,7 @@
 // its way to the firmware model through the uplink ring.
 #include <algorithm>
 #include <array>
+#include <vector>
 
 #include <poll.h>
 #include <sys/socket.h>
@@ -13,36 +14,36 @@ namespace fbpf::world {
 
 using namespace live;  // NOLINT(google-build-using-namespace): the world's own internals
 
-void LiveWorld::Impl::send_to(const sockaddr_in& to, const std::uint8_t* data, std::size_t size) {
+void Vehicle::send_to(const sockaddr_in& to, const std::uint8_t* data, std::size_t size) {
   if (sendto(crtp_fd, data, size, MSG_DONTWAIT | MSG_NOSIGNAL,
              reinterpret_cast<const sockaddr*>(&to), sizeof to) == static_cast<ssize_t>(size)) {
     crtp_out.fetch_add(1, std::memory_order_relaxed);
   }
 }
 
-void LiveWorld::Impl::answer(const std::uint8_t* datagram, std::size_t size,
-                             const sockaddr_in& from, std::int64_t t_ns) {
+void LiveWorld::Impl::answer(Vehicle& v, const std::uint8_t* datagram, std::size_t size,
+                             const sockaddr_in& from, std::int64_t t_ns) const {
   if (size == 1 && datagram[0] == crtp::kNullHeader) {
     // cflib's scan probe: CrazySim's bridge answers a lone 0xFF with 0xFF.
-    crtp_scans.fetch_add(1, std::memory_order_relaxed);
-    send_to(from, datagram, 1);
+    v.crtp_scans.fetch_add(1, std::memory_order_relaxed);
+    v.send_to(from, datagram, 1);
     return;
   }
   auto decoded = crtp::packet_from_frame({datagram, size});
   if (!decoded) {
-    crtp_bad.fetch_add(1, std::memory_order_relaxed);
+    v.crtp_bad.fetch_add(1, std::memory_order_relaxed);
     return;
   }
   const crtp::Packet& p = *decoded;
   std::array<std::uint8_t, crtp::kMaxFrameBytes> reply{};
   if (p.is(crtp::Port::kLink, 0)) {
-    send_to(from, datagram, size);  // echo: the packet back unchanged
+    v.send_to(from, datagram, size);  // echo: the packet back unchanged
     return;
   }
   if (p.is(crtp::Port::kLink, 1)) {
     reply[0] = crtp::make_header(crtp::Port::kLink, 1);
     std::copy(kLinkSourceBanner.begin(), kLinkSourceBanner.end(), reply.begin() + 1);
-    send_to(from, reply.data(), reply.size());
+    v.send_to(from, reply.data(), reply.size());
     return;
   }
   if (p.is(crtp::Port::kPlatform, 1) && p.size == 1) {
@@ -56,9 +57,9 @@ void LiveWorld::Impl::answer(const std::uint8_t* datagram, std::size_t size,
     switch (static_cast<crtp::VersionCommand>(p.data[0])) {
       case crtp::VersionCommand::kProtocol: {
         // An int32, little-endian, as the firmware writes it.
-        const auto v = static_cast<std::uint32_t>(world.setup.firmware.protocol_version);
+        const auto version = static_cast<std::uint32_t>(world.setup.firmware.protocol_version);
         for (std::size_t i = 0; i < 4; ++i) {
-          reply[2 + i] = static_cast<std::uint8_t>(v >> (8 * i));
+          reply[2 + i] = static_cast<std::uint8_t>(version >> (8 * i));
         }
         n += 4;
         break;
@@ -74,39 +75,52 @@ void LiveWorld::Impl::answer(const std::uint8_t* datagram, std::size_t size,
         break;
     }
     if (n > 0) {
-      send_to(from, reply.data(), n);
+      v.send_to(from, reply.data(), n);
     }
     return;
   }
-  if (!uplink.try_push(Uplink{t_ns, p})) {
-    crtp_queue_full.fetch_add(1, std::memory_order_relaxed);
+  if (!v.uplink.try_push(Uplink{t_ns, p})) {
+    v.crtp_queue_full.fetch_add(1, std::memory_order_relaxed);
   }
 }
 
 void LiveWorld::Impl::run_crtp(const std::stop_token& stop) {
+  // One socket a vehicle, all in one poll (the array is built before the loop).
+  std::vector<pollfd> fds;
+  fds.reserve(vehicles.size());
+  for (const auto& v : vehicles) {
+    fds.push_back({v->crtp_fd, POLLIN, 0});
+  }
   while (!stop.stop_requested()) {
-    pollfd p{crtp_fd, POLLIN, 0};
-    if (poll(&p, 1, kCrtpPollMs) <= 0 || (p.revents & POLLIN) == 0) {
+    if (poll(fds.data(), fds.size(), kCrtpPollMs) <= 0) {
       continue;
     }
-    for (;;) {
-      std::array<std::uint8_t, kDatagramBytes> buffer{};
-      sockaddr_in from{};
-      socklen_t from_size = sizeof from;
-      const ssize_t n = recvfrom(crtp_fd, buffer.data(), buffer.size(), MSG_DONTWAIT | MSG_TRUNC,
-                                 reinterpret_cast<sockaddr*>(&from), &from_size);
-      if (n < 0) {
-        break;  // nothing more waiting (or an ICMP error of an earlier reply's peer)
+    for (std::size_t k = 0; k < fds.size(); ++k) {
+      if ((fds[k].revents & POLLIN) != 0) {
+        receive_all(*vehicles[k]);
       }
-      const std::int64_t t_ns = platform::now_ns();
-      crtp_in.fetch_add(1, std::memory_order_relaxed);
-      crtp_last_ns.store(t_ns, std::memory_order_relaxed);
-      if (n == 0 || static_cast<std::size_t>(n) > crtp::kMaxFrameBytes) {
-        crtp_bad.fetch_add(1, std::memory_order_relaxed);  // empty or oversize: dropped
-        continue;
-      }
-      answer(buffer.data(), static_cast<std::size_t>(n), from, t_ns);
     }
+  }
+}
+
+void LiveWorld::Impl::receive_all(Vehicle& v) const {
+  for (;;) {
+    std::array<std::uint8_t, kDatagramBytes> buffer{};
+    sockaddr_in from{};
+    socklen_t from_size = sizeof from;
+    const ssize_t n = recvfrom(v.crtp_fd, buffer.data(), buffer.size(), MSG_DONTWAIT | MSG_TRUNC,
+                               reinterpret_cast<sockaddr*>(&from), &from_size);
+    if (n < 0) {
+      break;  // nothing more waiting (or an ICMP error of an earlier reply's peer)
+    }
+    const std::int64_t t_ns = platform::now_ns();
+    v.crtp_in.fetch_add(1, std::memory_order_relaxed);
+    v.crtp_last_ns.store(t_ns, std::memory_order_relaxed);
+    if (n == 0 || static_cast<std::size_t>(n) > crtp::kMaxFrameBytes) {
+      v.crtp_bad.fetch_add(1, std::memory_order_relaxed);  // empty or oversize: dropped
+      continue;
+    }
+    answer(v, buffer.data(), static_cast<std::size_t>(n), from, t_ns);
   }
 }
 

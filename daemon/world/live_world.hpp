@@ -16,6 +16,9 @@
 // - The camera: the floor rendered from the vehicle's pose at camera_rate_hz and sent on a
 //   sim:// socket (docs/sim-stream.md); a busy client misses frames, it never slows the world.
 //   Frames are rendered only while a client is connected.
+// - Several vehicles (`vehicles` > 1, one daemon each): each has its own CRTP port, camera
+//   socket, rigid body and start; one NatNet server streams every body in one frame, as Motive
+//   does. Vehicle 0 is the single vehicle of the options; vehicle_* below name the others.
 // The world's clock is CLOCK_MONOTONIC: sim:// frames carry their render time, NatNet frames the
 // server's monotonic ticks, and the firmware's watchdog runs on it.
 // Thread context: start(), stop() and the destructor on the owner's thread; radio_uri(),
@@ -59,15 +62,34 @@ struct LiveWorldOptions {
   bool perturb_start = true;  // start as the experiment's trial 0 (world::trial_input(seed, 0))
   std::string rigid_body_name = "cf1";
   int rigid_body_id = 1;
+  // How many vehicles fly in this world (1 to kMaxVehicles). Vehicle k > 0 has the CRTP port
+  // crtp_port + k (ephemeral when crtp_port is 0), the camera socket vehicle_camera_socket(), the
+  // rigid body vehicle_body_name() with id rigid_body_id + k, the experiment's trial k start
+  // perturbation, and stands vehicle_spacing_m × k to the left of the start (seen from the start
+  // towards the goal).
+  int vehicles = 1;
+  double vehicle_spacing_m = 0.3;
 };
+
+inline constexpr int kMaxVehicles = 8;
+
+// Vehicle k's rigid body: vehicle 0's name with its trailing number raised by k ("cf1" -> "cf2"),
+// or with k + 1 appended when it has none ("drone" -> "drone2").
+[[nodiscard]] std::string vehicle_body_name(const std::string& first, int k);
+// Vehicle k's camera socket: `first` for k = 0, else its name with "-" and the vehicle's rigid
+// body before the extension ("/tmp/fbpf-sim-camera.sock" -> "/tmp/fbpf-sim-camera-cf2.sock").
+[[nodiscard]] std::filesystem::path vehicle_camera_socket(const std::filesystem::path& first,
+                                                          const std::string& first_body, int k);
 
 // The sim:// socket when none is given: one fixed path, so that config/sim.toml names it on every
 // machine (a per-user directory such as $XDG_RUNTIME_DIR would differ from user to user).
 inline constexpr const char* kDefaultCameraSocket = "/tmp/fbpf-sim-camera.sock";
 [[nodiscard]] std::filesystem::path default_camera_socket();
 
-// The NatNet URI of a world with options `o` whose command socket is on `command_port`.
-[[nodiscard]] std::string natnet_uri(const LiveWorldOptions& o, std::uint16_t command_port);
+// The NatNet URI of a world with options `o` whose command socket is on `command_port`, following
+// the rigid body `body` (vehicle 0's when empty).
+[[nodiscard]] std::string natnet_uri(const LiveWorldOptions& o, std::uint16_t command_port,
+                                     const std::string& body = {});
 
 class LiveWorld {
  public:
@@ -81,10 +103,12 @@ class LiveWorld {
   // Stops and joins the threads; the sockets close (the camera socket file is removed).
   void stop();
 
-  // The URIs for fbpfd's configuration, with the bound ports.
-  [[nodiscard]] std::string radio_uri() const;   // "udp://127.0.0.1:19850"
-  [[nodiscard]] std::string mocap_uri() const;   // "natnet://IP:CMD?local=...&body=cf1..."
-  [[nodiscard]] std::string camera_uri() const;  // "sim:///tmp/fbpf-sim-camera.sock"
+  // The URIs for the configuration of vehicle k's fbpfd, with the bound ports.
+  [[nodiscard]] std::string radio_uri(int k = 0) const;   // "udp://127.0.0.1:19850"
+  [[nodiscard]] std::string mocap_uri(int k = 0) const;   // "natnet://IP:CMD?local=...&body=cf1"
+  [[nodiscard]] std::string camera_uri(int k = 0) const;  // "sim:///tmp/fbpf-sim-camera.sock"
+  [[nodiscard]] int vehicles() const;
+  [[nodiscard]] const std::string& body_name(int k = 0) const;  // "cf1", "cf2", ...
 
   // The arena's name, start and goal (world frame, metres), for reports.
   struct Layout {
@@ -106,13 +130,14 @@ class LiveWorld {
     bool thrust_locked = true;
     core::sim::FirmwareCounts link;  // what the firmware read, by kind
   };
-  // The true state (z-up world), as the physics thread last published it.
+  // Vehicle k's true state (z-up world), as the physics thread last published it.
   struct Truth : TruthScalars {
     Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
     Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();
   };
-  [[nodiscard]] Truth truth() const;
+  [[nodiscard]] Truth truth(int k = 0) const;
 
+  // Vehicle k's CRTP and camera counters; NatNet and physics are the world's (all vehicles').
   struct Stats {
     std::uint64_t crtp_datagrams_in = 0;
     std::uint64_t crtp_datagrams_out = 0;
@@ -129,7 +154,7 @@ class LiveWorld {
     std::uint64_t physics_steps = 0;
     std::uint64_t physics_overruns = 0;  // steps that ran past the next millisecond
   };
-  [[nodiscard]] Stats stats() const;
+  [[nodiscard]] Stats stats(int k = 0) const;
 
  private:
   LiveWorld() = default;  // start() builds it

@@ -9,9 +9,12 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <optional>
+#include <string>
 #include <string_view>
 #include <utility>
+#include <vector>
 
 #include <Eigen/Geometry>
 #include <arpa/inet.h>
@@ -80,36 +83,30 @@ struct Uplink {
   crtp::Packet packet;
 };
 
-}  // namespace live
+// One vehicle of the world: its sockets, its models, what its threads share, its counters.
+struct Vehicle {
+  std::string body_name;
+  int body_id = 1;
+  std::filesystem::path camera_socket;  // set once the socket is ours (removed on destruction)
 
-struct LiveWorld::Impl {
-  using TruthWords = live::TruthWords;
-  using Uplink = live::Uplink;
-
-  LiveWorldOptions options;
-  World world;
-  Layout layout;
-  std::filesystem::path camera_socket;
-
-  // Sockets, opened by start().
+  // Sockets, opened by open_sockets().
   int crtp_fd = -1;
   std::uint16_t crtp_port = 0;
-  std::unique_ptr<natnet::NatNetServer> natnet_server;
-  std::uint16_t natnet_command_port = 0;
   std::unique_ptr<drivers::camera::SimFrameSender> camera_sender;
 
   // The physics thread's own (thread-bound once the threads run).
-  std::optional<sim::Quadrotor> vehicle;
+  std::optional<sim::Quadrotor> quadrotor;
   sim::CrazyflieFirmware firmware;
   std::optional<sim::MocapModel> mocap;
+  std::int64_t next_mocap_ns = 0;
+  std::int32_t last_delivered = -1;
   // The camera thread's own.
   std::optional<sim::CameraRenderer> renderer;
 
   // Between the threads.
-  core::rt::SpscRing<Uplink> uplink{live::kUplinkCapacity};  // CRTP thread -> physics
-  core::rt::LatestCell<TruthWords> truth;                    // physics -> any
-  core::rt::LatestCell<core::MocapPose> delivered_mocap;     // physics -> NatNet thread
-  platform::PeriodicLoop physics_loop{{.period_ns = live::kPhysicsPeriodNs}};
+  core::rt::SpscRing<Uplink> uplink{kUplinkCapacity};     // CRTP thread -> physics
+  core::rt::LatestCell<TruthWords> truth;                 // physics -> any
+  core::rt::LatestCell<core::MocapPose> delivered_mocap;  // physics -> NatNet thread
 
   // Counters: each written by one thread, read by stats() from any (relaxed: plain tallies).
   std::atomic<std::uint64_t> crtp_in{0};
@@ -118,21 +115,16 @@ struct LiveWorld::Impl {
   std::atomic<std::uint64_t> crtp_scans{0};
   std::atomic<std::uint64_t> crtp_queue_full{0};
   std::atomic<std::int64_t> crtp_last_ns{0};
-  std::atomic<std::uint64_t> natnet_frames{0};
-  std::atomic<std::uint64_t> natnet_connects{0};
-  std::atomic<std::uint64_t> natnet_model_requests{0};
   std::atomic<std::uint64_t> camera_sent{0};
   std::atomic<std::uint64_t> camera_skipped{0};
   std::atomic<int> camera_clients{0};
 
-  // Last: started after everything they use, joined (destroyed) first.
-  std::optional<platform::RtThread> physics_thread;
-  std::optional<platform::RtThread> crtp_thread;
-  std::optional<platform::RtThread> natnet_thread;
-  std::optional<platform::RtThread> camera_thread;
+  std::optional<platform::RtThread> camera_thread;  // joined by the world before the rest
 
-  ~Impl() {
-    stop_threads();
+  Vehicle() = default;
+  Vehicle(const Vehicle&) = delete;
+  Vehicle& operator=(const Vehicle&) = delete;
+  ~Vehicle() {
     if (crtp_fd >= 0) {
       close(crtp_fd);
     }
@@ -143,13 +135,52 @@ struct LiveWorld::Impl {
     }
   }
 
+  void send_to(const sockaddr_in& to, const std::uint8_t* data, std::size_t size);
+};
+
+}  // namespace live
+
+struct LiveWorld::Impl {
+  using TruthWords = live::TruthWords;
+  using Uplink = live::Uplink;
+  using Vehicle = live::Vehicle;
+
+  LiveWorldOptions options;
+  World world;
+  Layout layout;
+  // Built by start() before any thread runs; never resized after (the threads hold references).
+  std::vector<std::unique_ptr<Vehicle>> vehicles;
+  [[nodiscard]] Vehicle& vehicle(int k) const { return *vehicles.at(static_cast<std::size_t>(k)); }
+
+  std::unique_ptr<natnet::NatNetServer> natnet_server;
+  std::uint16_t natnet_command_port = 0;
+
+  platform::PeriodicLoop physics_loop{{.period_ns = live::kPhysicsPeriodNs}};
+  std::atomic<std::uint64_t> natnet_frames{0};
+  std::atomic<std::uint64_t> natnet_connects{0};
+  std::atomic<std::uint64_t> natnet_model_requests{0};
+
+  // Last: started after everything they use, joined (destroyed) first.
+  std::optional<platform::RtThread> physics_thread;
+  std::optional<platform::RtThread> crtp_thread;
+  std::optional<platform::RtThread> natnet_thread;
+
+  ~Impl() { stop_threads(); }
+
   void stop_threads() {
-    for (auto* t : {&camera_thread, &natnet_thread, &crtp_thread, &physics_thread}) {
+    std::vector<std::optional<platform::RtThread>*> threads;
+    for (auto& v : vehicles) {
+      threads.push_back(&v->camera_thread);
+    }
+    for (auto* t : {&natnet_thread, &crtp_thread, &physics_thread}) {
+      threads.push_back(t);
+    }
+    for (auto* t : threads) {
       if (*t) {
         (*t)->request_stop();
       }
     }
-    for (auto* t : {&camera_thread, &natnet_thread, &crtp_thread, &physics_thread}) {
+    for (auto* t : threads) {
       if (*t) {
         (*t)->join();
         t->reset();
@@ -160,12 +191,13 @@ struct LiveWorld::Impl {
   Expected<void> open_sockets();
   Expected<void> start_threads();
   void run_physics(const std::stop_token& stop);
+  void step(Vehicle& v, std::int64_t t, double dt_s);  // one physics step of vehicle v
   void run_crtp(const std::stop_token& stop);
   void run_natnet(const std::stop_token& stop);
-  void run_camera(const std::stop_token& stop);
-  void answer(const std::uint8_t* datagram, std::size_t size, const sockaddr_in& from,
-              std::int64_t t_ns);
-  void send_to(const sockaddr_in& to, const std::uint8_t* data, std::size_t size);
+  void run_camera(Vehicle& v, const std::stop_token& stop);
+  void receive_all(Vehicle& v) const;  // every datagram waiting on v's socket
+  void answer(Vehicle& v, const std::uint8_t* datagram, std::size_t size, const sockaddr_in& from,
+              std::int64_t t_ns) const;
 };
 
 }  // namespace fbpf::world
