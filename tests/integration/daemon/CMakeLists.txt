@@ -9,6 +9,12 @@ fbpf_test(NAME test_fbpfd_flight SOURCES flight_test.cpp
   LIBS fbpf::daemon fbpf::world_live
   LABELS integration threads
   DEPENDS fbpfd TIMEOUT 600)
+# Two fbpfd, one per vehicle, in one live world of two vehicles (fbpfd@.service): each flies its
+# own, both on the one NatNet multicast stream.
+fbpf_test(NAME test_fbpfd_multi SOURCES multi_flight_test.cpp
+  LIBS fbpf::daemon fbpf::world_live
+  LABELS integration threads
+  TIMEOUT 120)
 # The libusb path: fbpfd's radio:// link through the fake Crazyradio (umockdev) bridged to the
 # live world.
 if(TARGET fbpf::fake_crazyradio)

@@ -18,60 +18,14 @@
 #include "daemon/fbpfd/daemon.hpp"
 #include "daemon/world/live_world.hpp"
 #include "tests/integration/daemon/daemon_support.hpp"
+#include "tests/integration/daemon/flight_support.hpp"
 #include "tests/support/sanitizers.hpp"
 
 namespace fbpf::test {
 namespace {
 
 using nlohmann::json;
-const std::filesystem::path kSource(FBPF_SOURCE_DIR);
 const std::string kFbpfd = std::string(FBPF_BINARY_DIR) + "/daemon/fbpfd/fbpfd";
-const std::string kCalibration = (kSource / "config/calibration/sim_fisheye_120.yaml").string();
-
-world::LiveWorldOptions world_options(const SocketDir& dir) {
-  world::LiveWorldOptions o;
-  o.arena = kSource / "config/arenas/paper.toml";
-  o.calibration = kCalibration;
-  o.crtp_port = 0;
-  o.natnet_command_port = 0;
-  o.natnet_data_port = free_udp_port();
-  o.camera_socket = dir.path() / "camera.sock";
-  return o;
-}
-
-// fbpfd's configuration for the world's URIs: the paper's settings (world::paper_setup's fence
-// around the 4 m × 3 m arena), RPYT, the world's camera.
-std::string flight_config(const std::string& radio, const std::string& mocap,
-                          const std::string& camera, const SocketDir& dir) {
-  return "[radio]\nuri = \"" + radio + "\"\n[mocap]\nuri = \"" + mocap +
-         "\"\nup_axis = \"y\"\n[camera]\nuri = \"" + camera + "\"\n[vision]\ncalibration = \"" +
-         kCalibration +
-         "\"\n[control]\noutput_mode = \"rpyt\"\n[control.geofence]\nx_min_m = -0.3\n"
-         "y_min_m = -0.3\nx_max_m = 4.3\ny_max_m = 3.3\n" +
-         test_daemon_table(dir.path() / "fbpfd.sock", "");
-}
-
-json status(Client& c) {
-  static std::uint64_t id = 1000;
-  return request(c, {{"id", ++id}, {"cmd", "status"}});
-}
-
-bool wait_state(Client& c, const std::string& state, double timeout_s) {
-  return wait_until([&] { return status(c).value("state", "") == state; }, timeout_s);
-}
-
-json command(Client& c, json req) {
-  static std::uint64_t id = 1;
-  req["id"] = ++id;
-  return request(c, req);
-}
-
-// Take-off to the arena's flight height and wait for the hover.
-void take_off(Client& c, const world::LiveWorld& w) {
-  const json reply = command(c, {{"cmd", "takeoff"}, {"height", w.layout().flight_height_m}});
-  ASSERT_TRUE(reply.value("ok", false)) << reply.dump();
-  ASSERT_TRUE(wait_state(c, "hovering", 30.0)) << status(c).dump(2);
-}
 
 struct Mission {
   json navigation;
@@ -98,16 +52,6 @@ Mission fly_to_goal(Client& c, const world::LiveWorld& w, double timeout_s) {
       timeout_s);
   if (m.navigation.is_object()) m.time_s = m.navigation.value("time_s", 0.0);
   return m;
-}
-
-void land(Client& c, const world::LiveWorld& w) {
-  const json reply = command(c, {{"cmd", "land"}});
-  EXPECT_TRUE(reply.value("ok", false)) << reply.dump();
-  EXPECT_TRUE(wait_state(c, "idle", 30.0)) << status(c).dump(2);
-  // Touchdown is judged on the (delayed) mocap pose: the truth settles on the floor at once after.
-  EXPECT_TRUE(wait_until([&] { return w.truth().position_m.z() < 0.05; }, 3.0))
-      << w.truth().position_m.z();
-  EXPECT_TRUE(wait_until([&] { return !w.truth().motors_on; }, 2.0));
 }
 
 struct LiveFlight : ::testing::Test {
