@@ -28,3 +28,22 @@ set(FBPF_CONFIG "${sysconfdir}/fbpf/fbpf.toml")
 configure_file("${FBPF_SOURCE_DIR}/systemd/fbpfd.service.in"
                "${FBPF_BINARY_DIR}/systemd/fbpfd.service" @ONLY)
 file(INSTALL DESTINATION "${unitdir}" TYPE FILE FILES "${FBPF_BINARY_DIR}/systemd/fbpfd.service")
+
+# fbpfd@.service, one daemon per vehicle: its own lines, then fbpfd.service's hardening (what
+# follows the marker up to [Install]), so that the two units cannot drift apart.
+file(READ "${FBPF_SOURCE_DIR}/systemd/fbpfd.service.in" single_unit)
+string(FIND "${single_unit}" "# fbpfd@.service shares the lines from here" shared_begin)
+string(FIND "${single_unit}" "\n[Install]" shared_end)
+if(shared_begin LESS 0 OR shared_end LESS shared_begin)
+  message(FATAL_ERROR "systemd/fbpfd.service.in: no line \"fbpfd@.service shares the lines from "
+                      "here\" before [Install]")
+endif()
+string(SUBSTRING "${single_unit}" ${shared_begin} -1 shared_tail)  # the marker line on
+string(FIND "${shared_tail}" "\n" marker_eol)
+math(EXPR shared_begin "${shared_begin} + ${marker_eol} + 1")
+math(EXPR shared_length "${shared_end} + 1 - ${shared_begin}")
+string(SUBSTRING "${single_unit}" ${shared_begin} ${shared_length} FBPF_SHARED_HARDENING)
+set(FBPF_CONFIG_DIR "${sysconfdir}/fbpf")
+configure_file("${FBPF_SOURCE_DIR}/systemd/fbpfd@.service.in"
+               "${FBPF_BINARY_DIR}/systemd/fbpfd@.service" @ONLY)
+file(INSTALL DESTINATION "${unitdir}" TYPE FILE FILES "${FBPF_BINARY_DIR}/systemd/fbpfd@.service")

@@ -18,6 +18,7 @@ want -f /usr/share/fbpf/sim.toml
 want -f /usr/share/fbpf/arenas/paper.toml
 want -f /usr/share/fbpf/calibration/sim_fisheye_120.yaml
 want -f /usr/lib/systemd/system/fbpfd.service
+want -f /usr/lib/systemd/system/fbpfd@.service
 want -f /usr/lib/sysusers.d/fbpf.conf
 want -f /usr/lib/udev/rules.d/99-fbpf-crazyradio.rules
 # Nothing lands beside the FHS places (no /usr/etc, no /usr/local).
@@ -28,6 +29,19 @@ unit=$dest/usr/lib/systemd/system/fbpfd.service
 if ! grep -qx 'ExecStart=/usr/bin/fbpfd --config /etc/fbpf/fbpf.toml' "$unit"; then
   echo "FAIL: ExecStart of the unit:"; grep ExecStart "$unit" || true; fail=1
 fi
+instance=$dest/usr/lib/systemd/system/fbpfd@.service
+if ! grep -qx 'ExecStart=/usr/bin/fbpfd --config /etc/fbpf/%i.toml --socket /run/fbpf/%i.sock' \
+    "$instance"; then
+  echo "FAIL: ExecStart of the instance unit:"; grep ExecStart "$instance" || true; fail=1
+fi
+# The instance unit carries the single unit's hardening, every line of it.
+sed -n '/^# fbpfd@.service shares the lines from here/,/^\[Install\]/p' "$unit" | sed 1d \
+  >"$dest.shared"
+missing=$(grep -vxF -f "$instance" "$dest.shared" | grep -v '^$' || true)
+if test "$(wc -l <"$dest.shared")" -lt 10 || test -n "$missing"; then
+  echo "FAIL: fbpfd@.service lacks fbpfd.service's hardening: $missing"; fail=1
+fi
+rm -f "$dest.shared"
 if ! grep -q '^u fbpf ' "$dest/usr/lib/sysusers.d/fbpf.conf"; then
   echo "FAIL: no user fbpf in sysusers.d"; fail=1
 fi
@@ -41,17 +55,23 @@ done
 # The installed unit, its ExecStart pointed at the installed fbpfd (verify checks that it
 # exists): `systemd-analyze verify` clean, `security` exposure at most 2.5 (issue #16).
 if command -v systemd-analyze >/dev/null; then
-  checked=$dest.unit/fbpfd.service
+  # Both units: fbpfd.service, and fbpfd@.service as the instance fbpfd@cf1.
   mkdir -p "$dest.unit"
-  sed "s|^ExecStart=/usr/bin/fbpfd|ExecStart=$dest/usr/bin/fbpfd|" "$unit" >"$checked"
-  # Clean: an unknown or misspelt key is only a warning (exit 0), so any output fails too.
-  if ! systemd-analyze verify "$checked" >"$dest.verify" 2>&1 || test -s "$dest.verify"; then
-    cat "$dest.verify"; echo "FAIL: systemd-analyze verify"; fail=1
-  fi
-  if ! systemd-analyze security --offline=yes --threshold=25 "$checked" >"$dest.security" 2>&1; then
-    tail -1 "$dest.security"; echo "FAIL: exposure above 2.5"; fail=1
-  fi
-  tail -1 "$dest.security"
+  for u in fbpfd.service fbpfd@.service:fbpfd@cf1.service; do
+    name=${u%%:*}
+    checked=$dest.unit/${u##*:}
+    sed "s|^ExecStart=/usr/bin/fbpfd|ExecStart=$dest/usr/bin/fbpfd|" \
+      "$dest/usr/lib/systemd/system/$name" >"$checked"
+    # Clean: an unknown or misspelt key is only a warning (exit 0), so any output fails too.
+    if ! systemd-analyze verify "$checked" >"$dest.verify" 2>&1 || test -s "$dest.verify"; then
+      cat "$dest.verify"; echo "FAIL: systemd-analyze verify $name"; fail=1
+    fi
+    if ! systemd-analyze security --offline=yes --threshold=25 "$checked" >"$dest.security" 2>&1
+    then
+      tail -1 "$dest.security"; echo "FAIL: $name: exposure above 2.5"; fail=1
+    fi
+    echo "$name: $(tail -1 "$dest.security")"
+  done
   rm -rf "$dest.unit"
 else
   echo "systemd-analyze not found: the unit's verify and security checks skipped"
