@@ -6,6 +6,7 @@
 #include <regex>
 #include <string>
 #include <tuple>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
@@ -78,6 +79,22 @@ TEST(SimConfig, NamesTheWorldsDefaultsAndThePaperSetup) {
   EXPECT_EQ(config->vision.tracker.max_features, s.tracker.max_features);
   EXPECT_EQ(config->vision.tracker.model, s.tracker.model);
   EXPECT_EQ(config->vision.tracker.selection, s.tracker.selection);
+}
+
+// What `cmd` prints until it exits, and its wait status.
+std::string output_of(const std::string& cmd, int& status) {
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (pipe == nullptr) {
+    ADD_FAILURE() << "popen " << cmd;
+    return {};
+  }
+  std::string text;
+  std::array<char, 4096> line{};
+  while (std::fgets(line.data(), line.size(), pipe) != nullptr) {
+    text += line.data();
+  }
+  status = pclose(pipe);
+  return text;
 }
 
 fs::path scratch(const std::string& name) {
@@ -155,18 +172,56 @@ TEST(SimCli, PrintsTheUrisFliesAndWritesTruthAndFigures) {
   fs::remove_all(lockstep);
 }
 
+// Two vehicles: the second's URIs (its own CRTP port and camera socket, body cf2 in the same
+// NatNet stream), and its own truth file and top view beside the first's.
+TEST(SimCli, TwoVehiclesEachHaveTheirUrisTruthAndFigure) {
+  const fs::path out = scratch("two");
+  fs::remove_all(out);
+  const std::string cmd = std::string(FBPF_BINARY_DIR) +
+                          "/daemon/fbpf/fbpf sim --arena config/arenas/paper.toml --vehicles 2 "
+                          "--crtp-port 0 --natnet-port 0 --natnet-data-port " +
+                          std::to_string(test::LoopbackUdpSocket().port()) + " --camera-socket " +
+                          scratch("two.sock").string() + " --duration 1.5 --out " + out.string() +
+                          " 2>&1";
+  int status = -1;
+  const std::string text = output_of(cmd, status);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << text;
+  const std::regex radio("\\[radio\\]\\s+uri = \"udp://127\\.0\\.0\\.1:(\\d+)\"");
+  std::vector<std::string> ports;
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), radio);
+       it != std::sregex_iterator(); ++it) {
+    ports.push_back((*it)[1].str());
+  }
+  ASSERT_GE(ports.size(), 2U) << text;
+  EXPECT_NE(ports.front(), ports.back()) << text;
+  EXPECT_NE(text.find("vehicle cf2 on the floor"), std::string::npos) << text;
+  EXPECT_NE(text.find("&body=cf2\""), std::string::npos) << text;
+  const fs::path camera2 = scratch("two-cf2.sock");
+  EXPECT_NE(text.find("[camera] uri = \"sim://" + camera2.string() + "\""), std::string::npos)
+      << text;
+  EXPECT_NE(text.find("cf2: x "), std::string::npos) << "a status line each: " << text;
+  for (const char* file : {"truth.csv", "truth_cf2.csv"}) {
+    auto csv = drivers::platform::read_file(out / file, 1 << 20);
+    ASSERT_TRUE(csv) << csv.error().message;
+    EXPECT_EQ(csv->rfind("t_s,x,y,z,yaw,motors_on\n", 0), 0U) << file;
+  }
+  // cf2 stands 0.3 m to the left of cf1 (+y in the paper arena), near (0.5, 1.8).
+  auto csv2 = drivers::platform::read_file(out / "truth_cf2.csv", 1 << 20);
+  ASSERT_TRUE(csv2);
+  const std::string row = csv2->substr(csv2->find('\n') + 1);
+  EXPECT_NEAR(std::stod(row.substr(row.find(',', row.find(',') + 1) + 1)), 1.8, 0.15) << row;
+  EXPECT_FALSE(cv::imread((out / "top_view_live.png").string()).empty());
+  EXPECT_FALSE(cv::imread((out / "top_view_live_cf2.png").string()).empty());
+  fs::remove_all(out);
+}
+
 TEST(SimCli, AnUnreadableArenaIsNamed) {
   const std::string cmd = std::string(FBPF_BINARY_DIR) +
                           "/daemon/fbpf/fbpf sim --arena /nonexistent/arena.toml --crtp-port 0 "
                           "--natnet-port 0 --duration 1 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string text;
-  std::array<char, 4096> line{};
-  while (std::fgets(line.data(), line.size(), pipe) != nullptr) {
-    text += line.data();
-  }
-  const int status = pclose(pipe);
+  int status = -1;
+  const std::string text = output_of(cmd, status);
   EXPECT_EQ(WEXITSTATUS(status), 2);
   EXPECT_NE(text.find("/nonexistent/arena.toml"), std::string::npos) << text;
 }
