@@ -4,7 +4,7 @@
 #   share/fbpf/                  arenas/, calibration/, sim.toml (its paths are beside it)
 #   lib/systemd/system/          fbpfd.service (ExecStart names the installed fbpfd and fbpf.toml)
 #   lib/sysusers.d/fbpf.conf     the system user and group fbpf
-#   lib/udev/rules.d/            the Crazyradio rules
+#   lib/udev/rules.d/            the device rules (Crazyradio, Crazyflie, capture card)
 # systemd searches /usr/lib and /usr/local/lib for units and sysusers.d; udev reads rules from
 # /usr/lib/udev/rules.d and /etc/udev/rules.d only, so a /usr/local install copies the rules to
 # /etc/udev/rules.d by hand (README). No tmpfiles.d entry: RuntimeDirectory=, LogsDirectory= and
@@ -19,7 +19,7 @@ install(TARGETS fbpfd fbpfctl fbpf RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY config/arenas config/calibration DESTINATION ${CMAKE_INSTALL_DATADIR}/fbpf)
 install(FILES config/sim.toml DESTINATION ${CMAKE_INSTALL_DATADIR}/fbpf)
 install(FILES systemd/fbpf.sysusers DESTINATION ${FBPF_SYSUSERSDIR} RENAME fbpf.conf)
-install(FILES systemd/99-fbpf-crazyradio.rules DESTINATION ${FBPF_UDEV_RULESDIR})
+install(FILES systemd/70-fbpf.rules DESTINATION ${FBPF_UDEV_RULESDIR})
 
 # The configuration directory and the unit's paths follow the prefix given at install time
 # (`cmake --install build --prefix /usr` after configuring for /usr/local gives /etc and

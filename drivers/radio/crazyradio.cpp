@@ -183,7 +183,7 @@ Expected<std::unique_ptr<Crazyradio>> Crazyradio::open(UsbContext& usb, const Ra
     libusb_device_handle* handle = nullptr;
     if (const int rc = libusb_open(found[i].device, &handle); rc != 0) {
       last_error = std::string("cannot open Crazyradio: ") + libusb_error_name(rc) +
-                   (rc == LIBUSB_ERROR_ACCESS ? " (install systemd/99-fbpf-crazyradio.rules)" : "");
+                   (rc == LIBUSB_ERROR_ACCESS ? " (install systemd/70-fbpf.rules; README, \"Device access\")" : "");
       continue;
     }
     DongleInfo info = describe(found[i], static_cast<int>(i), handle);

@@ -19,7 +19,7 @@ want -f /usr/share/fbpf/arenas/paper.toml
 want -f /usr/share/fbpf/calibration/sim_fisheye_120.yaml
 want -f /usr/lib/systemd/system/fbpfd.service
 want -f /usr/lib/sysusers.d/fbpf.conf
-want -f /usr/lib/udev/rules.d/99-fbpf-crazyradio.rules
+want -f /usr/lib/udev/rules.d/70-fbpf.rules
 # Nothing lands beside the FHS places (no /usr/etc, no /usr/local).
 for bad in /usr/etc /usr/local; do
   if test -e "$dest$bad"; then echo "FAIL: $bad installed"; fail=1; fi
