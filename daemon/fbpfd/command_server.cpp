@@ -132,6 +132,7 @@ struct CommandServer::Impl {
   Fd epoll;
   bool group_resolved = false;
   gid_t group_gid = 0;
+  std::string group_error;  // the socket could not be given the group (empty: it has it)
   ClientId next_id = 1;
   std::map<ClientId, Client> clients;
   CommandServerStats stats;
@@ -414,8 +415,21 @@ Expected<std::unique_ptr<CommandServer>> CommandServer::open(CommandServerOption
                       (bind_errno == ENOENT ? " (does its directory exist?)" : ""));
   }
   if (impl->group_resolved) {
-    // Best effort: needs ownership or CAP_CHOWN; without it the socket keeps our group.
-    (void)::chown(options.socket_path.c_str(), static_cast<uid_t>(-1), impl->group_gid);
+    // The socket has our effective group (fbpf under fbpfd.service): no chown when that is the
+    // one asked for, since the unit's syscall filter denies chown. Otherwise best effort (it
+    // needs membership of the group or CAP_CHOWN); a failure is reported, the socket kept.
+    struct stat st {};
+    const bool have = ::stat(options.socket_path.c_str(), &st) == 0;
+    if (!have || st.st_gid != impl->group_gid) {
+      if (::chown(options.socket_path.c_str(), static_cast<uid_t>(-1), impl->group_gid) != 0) {
+        const int error = errno;
+        impl->group_error = "command socket " + options.socket_path.string() +
+                            ": cannot give it group \"" + options.group + "\" (" +
+                            errno_text("chown", error) + "); it keeps gid " +
+                            (have ? std::to_string(st.st_gid) : std::string("?")) +
+                            ", so members of \"" + options.group + "\" may not connect";
+      }
+    }
   }
   if (::listen(impl->listener.get(), kListenBacklog) != 0) {
     const int error = errno;
@@ -522,6 +536,10 @@ const CommandServerOptions& CommandServer::options() const {
 
 bool CommandServer::group_resolved() const {
   return impl_->group_resolved;
+}
+
+const std::string& CommandServer::group_error() const {
+  return impl_->group_error;
 }
 
 }  // namespace fbpf::daemon

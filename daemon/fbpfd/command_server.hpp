@@ -104,6 +104,9 @@ class CommandServer {
   [[nodiscard]] const CommandServerOptions& options() const;
   // Whether the group was found (false: only root may mutate, and status says why).
   [[nodiscard]] bool group_resolved() const;
+  // Why the socket does not have the group (a failed chown: fbpfd.service's syscall filter, or
+  // a group this process is not in); empty when it has it or no group is set.
+  [[nodiscard]] const std::string& group_error() const;
 
  private:
   struct Impl;

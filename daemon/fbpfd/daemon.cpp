@@ -153,6 +153,9 @@ Expected<std::unique_ptr<Daemon>> Daemon::create(DaemonOptions options) {
         "commands",
         dc.group);
   }
+  if (!d.server->group_error().empty()) {
+    spdlog::warn("{}", d.server->group_error());
+  }
   return std::unique_ptr<Daemon>(new Daemon(std::move(impl)));
 }
 

@@ -2,12 +2,20 @@
 // server itself between its clients' sends and reads, so every step is deterministic.
 #include "daemon/fbpfd/command_server.hpp"
 
+#include <cstddef>
+#include <cstring>
 #include <fstream>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include <grp.h>
 #include <gtest/gtest.h>
+#include <linux/filter.h>
+#include <linux/seccomp.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
+#include <sys/syscall.h>
 #include <sys/wait.h>
 
 #include "tests/integration/command/socket_client.hpp"
@@ -102,7 +110,94 @@ class CommandServerTest : public ::testing::Test {
   std::unique_ptr<CommandServer> server;
 };
 
+// What fbpfd.service's SystemCallFilter=~@privileged does to chown: this process's chown calls
+// fail with EPERM from now on (a seccomp filter; no privilege needed after NO_NEW_PRIVS).
+bool deny_chown() {
+  std::vector<sock_filter> code = {
+      BPF_STMT(BPF_LD | BPF_W | BPF_ABS, offsetof(seccomp_data, nr)),
+  };
+  for (const long nr : {
+#ifdef SYS_chown
+           static_cast<long>(SYS_chown), static_cast<long>(SYS_lchown),
+#endif
+           static_cast<long>(SYS_fchown), static_cast<long>(SYS_fchownat)}) {
+    code.push_back(BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, static_cast<__u32>(nr), 0, 1));
+    code.push_back(BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_ERRNO | (EPERM & SECCOMP_RET_DATA)));
+  }
+  code.push_back(BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_ALLOW));
+  const sock_fprog program{.len = static_cast<unsigned short>(code.size()), .filter = code.data()};
+  return ::prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0) == 0 &&
+         ::prctl(PR_SET_SECCOMP, SECCOMP_MODE_FILTER, &program) == 0;
+}
+
+// A group this process is not in as its effective group (nullopt: the system has none).
+std::optional<std::string> other_group() {
+  ::setgrent();
+  std::optional<std::string> name;
+  while (const group* g = ::getgrent()) {
+    if (g->gr_gid != ::getegid()) {
+      name = g->gr_name;
+      break;
+    }
+  }
+  ::endgrent();
+  return name;
+}
+
+// Opens a server in a child whose chown is denied; returns its exit status: 0 the socket has
+// the group and no error is reported, 1 an error naming the group and EPERM, 2 open failed,
+// 3 no seccomp, 4 the socket has the group but an error was reported, 5 it lacks it silently.
+int open_without_chown(const SocketDir& dir, const std::string& group_name) {
+  const pid_t child = ::fork();
+  if (child == 0) {
+    if (!deny_chown()) {
+      ::_exit(3);
+    }
+    CommandServerOptions options;
+    options.socket_path = dir.path() / "fbpfd.sock";
+    options.group = group_name;
+    auto server = CommandServer::open(options, [](auto&&...) { return std::nullopt; });
+    if (!server) {
+      ::_exit(2);
+    }
+    struct stat st {};
+    const group* wanted = ::getgrnam(group_name.c_str());
+    const bool has = ::stat(options.socket_path.c_str(), &st) == 0 && wanted != nullptr &&
+                     st.st_gid == wanted->gr_gid;
+    const std::string& error = (*server)->group_error();
+    if (has) {
+      ::_exit(error.empty() ? 0 : 4);
+    }
+    const bool named = error.find('"' + group_name + '"') != std::string::npos &&
+                       error.find(std::strerror(EPERM)) != std::string::npos;
+    ::_exit(named ? 1 : 5);
+  }
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
 }  // namespace
+
+// Under fbpfd.service the socket is made by user fbpf with group fbpf, and chown is denied: when
+// the socket already has [daemon] group there is nothing to change and nothing to report.
+TEST(CommandServerGroup, NoChownWhenTheSocketHasTheGroupAlready) {
+  SocketDir dir;
+  const group* own = ::getgrgid(::getegid());
+  ASSERT_NE(own, nullptr);
+  EXPECT_EQ(open_without_chown(dir, own->gr_name), 0);
+}
+
+// Another group, chown denied: the server still opens, and says why the group is not the one
+// asked for (the daemon logs it as a warning).
+TEST(CommandServerGroup, ReportsAChownThatFails) {
+  const auto other = other_group();
+  if (!other) {
+    GTEST_SKIP() << "no group besides this process's own";
+  }
+  SocketDir dir;
+  EXPECT_EQ(open_without_chown(dir, *other), 1);
+}
 
 TEST_F(CommandServerTest, AnswersRequestsWithTheirIdAndThePeersCredentials) {
   ASSERT_TRUE(start());
