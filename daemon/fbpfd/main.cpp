@@ -15,6 +15,7 @@
 #include "daemon/common/guarded_main.hpp"
 #include "daemon/common/stop_signals.hpp"
 #include "daemon/fbpfd/daemon.hpp"
+#include "daemon/fbpfd/journal_sink.hpp"
 
 namespace {
 
@@ -44,9 +45,10 @@ int run(int argc, char** argv) {
   app.set_version_flag("--version", std::string("fbpfd ") + FBPF_VERSION);
   CLI11_PARSE(app, argc, argv);
 
-  spdlog::set_level(verbosity >= 2   ? spdlog::level::trace
-                    : verbosity == 1 ? spdlog::level::debug
-                                     : spdlog::level::info);
+  // Under systemd straight to the journal with structured fields, else readable lines.
+  fbpf::daemon::set_up_logging(verbosity >= 2   ? spdlog::level::trace
+                               : verbosity == 1 ? spdlog::level::debug
+                                                : spdlog::level::info);
   auto config = fbpf::config::load_config(config_path);
   if (!config) {
     std::cerr << "fbpfd: " << config.error().message << '\n';

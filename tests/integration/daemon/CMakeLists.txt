@@ -21,3 +21,7 @@ fbpf_test(NAME test_fbpfd_notify SOURCES notify_test.cpp
   LIBS fbpf::daemon
   LABELS integration
   DEPENDS fbpfd TIMEOUT 120)
+# The journal sink (PRIORITY=, FBPF_EVENT=, FBPF_STATE=) with the test as journald.
+fbpf_test(NAME test_fbpfd_journal SOURCES journal_test.cpp
+  LIBS fbpf::daemon spdlog::spdlog
+  LABELS unit)
