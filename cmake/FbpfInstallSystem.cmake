@@ -1,6 +1,7 @@
-# Runs at install time (cmake/FbpfInstall.cmake): the configuration and the systemd unit, whose
-# places depend on the install prefix in force now. GNUInstallDirs' rule for the configuration:
-# a relative SYSCONFDIR is /etc for the prefixes / and /usr, else PREFIX/SYSCONFDIR.
+# Runs at install time (cmake/FbpfInstall.cmake): the configuration, the systemd unit and the
+# changelog, whose places depend on the install prefix in force now. GNUInstallDirs' rule for
+# the configuration: a relative SYSCONFDIR is /etc for the prefixes / and /usr, else
+# PREFIX/SYSCONFDIR.
 function(fbpf_full_dir out dir)
   if(IS_ABSOLUTE "${dir}")
     set(full "${dir}")
@@ -19,6 +20,15 @@ else()
 endif()
 fbpf_full_dir(bindir "${FBPF_BINDIR}")
 fbpf_full_dir(unitdir "${FBPF_SYSTEMD_UNITDIR}")
+fbpf_full_dir(docdir "${FBPF_DOCDIR}")
+
+# The changelog in Debian's format and place, compressed without a timestamp (gzip -n -9), as
+# Debian policy 12.7 and lintian ask.
+configure_file("${FBPF_SOURCE_DIR}/packaging/debian/changelog.in"
+               "${FBPF_BINARY_DIR}/packaging/changelog" @ONLY)
+execute_process(COMMAND gzip -n -9 -f "${FBPF_BINARY_DIR}/packaging/changelog"
+                COMMAND_ERROR_IS_FATAL ANY)
+file(INSTALL DESTINATION "${docdir}" TYPE FILE FILES "${FBPF_BINARY_DIR}/packaging/changelog.gz")
 
 # file(INSTALL) puts $DESTDIR in front of these absolute paths and records them in the manifest.
 file(INSTALL DESTINATION "${sysconfdir}/fbpf" TYPE FILE FILES "${FBPF_SOURCE_DIR}/config/fbpf.toml")
@@ -28,3 +38,4 @@ set(FBPF_CONFIG "${sysconfdir}/fbpf/fbpf.toml")
 configure_file("${FBPF_SOURCE_DIR}/systemd/fbpfd.service.in"
                "${FBPF_BINARY_DIR}/systemd/fbpfd.service" @ONLY)
 file(INSTALL DESTINATION "${unitdir}" TYPE FILE FILES "${FBPF_BINARY_DIR}/systemd/fbpfd.service")
+

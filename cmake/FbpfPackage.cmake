@@ -6,8 +6,15 @@
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME fbpf)
 set(CPACK_PACKAGE_VENDOR "fbpf")
-set(CPACK_PACKAGE_CONTACT "fbpf maintainers <fbpf@localhost>")
+# FBPF_PACKAGE_MAINTAINER: cmake/FbpfInstall.cmake (the changelog it installs is signed by it).
+set(CPACK_PACKAGE_CONTACT "${FBPF_PACKAGE_MAINTAINER}")
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "Feature Based Potential Field flight control of a Crazyflie")
+set(CPACK_PACKAGE_DESCRIPTION
+    "fbpfd flies a Crazyflie with a downward camera through feature-rich regions
+of the floor (the Feature Based Potential Field), from motion capture
+(OptiTrack NatNet), the camera and a Crazyradio. It runs as a systemd service
+(fbpfd.service) commanded with fbpfctl; fbpf holds the tools: radio, NatNet
+and vision checks, a simulator and the paper's experiments.")
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 set(CPACK_STRIP_FILES ON)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)

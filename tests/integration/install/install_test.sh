@@ -15,6 +15,8 @@ want() { # want TEST PATH: the path exists as TEST says (-x, -f, -d)
 for exe in fbpfd fbpfctl fbpf; do want -x /usr/bin/$exe; done
 want -f /etc/fbpf/fbpf.toml
 want -f /usr/share/fbpf/sim.toml
+want -f /usr/share/doc/fbpf/copyright
+want -f /usr/share/doc/fbpf/changelog.gz
 want -f /usr/share/fbpf/arenas/paper.toml
 want -f /usr/share/fbpf/calibration/sim_fisheye_120.yaml
 want -f /usr/lib/systemd/system/fbpfd.service

@@ -1,7 +1,8 @@
 #!/bin/sh
 # package_test.sh BUILD_DIR OUT_DIR: builds the Debian package with cpack (as `make package`
 # does) into OUT_DIR and checks its control data: dependencies computed by dpkg-shlibdeps, the
-# configuration a conffile, maintainer scripts that never enable or start the service.
+# configuration a conffile, maintainer scripts that never enable or start the service, and no
+# lintian error.
 set -eu
 build=$1
 out=$2
@@ -29,5 +30,15 @@ for script in postinst prerm postrm; do
   fi
 done
 dpkg-deb -I "$deb" postinst | grep 'systemd-sysusers fbpf.conf' >/dev/null || { echo "FAIL: postinst makes no user"; fail=1; }
+# lintian (scripts/deps/package.txt): no error; warnings printed (each is explained in
+# packaging/debian/lintian-overrides or the README's note on the package).
+if command -v lintian >/dev/null; then
+  if ! lintian --fail-on error --tag-display-limit 0 "$deb" >"$out/lintian.txt" 2>&1; then
+    echo "FAIL: lintian reports errors:"; fail=1
+  fi
+  cat "$out/lintian.txt"
+else
+  echo "lintian not installed (scripts/setup.sh): not checked"
+fi
 test $fail -eq 0 && echo "package ok: $deb"
 exit $fail
