@@ -21,7 +21,9 @@ fbpf_test(NAME test_fbpfd_notify SOURCES notify_test.cpp
   LIBS fbpf::daemon
   LABELS integration
   DEPENDS fbpfd TIMEOUT 120)
-# The journal sink (PRIORITY=, FBPF_EVENT=, FBPF_STATE=) with the test as journald.
+# The journal sink (PRIORITY=, FBPF_EVENT=, FBPF_STATE=) with the test as journald, and the
+# fbpfd executable sending to it.
 fbpf_test(NAME test_fbpfd_journal SOURCES journal_test.cpp
   LIBS fbpf::daemon spdlog::spdlog
-  LABELS unit)
+  LABELS integration
+  DEPENDS fbpfd TIMEOUT 60)
