@@ -305,9 +305,10 @@ TEST(JournalSink, FallsBackToStderrWhenTheJournalRefuses) {
 }
 
 TEST(JournalStream, MatchesOnlyTheFileItNames) {
-  std::FILE* file = std::tmpfile();
-  ASSERT_NE(file, nullptr);
-  const int fd = ::fileno(file);
+  std::string path = "/tmp/fbpf-journal-XXXXXX";
+  const int fd = ::mkstemp(path.data());
+  ASSERT_GE(fd, 0);
+  ::unlink(path.c_str());
   struct stat st {};
   ASSERT_EQ(::fstat(fd, &st), 0);
   const std::string dev = std::to_string(st.st_dev);
@@ -328,7 +329,7 @@ TEST(JournalStream, MatchesOnlyTheFileItNames) {
   for (const std::string& bad : malformed) {
     EXPECT_FALSE(journal_stream_matches(bad.c_str(), fd)) << bad;
   }
-  std::fclose(file);
+  ::close(fd);
 }
 
 }  // namespace fbpf::daemon
