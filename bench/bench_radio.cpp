@@ -8,6 +8,7 @@
 // per call and the time from publish to the bulk OUT reaching the fake. To tell the fake's cost
 // from the driver's, one bare usbdevfs ioctl through umockdev is timed and the ioctls per round
 // trip are counted. Re-executes itself under umockdev-wrapper when the preload is missing.
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -24,6 +25,7 @@
 #include "bench/summary.hpp"
 #include "core/proto/crtp/commander.hpp"
 #include "core/proto/crtp/localization.hpp"
+#include "core/proto/crtp/log.hpp"
 #include "drivers/platform/clock.hpp"
 #include "drivers/radio/radio_link.hpp"
 #include "drivers/radio/radio_worker.hpp"
@@ -51,6 +53,37 @@ void BM_encode_setpoint_and_pose(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_encode_setpoint_and_pose)->Repetitions(3)->ReportAggregatesOnly(true);
+
+// Decoding one log packet as the link reads it (frame → packet → block id, unwrapped timestamp,
+// values): the daemon's block of pm.vbat (float), pm.state (int8), stateEstimate.x/y/z/yaw
+// (floats) and supervisor.info (uint16), 23 value bytes.
+void BM_decode_log_packet(benchmark::State& state) {
+  constexpr crtp::LogType kTypes[] = {
+      crtp::LogType::kFloat, crtp::LogType::kInt8,  crtp::LogType::kFloat, crtp::LogType::kFloat,
+      crtp::LogType::kFloat, crtp::LogType::kFloat, crtp::LogType::kUint16};
+  constexpr double kValues[] = {3.9, 0, 0.25, -1.5, 0.8, 12.0, 0x1B};
+  crtp::Packet p = crtp::encode_log_data_header(1, 123456);
+  for (std::size_t i = 0; i < std::size(kTypes); ++i) {
+    (void)crtp::append_log_value(p, kTypes[i], kValues[i]);
+  }
+  std::array<std::uint8_t, crtp::kMaxFrameBytes> frame{};
+  const std::size_t frame_size = p.write_frame(frame);
+  crtp::LogTimestampUnwrapper unwrap;
+  std::array<double, std::size(kTypes)> values{};
+  std::int64_t t_ms = 0;
+  for (auto _ : state) {
+    const auto packet = crtp::packet_from_frame({frame.data(), frame_size});
+    const auto data = crtp::decode_log_data(*packet);
+    if (!data || !crtp::decode_log_values(*data, kTypes, values)) {
+      state.SkipWithError("the log packet did not decode");
+      break;
+    }
+    t_ms = unwrap.unwrap(data->timestamp_ms);
+    benchmark::DoNotOptimize(values);
+    benchmark::DoNotOptimize(t_ms);
+  }
+}
+BENCHMARK(BM_decode_log_packet)->Repetitions(3)->ReportAggregatesOnly(true);
 
 void BM_fake_roundtrip(benchmark::State& state) {
   if (!fbpf::tests::FakeCrazyradio::available()) {
@@ -179,6 +212,7 @@ int main(int argc, char** argv) {
   }
   return fbpf::bench::run_with_summary(argc, argv, [](const fbpf::bench::Figures& f) {
     const double encode_ns = fbpf::bench::real_ns(f, "BM_encode_setpoint_and_pose");
+    const double log_decode_ns = fbpf::bench::real_ns(f, "BM_decode_log_packet");
     const std::string roundtrip = "BM_fake_roundtrip/iterations:300/real_time";
     const double roundtrip_us = fbpf::bench::real_ns(f, roundtrip) / 1000.0;
     const double ioctl_us =
@@ -188,19 +222,20 @@ int main(int argc, char** argv) {
     const auto t = [&](const char* key) { return fbpf::bench::counter(f, traffic, key); };
     const auto sl = [&](const char* key) { return fbpf::bench::counter(f, slow, key); };
     char line[900];
-    std::snprintf(line, sizeof line,
-                  "encode_ns=%.1f fake_roundtrip_us=%.1f setpoint_hz=%.1f pose_hz=%.1f "
-                  "null_hz=%.1f ack_hz=%.1f overwritten=%.0f pose_drops=%.0f publish_ns=%.0f "
-                  "publish_max_ns=%.0f pose_publish_ns=%.0f out_p50_us=%.0f out_p99_us=%.0f "
-                  "pose_out_p99_us=%.0f ioctl_us=%.1f roundtrip_ioctls=%.1f "
-                  "slow_setpoint_hz=%.1f slow_pose_hz=%.1f slow_overwritten=%.0f "
-                  "slow_pose_drops=%.0f slow_out_p99_us=%.0f slow_pose_out_p99_us=%.0f",
-                  encode_ns, roundtrip_us, t("setpoint_hz"), t("pose_hz"), t("null_hz"),
-                  t("ack_hz"), t("overwritten") + t("superseded"), t("pose_drops"), t("publish_ns"),
-                  t("publish_max_ns"), t("pose_publish_ns"), t("out_p50_us"), t("out_p99_us"),
-                  t("pose_out_p99_us"), ioctl_us, fbpf::bench::counter(f, roundtrip, "ioctls"),
-                  sl("setpoint_hz"), sl("pose_hz"), sl("overwritten") + sl("superseded"),
-                  sl("pose_drops"), sl("out_p99_us"), sl("pose_out_p99_us"));
+    std::snprintf(
+        line, sizeof line,
+        "encode_ns=%.1f log_decode_ns=%.1f fake_roundtrip_us=%.1f setpoint_hz=%.1f pose_hz=%.1f "
+        "null_hz=%.1f ack_hz=%.1f overwritten=%.0f pose_drops=%.0f publish_ns=%.0f "
+        "publish_max_ns=%.0f pose_publish_ns=%.0f out_p50_us=%.0f out_p99_us=%.0f "
+        "pose_out_p99_us=%.0f ioctl_us=%.1f roundtrip_ioctls=%.1f "
+        "slow_setpoint_hz=%.1f slow_pose_hz=%.1f slow_overwritten=%.0f "
+        "slow_pose_drops=%.0f slow_out_p99_us=%.0f slow_pose_out_p99_us=%.0f",
+        encode_ns, log_decode_ns, roundtrip_us, t("setpoint_hz"), t("pose_hz"), t("null_hz"),
+        t("ack_hz"), t("overwritten") + t("superseded"), t("pose_drops"), t("publish_ns"),
+        t("publish_max_ns"), t("pose_publish_ns"), t("out_p50_us"), t("out_p99_us"),
+        t("pose_out_p99_us"), ioctl_us, fbpf::bench::counter(f, roundtrip, "ioctls"),
+        sl("setpoint_hz"), sl("pose_hz"), sl("overwritten") + sl("superseded"), sl("pose_drops"),
+        sl("out_p99_us"), sl("pose_out_p99_us"));
     return std::string(line);
   });
 }

@@ -74,6 +74,31 @@ bool PayloadReader::take(void* out, std::size_t n) {
   return true;
 }
 
+double read_le_integer(std::span<const std::uint8_t> bytes, bool is_signed) {
+  const std::size_t n = std::min(bytes.size(), sizeof(std::uint64_t));
+  if (n == 0) {
+    return 0.0;
+  }
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, bytes.data(), n);
+  if (!is_signed) {
+    return static_cast<double>(bits);
+  }
+  const auto shift = static_cast<unsigned>(64 - n * 8);  // sign-extend from n bytes
+  return static_cast<double>(static_cast<std::int64_t>(bits << shift) >> shift);
+}
+
+void write_le_integer(double value, std::size_t size, bool is_signed, std::uint8_t* out) {
+  constexpr double kMaxExactInteger = 9007199254740992.0;  // 2^53
+  const int bits = static_cast<int>(std::min(size, sizeof(std::uint64_t))) * 8;
+  const double lo = is_signed ? std::max(-std::ldexp(1.0, bits - 1), -kMaxExactInteger) : 0.0;
+  const double hi = std::min(std::ldexp(1.0, is_signed ? bits - 1 : bits) - 1.0, kMaxExactInteger);
+  const auto v =
+      std::isfinite(value) ? static_cast<std::int64_t>(std::clamp(std::round(value), lo, hi)) : 0;
+  // Two's complement, little-endian: the low bytes of the 64-bit value are the narrow one.
+  std::memcpy(out, &v, static_cast<std::size_t>(bits / 8));
+}
+
 std::int16_t saturate_i16(double value) {
   if (!std::isfinite(value)) {
     return 0;

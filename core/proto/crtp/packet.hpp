@@ -163,6 +163,13 @@ class PayloadReader {
   bool failed_ = false;
 };
 
+// A little-endian integer of bytes.size() bytes (1..8), sign-extended when `is_signed`, as a
+// double (exact within ±2^53). The log and param decoders read every integer type with it.
+[[nodiscard]] double read_le_integer(std::span<const std::uint8_t> bytes, bool is_signed);
+// `value` rounded and clamped to the range of a `size`-byte integer (1..8 bytes; 8-byte ranges
+// are cut to ±2^53), written little-endian into out[0..size); non-finite values give 0.
+void write_le_integer(double value, std::size_t size, bool is_signed, std::uint8_t* out);
+
 // Saturating conversion of a physical value to a scaled i16 field (mm, mm/s, mrad/s):
 // non-finite → 0, beyond the range → the nearest limit.
 [[nodiscard]] std::int16_t saturate_i16(double value);
