@@ -1,5 +1,6 @@
 fbpf_library(NAME core_sim
   SOURCES floor_map.cpp camera_renderer.cpp quadrotor.cpp mocap.cpp crazyflie_firmware.cpp
+          log_param_service.cpp
   PUBLIC fbpf::core_common fbpf::core_proto_crtp fbpf::core_vision fbpf::opencv Eigen3::Eigen)
 
 # The closed loop flies the real tracker, potential field and controller in the world above.

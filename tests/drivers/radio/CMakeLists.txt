@@ -43,3 +43,6 @@ else()
   message(STATUS "umockdev-1.0 not found: the fake-Crazyradio tests are not built "
                  "(scripts/deps/radio.txt lists the packages)")
 endif()
+# The log and param client against the simulated Crazyflie's services over a lossy link.
+fbpf_test(NAME test_radio_log_param SOURCES log_param_client_test.cpp
+  LIBS fbpf::drivers_radio fbpf::core_sim LABELS unit)
