@@ -1,9 +1,13 @@
-// `fbpf radio scan|ping|version|setpoint`: bench checks of the link to a Crazyflie (a real one
-// through a Crazyradio, or a simulated one over UDP). Results on stdout, logs on stderr.
+// `fbpf radio scan|ping|version|setpoint|log|param`: bench checks of the link to a Crazyflie (a
+// real one through a Crazyradio, or a simulated one over UDP), its log variables streamed and its
+// parameters listed, read and written (docs/crtp.md §8). Results on stdout, logs on stderr.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,13 +16,17 @@
 #include "core/common/units.hpp"
 #include "core/proto/crtp/commander.hpp"
 #include "core/proto/crtp/downlink.hpp"
+#include "core/proto/crtp/log.hpp"
+#include "core/proto/crtp/param.hpp"
 #include "core/proto/crtp/service.hpp"
 #include "daemon/common/config.hpp"
+#include "daemon/common/stop_signals.hpp"
 #include "daemon/fbpf/commands.hpp"
 #include "drivers/platform/clock.hpp"
 #include "drivers/platform/rt_thread.hpp"
 #include "drivers/radio/crazyradio.hpp"
 #include "drivers/radio/link_tools.hpp"
+#include "drivers/radio/log_param_client.hpp"
 #include "drivers/radio/open_link.hpp"
 #include "drivers/radio/radio_config.hpp"
 #include "drivers/radio/radio_worker.hpp"
@@ -326,12 +334,278 @@ void add_common(CLI::App* cmd, CommonOptions& o) {
       ->check(CLI::ExistingFile);
 }
 
+// ---- log and param
+
+// The tool's log block id: high, so that it stays clear of the blocks a daemon or cfclient
+// numbers from 0.
+constexpr std::uint8_t kToolLogBlock = 200;
+// How long one wait for downlink lasts while streaming (a radio link polls this often).
+constexpr std::int64_t kStreamWaitNs = 2 * kNsPerMs;
+
+struct TocOptions {
+  CommonOptions common;
+  int timeout_ms = 1000;
+  std::string cache_dir;  // empty: $XDG_CACHE_HOME/fbpf/toc
+  bool no_cache = false;
+};
+
+radio::LogParamOptions log_param_options(const TocOptions& o) {
+  radio::LogParamOptions options;
+  options.request = request_options(o.timeout_ms);
+  options.request.resend_period_ns = 50 * kNsPerMs;
+  return options;
+}
+
+std::optional<radio::TocCache> toc_cache(const TocOptions& o) {
+  if (o.no_cache) {
+    return std::nullopt;
+  }
+  if (!o.cache_dir.empty()) {
+    return radio::TocCache(o.cache_dir);
+  }
+  if (auto dir = radio::TocCache::default_dir()) {
+    return radio::TocCache(*dir);
+  }
+  return std::nullopt;
+}
+
+// The TOC of `port`, from the cache when its CRC is there; logs where it came from.
+std::optional<crtp::Toc> load_toc(radio::Link& link, crtp::Port port, const TocOptions& o) {
+  const std::optional<radio::TocCache> cache = toc_cache(o);
+  auto fetched = radio::fetch_toc(link, port, cache ? &*cache : nullptr, log_param_options(o));
+  if (!fetched) {
+    spdlog::error("{}", fetched.error().message);
+    return std::nullopt;
+  }
+  spdlog::info("{} TOC: {} entries, CRC {:08X}, {}", port == crtp::Port::kLog ? "log" : "param",
+               fetched->toc.size(), fetched->toc.crc(),
+               fetched->from_cache ? "from the cache" : "downloaded");
+  return std::move(fetched->toc);
+}
+
+// The link the options name and the TOC of `port` on it; nothing (after logging why) when
+// either fails.
+struct LinkWithToc {
+  std::unique_ptr<radio::Link> link;
+  crtp::Toc toc;
+};
+std::optional<LinkWithToc> open_with_toc(const TocOptions& o, crtp::Port port) {
+  LinkWithToc out{open_from(o.common), {}};
+  if (!out.link) {
+    return std::nullopt;
+  }
+  auto toc = load_toc(*out.link, port, o);
+  if (!toc) {
+    return std::nullopt;
+  }
+  out.toc = std::move(*toc);
+  return out;
+}
+
+std::string format_value(double v) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.9g", v);
+  return text;
+}
+
+// A JSON string of a TOC name (printable ASCII without quotes or backslashes: as it is).
+std::string json_name(const std::string& name) {
+  return "\"" + name + "\"";
+}
+
+struct LogOptions {
+  TocOptions toc;
+  std::vector<std::string> variables;
+  int period_ms = 100;
+  long count = 0;  // packets; 0: until Ctrl-C or --duration
+  double duration_s = 0.0;
+  bool json = false;
+};
+
+// The next downlink packet within about `wait_ns` (a radio link is polled with a null packet).
+bool next_downlink(radio::Link& link, crtp::Packet& out, std::int64_t wait_ns) {
+  if (!link.needs_polling()) {
+    return link.receive(out, wait_ns);
+  }
+  const radio::Exchange e = link.exchange(crtp::null_packet(), drivers::platform::now_ns());
+  if (e.has_downlink) {
+    out = e.downlink;
+    return true;
+  }
+  drivers::platform::sleep_for_ns(wait_ns / 2);
+  return false;
+}
+
+int run_log(const LogOptions& o) {
+  const common::StopSignals signals;
+  auto connected = open_with_toc(o.toc, crtp::Port::kLog);
+  if (!connected) {
+    return 1;
+  }
+  radio::Link* const link = connected->link.get();
+  auto block = radio::make_log_block(connected->toc, kToolLogBlock, o.variables);
+  if (!block) {
+    spdlog::error("{}", block.error().message);
+    return 1;
+  }
+  const radio::LogParamOptions options = log_param_options(o.toc);
+  // A block left by an earlier run that ended without its delete: delete it first (ENOENT when
+  // there is none, which is the usual case).
+  (void)radio::delete_log_block(*link, kToolLogBlock, options);
+  for (const auto& step : {radio::create_log_block(*link, *block, options),
+                           radio::start_log_block(*link, kToolLogBlock, o.period_ms, options)}) {
+    if (!step) {
+      spdlog::error("{}", step.error().message);
+      return 1;
+    }
+  }
+  crtp::LogTimestampUnwrapper unwrap;
+  std::vector<double> values(block->types.size());
+  const std::int64_t end_ns = o.duration_s > 0.0 ? drivers::platform::now_ns() +
+                                                       static_cast<std::int64_t>(o.duration_s * 1e9)
+                                                 : std::numeric_limits<std::int64_t>::max();
+  long printed = 0;
+  long bad = 0;
+  while (!signals.token().stop_requested() && (o.count == 0 || printed < o.count) &&
+         drivers::platform::now_ns() < end_ns) {
+    crtp::Packet p;
+    if (!next_downlink(*link, p, kStreamWaitNs)) {
+      continue;
+    }
+    const auto data = crtp::decode_log_data(p);
+    if (!data || data->block != kToolLogBlock) {
+      continue;
+    }
+    if (!crtp::decode_log_values(*data, block->types, values)) {
+      ++bad;
+      continue;
+    }
+    const std::int64_t t_ms = unwrap.unwrap(data->timestamp_ms);
+    std::string line =
+        o.json ? "{\"t_ms\":" + std::to_string(t_ms) : "t_ms=" + std::to_string(t_ms);
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      line += o.json ? "," + json_name(block->names[i]) + ":" + format_value(values[i])
+                     : " " + block->names[i] + "=" + format_value(values[i]);
+    }
+    std::printf("%s%s\n", line.c_str(), o.json ? "}" : "");
+    std::fflush(stdout);
+    ++printed;
+  }
+  for (const auto& step : {radio::stop_log_block(*link, kToolLogBlock, options),
+                           radio::delete_log_block(*link, kToolLogBlock, options)}) {
+    if (!step) {
+      spdlog::warn("{}", step.error().message);
+    }
+  }
+  if (bad > 0) {
+    spdlog::warn("{} log packets of another length than the block's", bad);
+  }
+  return printed > 0 ? 0 : 1;
+}
+
+struct ParamOptions {
+  TocOptions toc;
+  std::string action;  // list, get, set
+  std::string name;
+  std::string value;
+};
+
+int run_param(const ParamOptions& o) {
+  auto connected = open_with_toc(o.toc, crtp::Port::kParam);
+  if (!connected) {
+    return 1;
+  }
+  radio::Link* const link = connected->link.get();
+  const crtp::Toc* const toc = &connected->toc;
+  if (o.action == "list") {
+    for (const crtp::TocEntry& e : toc->entries()) {
+      const auto type = crtp::decode_param_type(e.type);
+      std::printf("%s %s%s\n", e.full_name().c_str(),
+                  type ? crtp::to_string(type->type) : "unknown",
+                  type && type->read_only ? " ro" : "");
+    }
+    return 0;
+  }
+  const auto param = radio::find_param(*toc, o.name);
+  if (!param) {
+    spdlog::error("{}", param.error().message);
+    return 1;
+  }
+  const radio::LogParamOptions options = log_param_options(o.toc);
+  Expected<crtp::ParamValue> result = make_error("no action");
+  if (o.action == "get") {
+    result = radio::read_param(*link, *param, options);
+  } else {
+    char* end = nullptr;
+    const double v = std::strtod(o.value.c_str(), &end);
+    if (o.value.empty() || end == nullptr || *end != '\0') {
+      spdlog::error("set {}: '{}' is not a number", o.name, o.value);
+      return 1;
+    }
+    result = radio::write_param(*link, *param, v, options);
+  }
+  if (!result) {
+    spdlog::error("{}", result.error().message);
+    return 1;
+  }
+  std::printf("%s=%s\n", o.name.c_str(),
+              format_value(crtp::param_value_as_double(*result)).c_str());
+  return 0;
+}
+
+void add_toc_options(CLI::App* cmd, TocOptions& o) {
+  add_common(cmd, o.common);
+  cmd->add_option("--timeout-ms", o.timeout_ms, "Wait per request, resent meanwhile (default 1000)")
+      ->check(CLI::Range(1, 60000));
+  cmd->add_option("--cache-dir", o.cache_dir,
+                  "TOC cache directory (default $XDG_CACHE_HOME/fbpf/toc)");
+  cmd->add_flag("--no-cache", o.no_cache, "Download the TOC even when the cache has it");
+}
+
+void add_log_param_commands(CLI::App* radio_cmd, int& exit_code) {
+  auto log = std::make_shared<LogOptions>();
+  CLI::App* l = radio_cmd->add_subcommand(
+      "log", "Stream log variables (group.name, at most 26 bytes in all) until Ctrl-C");
+  add_toc_options(l, log->toc);
+  l->add_option("VARIABLE", log->variables, "Log variables, e.g. pm.vbat stateEstimate.z")
+      ->required();
+  l->add_option("--period-ms", log->period_ms, "Period, 10-2550 ms in steps of 10 (default 100)")
+      ->check(CLI::Range(10, 2550));
+  l->add_option("--count", log->count, "Stop after N packets (default: never)")
+      ->check(CLI::Range(0L, 1'000'000'000L));
+  l->add_option("--duration", log->duration_s, "Stop after S seconds (default: never)")
+      ->check(CLI::Range(0.0, 86400.0));
+  l->add_flag("--json", log->json, "One JSON object per packet");
+  l->callback([log, &exit_code] { exit_code = run_log(*log); });
+
+  auto param = std::make_shared<ParamOptions>();
+  CLI::App* p =
+      radio_cmd->add_subcommand("param", "List, read or write the Crazyflie's parameters");
+  p->require_subcommand(1);
+  // Each action a subcommand with the TOC options; get and set name a parameter, set a value.
+  const auto action = [&](const char* name, const char* help) {
+    CLI::App* sub = p->add_subcommand(name, help);
+    add_toc_options(sub, param->toc);
+    sub->callback([param, &exit_code, name] {
+      param->action = name;
+      exit_code = run_param(*param);
+    });
+    return sub;
+  };
+  action("list", "Every parameter: name, type, ro when read-only");
+  action("get", "Read one parameter")->add_option("NAME", param->name, "group.name")->required();
+  CLI::App* set = action("set", "Write one parameter; its echo is checked");
+  set->add_option("NAME", param->name, "group.name")->required();
+  set->add_option("VALUE", param->value, "The value (a number)")->required();
+}
+
 }  // namespace
 
 void add_radio_command(CLI::App& app, int& exit_code) {
   CLI::App* radio_cmd = app.add_subcommand(
       "radio",
-      "Bench checks of the Crazyflie link (propellers off!): scan, ping, version, setpoint");
+      "Bench checks of the Crazyflie link (propellers off!): scan, ping, version, setpoint; "
+      "log variables and parameters");
   radio_cmd->require_subcommand(1);
 
   auto scan = std::make_shared<ScanOptions>();
@@ -382,6 +656,8 @@ void add_radio_command(CLI::App& app, int& exit_code) {
   sp->add_option("--duration", setpoint->duration_s, "Seconds of streaming (default 1)")
       ->check(CLI::Range(0.0, 600.0));
   sp->callback([setpoint, &exit_code] { exit_code = run_setpoint(*setpoint); });
+
+  add_log_param_commands(radio_cmd, exit_code);
 }
 
 }  // namespace fbpf::tool

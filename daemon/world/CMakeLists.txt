@@ -8,6 +8,6 @@ fbpf_library(NAME world
 # The live world (`fbpf sim`): the same world on the real clock behind CRTP over UDP, NatNet and
 # a sim:// camera, for fbpfd to fly in.
 fbpf_library(NAME world_live
-  SOURCES live_world.cpp live_crtp.cpp
-  PUBLIC fbpf::world fbpf::drivers_mocap_natnet
+  SOURCES live_world.cpp live_crtp.cpp live_logparam.cpp
+  PUBLIC fbpf::world fbpf::drivers_mocap_natnet fbpf::core_sim_log_param
   PRIVATE fbpf::drivers_camera fbpf::platform fbpf::core_fbpf fbpf::core_rt)

@@ -78,6 +78,9 @@ void LiveWorld::Impl::answer(const std::uint8_t* datagram, std::size_t size,
     }
     return;
   }
+  if (answer_log_param(p, from, t_ns)) {
+    return;
+  }
   if (!uplink.try_push(Uplink{t_ns, p})) {
     crtp_queue_full.fetch_add(1, std::memory_order_relaxed);
   }
@@ -86,7 +89,9 @@ void LiveWorld::Impl::answer(const std::uint8_t* datagram, std::size_t size,
 void LiveWorld::Impl::run_crtp(const std::stop_token& stop) {
   while (!stop.stop_requested()) {
     pollfd p{crtp_fd, POLLIN, 0};
-    if (poll(&p, 1, kCrtpPollMs) <= 0 || (p.revents & POLLIN) == 0) {
+    const int ready = poll(&p, 1, crtp_wait_ms());
+    send_due_log(platform::now_ns());
+    if (ready <= 0 || (p.revents & POLLIN) == 0) {
       continue;
     }
     for (;;) {

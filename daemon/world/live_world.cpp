@@ -218,7 +218,8 @@ void LiveWorld::Impl::run_physics(const std::stop_token& stop) {
                                .supervisor = firmware.state(),
                                .motors_on = target.thrust > 0,
                                .thrust_locked = firmware.thrust_locked(),
-                               .link = firmware.counts()},
+                               .link = firmware.counts(),
+                               .thrust = target.thrust},
                    .position_m = {p.x(), p.y(), p.z()},
                    .velocity_mps = {v.x(), v.y(), v.z()}});
     return true;

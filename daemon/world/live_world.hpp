@@ -105,6 +105,7 @@ class LiveWorld {
     bool motors_on = false;  // the firmware's setpoint drives the motors (thrust > 0)
     bool thrust_locked = true;
     core::sim::FirmwareCounts link;  // what the firmware read, by kind
+    std::uint16_t thrust = 0;        // the motors' command (0-65535), for the battery
   };
   // The true state (z-up world), as the physics thread last published it.
   struct Truth : TruthScalars {

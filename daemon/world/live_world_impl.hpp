@@ -28,7 +28,9 @@
 #include "core/proto/natnet/messages.hpp"
 #include "core/rt/latest_cell.hpp"
 #include "core/rt/spsc_ring.hpp"
+#include "core/sim/battery.hpp"
 #include "core/sim/camera_renderer.hpp"
+#include "core/sim/log_param_service.hpp"
 #include "core/sim/mocap.hpp"
 #include "core/sim/quadrotor.hpp"
 #include "daemon/world/live_world.hpp"
@@ -104,6 +106,13 @@ struct LiveWorld::Impl {
   std::optional<sim::MocapModel> mocap;
   // The camera thread's own.
   std::optional<sim::CameraRenderer> renderer;
+  // The CRTP thread's own: the log and param services, the battery they report, and where the
+  // log data goes (the last peer that spoke to them).
+  sim::LogParamService log_param;
+  sim::Battery battery;
+  std::optional<sockaddr_in> log_peer;
+  std::int64_t boot_ns = 0;
+  std::int64_t battery_t_ns = 0;
 
   // Between the threads.
   core::rt::SpscRing<Uplink> uplink{live::kUplinkCapacity};  // CRTP thread -> physics
@@ -163,6 +172,11 @@ struct LiveWorld::Impl {
   void run_crtp(const std::stop_token& stop);
   void run_natnet(const std::stop_token& stop);
   void run_camera(const std::stop_token& stop);
+  // live_logparam.cpp: the log and param ports, answered on the CRTP thread.
+  bool answer_log_param(const crtp::Packet& p, const sockaddr_in& from, std::int64_t t_ns);
+  void send_due_log(std::int64_t t_ns);
+  void refresh_log_values(std::int64_t t_ns);
+  [[nodiscard]] int crtp_wait_ms() const;
   void answer(const std::uint8_t* datagram, std::size_t size, const sockaddr_in& from,
               std::int64_t t_ns);
   void send_to(const sockaddr_in& to, const std::uint8_t* data, std::size_t size);

@@ -7,7 +7,8 @@ fbpf_test(NAME test_radio_udev_rules SOURCES udev_rules_test.cpp)
 add_library(fbpf_udp_crazyflie STATIC udp_crazyflie.cpp)
 add_library(fbpf::udp_crazyflie ALIAS fbpf_udp_crazyflie)
 target_include_directories(fbpf_udp_crazyflie PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(fbpf_udp_crazyflie PUBLIC fbpf::core_proto_crtp PRIVATE fbpf::build_flags)
+target_link_libraries(fbpf_udp_crazyflie PUBLIC fbpf::core_proto_crtp fbpf::core_sim_log_param
+                      PRIVATE fbpf::build_flags)
 
 pkg_check_modules(UMOCKDEV IMPORTED_TARGET umockdev-1.0)
 if(UMOCKDEV_FOUND)
@@ -45,4 +46,4 @@ else()
 endif()
 # The log and param client against the simulated Crazyflie's services over a lossy link.
 fbpf_test(NAME test_radio_log_param SOURCES log_param_client_test.cpp
-  LIBS fbpf::drivers_radio fbpf::core_sim LABELS unit)
+  LIBS fbpf::drivers_radio fbpf::core_sim_log_param LABELS unit)

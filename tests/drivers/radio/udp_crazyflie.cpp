@@ -1,6 +1,7 @@
 #include "tests/drivers/radio/udp_crazyflie.hpp"
 
 #include <array>
+#include <chrono>
 #include <cstddef>
 #include <vector>
 
@@ -10,6 +11,16 @@
 namespace fbpf::tests {
 
 namespace crtp = core::proto::crtp;
+
+namespace {
+
+std::int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
 
 UdpCrazyflie::UdpCrazyflie() : thread_([this] { serve(); }) {}
 
@@ -28,20 +39,60 @@ void UdpCrazyflie::console_before_answers(const std::string& text) {
   console_ = text;
 }
 
+bool UdpCrazyflie::set_log(const std::string& full_name, double value) {
+  std::lock_guard lock(mutex_);
+  return services_.set_log(full_name, value);
+}
+
+std::optional<double> UdpCrazyflie::param(const std::string& full_name) const {
+  std::lock_guard lock(mutex_);
+  return services_.param(full_name);
+}
+
+std::uint32_t UdpCrazyflie::log_crc() const {
+  std::lock_guard lock(mutex_);
+  return services_.log_crc();
+}
+
 void UdpCrazyflie::serve() {
+  boot_ns_ = now_ns();
+  std::optional<sockaddr_in> peer;  // where log data goes: the last sender
   while (running_.load(std::memory_order_acquire)) {
     std::array<std::uint8_t, 64> in{};
     sockaddr_in from{};
-    const std::size_t got = socket_.receive(in, 20, from);
-    if (got == 0) {
-      continue;  // nothing within 20 ms (or an empty datagram, which is no packet)
+    const std::size_t got = socket_.receive(in, 2, from);
+    if (peer) {
+      std::array<crtp::Packet, core::sim::LogParamService::kMaxBlocks> due;
+      std::size_t n = 0;
+      {
+        std::lock_guard lock(mutex_);
+        n = services_.due(now_ns() - boot_ns_, due);
+      }
+      for (std::size_t i = 0; i < n; ++i) {
+        send_packet(due[i], *peer);
+      }
     }
+    if (got == 0) {
+      continue;  // nothing within 2 ms (or an empty datagram, which is no packet)
+    }
+    peer = from;
     auto packet = crtp::packet_from_frame({in.data(), got});
     if (!packet) {
       continue;
     }
     std::vector<std::uint8_t> reply;
     const crtp::Packet& q = *packet;
+    if (q.port() == crtp::Port::kLog || q.port() == crtp::Port::kParam) {
+      std::optional<crtp::Packet> answer;
+      {
+        std::lock_guard lock(mutex_);
+        answer = services_.handle(q, now_ns() - boot_ns_);
+      }
+      if (answer) {
+        send_packet(*answer, from);
+      }
+      continue;
+    }
     const bool request = q.is(crtp::Port::kLink, 0) || q.is(crtp::Port::kLink, 1) ||
                          (q.is(crtp::Port::kPlatform, 1) && q.size == 1);
     if (request) {
@@ -89,6 +140,12 @@ void UdpCrazyflie::serve() {
     }
     socket_.send_to(reply, from);
   }
+}
+
+void UdpCrazyflie::send_packet(const crtp::Packet& p, const sockaddr_in& to) {
+  std::vector<std::uint8_t> frame(p.frame_size());
+  p.write_frame(frame);
+  socket_.send_to(frame, to);
 }
 
 void UdpCrazyflie::note(char kind) {

@@ -1,6 +1,8 @@
 // A minimal simulated Crazyflie over UDP on loopback (CRTP over UDP, one packet per datagram):
 // it answers the link source (15:1), the platform version queries (13:1: protocol 12, firmware
-// "2026.04", device "CF2.1") and echoes (15:0), and records what the commander got. Tests can
+// "2026.04", device "CF2.1") and echoes (15:0), serves the log and param ports through the
+// simulated Crazyflie's services (core/sim/log_param_service.hpp: the firmware's TOCs, log blocks
+// at their periods, parameter reads and writes), and records what the commander got. Tests can
 // make it ignore requests (lost datagrams) and send console text before each answer.
 // Thread context: the test thread calls the public functions; the server runs on its own
 // thread; atomics and a mutex join them (test code: locks are fine here).
@@ -9,9 +11,11 @@
 #include <atomic>
 #include <cstdint>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 
+#include "core/sim/log_param_service.hpp"
 #include "tests/support/loopback_udp.hpp"
 
 namespace fbpf::tests {
@@ -31,6 +35,11 @@ class UdpCrazyflie {
   // X stop setpoint, N notify-setpoints-stop (runs of U and S collapsed to one letter).
   [[nodiscard]] std::string commander_log() const;
 
+  // The log and param services' side: a log variable's value, a parameter's.
+  bool set_log(const std::string& full_name, double value);
+  [[nodiscard]] std::optional<double> param(const std::string& full_name) const;
+  [[nodiscard]] std::uint32_t log_crc() const;
+
   // The next `n` requests get no answer.
   void ignore_requests(int n) { ignore_.store(n, std::memory_order_release); }
   // Each answer is preceded by a console packet with this text (empty: none).
@@ -39,11 +48,14 @@ class UdpCrazyflie {
  private:
   void serve();
   void note(char kind);
+  void send_packet(const core::proto::crtp::Packet& p, const sockaddr_in& to);
 
   test::LoopbackUdpSocket socket_;  // before thread_, which uses it
   mutable std::mutex mutex_;
-  std::string log_;      // guarded by mutex_
-  std::string console_;  // guarded by mutex_
+  std::string log_;                      // guarded by mutex_
+  std::string console_;                  // guarded by mutex_
+  core::sim::LogParamService services_;  // guarded by mutex_
+  std::int64_t boot_ns_ = 0;
   std::atomic<bool> running_{true};
   std::atomic<int> setpoints_{0};
   std::atomic<int> stops_{0};

@@ -5,12 +5,14 @@
 #include <array>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include "core/common/units.hpp"
 #include "core/proto/crtp/commander.hpp"
@@ -141,4 +143,127 @@ TEST(RadioTool, SetpointsThroughTheBridgedFakeArriveAt100Hz) {
   }
   EXPECT_EQ(cf.setpoints(), accepted);
   EXPECT_EQ(cf.commander_log(), "USXN");
+}
+
+// ---- log and param (docs/crtp.md §8)
+
+namespace {
+
+// A fresh TOC cache directory for one test, removed after it.
+class CacheDir {
+ public:
+  CacheDir()
+      : path_(std::string("/tmp/fbpf_tool_toc_") + std::to_string(getpid()) + "_" +
+              std::to_string(next_++)) {
+    std::filesystem::remove_all(path_);
+  }
+  ~CacheDir() { std::filesystem::remove_all(path_); }
+  [[nodiscard]] const std::string& path() const { return path_; }
+
+ private:
+  static inline int next_ = 0;
+  std::string path_;
+};
+
+int count_lines(const std::string& text, const std::string& needle) {
+  int n = 0;
+  for (std::size_t at = text.find(needle); at != std::string::npos;
+       at = text.find(needle, at + 1)) {
+    ++n;
+  }
+  return n;
+}
+
+}  // namespace
+
+TEST(RadioTool, LogStreamsVariablesOverUdpAndCachesTheToc) {
+  UdpCrazyflie cf;
+  cf.set_log("pm.vbat", 3.75);
+  cf.set_log("pm.state", 3);
+  const CacheDir cache;
+  const std::string uri = "udp://127.0.0.1:" + std::to_string(cf.port());
+  int status = 0;
+  const std::string out =
+      run(fbpf_tool() + " radio log " + uri +
+              " pm.vbat pm.state --period-ms 20 --count 3 --cache-dir " + cache.path(),
+          status);
+  EXPECT_EQ(status, 0) << out;
+  EXPECT_EQ(count_lines(out, " pm.vbat=3.75 pm.state=3\n"), 3) << out;
+  char crc[16];
+  std::snprintf(crc, sizeof crc, "%08X", cf.log_crc());
+  EXPECT_TRUE(std::filesystem::exists(cache.path() + "/log/" + crc + ".json"));
+  // Again, as JSON lines, with the TOC from the cache.
+  const std::string json = run(fbpf_tool() + " radio log " + uri +
+                                   " stateEstimate.z supervisor.info --json --count 2 "
+                                   "--period-ms 10 --cache-dir " +
+                                   cache.path(),
+                               status);
+  EXPECT_EQ(status, 0) << json;
+  EXPECT_EQ(count_lines(json, ",\"stateEstimate.z\":0,\"supervisor.info\":0}\n"), 2) << json;
+  EXPECT_EQ(json.rfind("{\"t_ms\":", 0), 0u) << json;
+  // An unknown variable, too many bytes for one block.
+  (void)run(fbpf_tool() + " radio log " + uri + " pm.nope --count 1 --cache-dir " + cache.path(),
+            status);
+  EXPECT_NE(status, 0);
+  (void)run(fbpf_tool() + " radio log " + uri +
+                " stateEstimate.x stateEstimate.y stateEstimate.z stateEstimate.vx "
+                "stateEstimate.vy stateEstimate.vz stateEstimate.yaw --count 1 --cache-dir " +
+                cache.path(),
+            status);
+  EXPECT_NE(status, 0);
+}
+
+TEST(RadioTool, ParamListGetAndSetOverUdp) {
+  UdpCrazyflie cf;
+  const CacheDir cache;
+  const std::string tool = fbpf_tool() + " radio param ";
+  const std::string uri = " udp://127.0.0.1:" + std::to_string(cf.port());
+  const std::string cache_arg = " --cache-dir " + cache.path();
+  int status = 0;
+  const std::string list = run(tool + "list" + uri + cache_arg, status);
+  EXPECT_EQ(status, 0) << list;
+  EXPECT_NE(list.find("locSrv.extPosStdDev float\n"), std::string::npos) << list;
+  EXPECT_NE(list.find("stabilizer.estimator uint8_t\n"), std::string::npos) << list;
+  EXPECT_NE(list.find("firmware.revision0 uint32_t ro\n"), std::string::npos) << list;
+  EXPECT_EQ(run(tool + "get" + uri + " stabilizer.estimator" + cache_arg, status),
+            "stabilizer.estimator=0\n");
+  EXPECT_EQ(status, 0);
+  EXPECT_EQ(run(tool + "set" + uri + " stabilizer.estimator 2" + cache_arg, status),
+            "stabilizer.estimator=2\n");
+  EXPECT_EQ(status, 0);
+  EXPECT_EQ(cf.param("stabilizer.estimator"), 2.0);
+  EXPECT_EQ(run(tool + "set" + uri + " locSrv.extPosStdDev 0.005" + cache_arg, status),
+            "locSrv.extPosStdDev=0.00499999989\n");  // the float it became
+  EXPECT_EQ(status, 0);
+  // Read-only, out of range, not a number, unknown: refused, nothing written.
+  for (const char* bad : {" firmware.revision0 1", " stabilizer.estimator 300",
+                          " stabilizer.estimator two", " stabilizer.nope 1"}) {
+    (void)run(tool + "set" + uri + bad + cache_arg, status);
+    EXPECT_NE(status, 0) << bad;
+  }
+  EXPECT_EQ(cf.param("stabilizer.estimator"), 2.0);
+  EXPECT_EQ(cf.param("firmware.revision0"), 0.0);
+}
+
+TEST(RadioTool, LogAndParamThroughTheBridgedFakeCrazyradio) {
+  if (!FakeCrazyradio::available()) {
+    GTEST_SKIP() << "needs the umockdev preload: run under umockdev-wrapper (ctest does)";
+  }
+  UdpCrazyflie cf;
+  cf.set_log("pm.vbat", 3.5);
+  FakeCrazyradio fake({.bridge_udp_port = cf.port()});
+  const CacheDir cache;
+  const std::string uri = " radio://0/80/2M/E7E7E7E7E7";
+  int status = 0;
+  const std::string log = run(fbpf_tool() + " radio log" + uri +
+                                  " pm.vbat --period-ms 50 --count 2 --cache-dir " + cache.path(),
+                              status);
+  EXPECT_EQ(status, 0) << log;
+  EXPECT_EQ(count_lines(log, " pm.vbat=3.5\n"), 2) << log;
+  EXPECT_EQ(run(fbpf_tool() + " radio param set" + uri + " stabilizer.estimator 2 --cache-dir " +
+                    cache.path(),
+                status),
+            "stabilizer.estimator=2\n");
+  EXPECT_EQ(status, 0);
+  EXPECT_EQ(cf.param("stabilizer.estimator"), 2.0);
 }

@@ -4,6 +4,7 @@
 // (500 ms level-out, 2 s motors-off) are checked as lower bounds.
 #include "daemon/world/live_world.hpp"
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -21,6 +22,7 @@
 #include "drivers/mocap/natnet/natnet_client.hpp"
 #include "drivers/platform/clock.hpp"
 #include "drivers/radio/link_tools.hpp"
+#include "drivers/radio/log_param_client.hpp"
 #include "drivers/radio/udp_link.hpp"
 #include "tests/support/loopback_udp.hpp"
 
@@ -184,6 +186,61 @@ TEST(LiveWorld, HoverThrustLiftsThenTheWatchdogLevelsOutAndLocksTheMotors) {
   EXPECT_GE(locked_ns, 2000 * kNsPerMs);
   EXPECT_LT(level_out_ns, locked_ns);
   EXPECT_EQ(world->stats().crtp_queue_full, 0U);
+}
+
+// The log and param ports (docs/crtp.md §8): the firmware's TOCs, a parameter written, and a
+// log block with the battery and the onboard estimate; under climb thrust the estimate rises and
+// the battery sags.
+TEST(LiveWorld, ServesLogAndParamWithTheBatteryAndTheEstimate) {
+  auto world = start_world(test_options("logparam"));
+  ASSERT_TRUE(world);
+  auto link = open_link(*world);
+  ASSERT_TRUE(link);
+  drivers::radio::LogParamOptions o;
+  o.request.timeout_ns = 2000 * kNsPerMs;
+  auto params = drivers::radio::fetch_toc(*link, crtp::Port::kParam, nullptr, o);
+  ASSERT_TRUE(params) << params.error().message;
+  auto estimator = drivers::radio::find_param(params->toc, "stabilizer.estimator");
+  ASSERT_TRUE(estimator);
+  EXPECT_TRUE(drivers::radio::write_param(*link, *estimator, 2, o));
+  auto logs = drivers::radio::fetch_toc(*link, crtp::Port::kLog, nullptr, o);
+  ASSERT_TRUE(logs) << logs.error().message;
+  const std::vector<std::string> names = {"pm.vbat", "pm.state", "stateEstimate.z",
+                                          "supervisor.info"};
+  auto block = drivers::radio::make_log_block(logs->toc, 3, names);
+  ASSERT_TRUE(block) << block.error().message;
+  ASSERT_TRUE(drivers::radio::create_log_block(*link, *block, o));
+  ASSERT_TRUE(drivers::radio::start_log_block(*link, 3, 20, o));
+  // Reads log packets for `for_ns` while streaming `thrust`; returns the last values.
+  std::array<double, 4> last{};
+  int packets = 0;
+  const auto stream = [&](std::uint16_t thrust, std::int64_t for_ns) {
+    const crtp::Packet sp = crtp::encode_legacy_setpoint({.thrust = thrust});
+    for (const std::int64_t start = now_ns(); now_ns() - start < for_ns;) {
+      (void)link->exchange(sp, now_ns());
+      crtp::Packet p;
+      while (link->receive(p, 2 * kNsPerMs)) {
+        const auto data = crtp::decode_log_data(p);
+        if (data && data->block == 3 && crtp::decode_log_values(*data, block->types, last)) {
+          ++packets;
+        }
+      }
+    }
+  };
+  stream(0, 300 * kNsPerMs);  // unlocks the thrust
+  const std::array<double, 4> rest = last;
+  EXPECT_GT(packets, 5);
+  EXPECT_NEAR(rest[0], 4.2, 0.05) << "a full battery at rest";
+  EXPECT_EQ(rest[1], 0) << "pm.state: on battery";
+  EXPECT_NEAR(rest[2], 0.0, 0.01) << "on the floor";
+  auto vehicle = core::sim::Quadrotor::create({}, {});
+  ASSERT_TRUE(vehicle);
+  stream(static_cast<std::uint16_t>(vehicle->hover_command() * 1.15), 1200 * kNsPerMs);
+  EXPECT_GT(last[2], 0.1) << "the onboard estimate climbed";
+  EXPECT_LT(last[0], rest[0] - 0.1) << "the battery sags under thrust";
+  EXPECT_NE(static_cast<unsigned>(last[3]) & (1u << 4), 0u) << "supervisor.info: is flying";
+  EXPECT_TRUE(drivers::radio::stop_log_block(*link, 3, o));
+  EXPECT_TRUE(drivers::radio::delete_log_block(*link, 3, o));
 }
 
 TEST(LiveWorld, StreamsTheRigidBodyOverNatNetAt120HzInMotivesYUpAxes) {

@@ -1,0 +1,110 @@
+// The live world's log and param ports (docs/crtp.md §8), answered on the CRTP thread by the
+// simulated Crazyflie's services (core/sim/log_param_service.hpp): the firmware's TOCs, log
+// blocks sent at their periods to the last peer that spoke to them, parameters read and
+// written. The values come from the physics thread's latest truth: the onboard estimate is the
+// true pose (an ideal estimator), the battery drains with the motors' thrust
+// (core/sim/battery.hpp) and pm.state follows pm.lowVoltage / pm.criticalLowVoltage. Nothing
+// here allocates (the CRTP thread is an RT thread).
+#include <cmath>
+
+#include "daemon/world/live_world_impl.hpp"
+
+namespace fbpf::world {
+
+using namespace live;  // NOLINT(google-build-using-namespace): the world's own internals
+
+namespace {
+
+// While a log block runs, the CRTP thread wakes this often to send what is due (the firmware's
+// timers run at 1 ms; 5 ms keeps a 10 ms block within half a period).
+constexpr int kLogWakeMs = 5;
+constexpr double kMaxThrust = 65535.0;
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+// supervisor.info bits (supervisor.c): can fly, is flying, is locked.
+constexpr unsigned kInfoCanFly = 1u << 3;
+constexpr unsigned kInfoIsFlying = 1u << 4;
+constexpr unsigned kInfoIsLocked = 1u << 6;
+
+}  // namespace
+
+int LiveWorld::Impl::crtp_wait_ms() const {
+  return log_param.active_blocks() > 0 ? kLogWakeMs : kCrtpPollMs;
+}
+
+void LiveWorld::Impl::refresh_log_values(std::int64_t t_ns) {
+  TruthWords w;
+  if (truth.read(w) == 0) {
+    return;  // no physics step yet
+  }
+  if (battery_t_ns != 0 && t_ns > battery_t_ns) {
+    battery.drain(static_cast<double>(w.scalars.thrust) / kMaxThrust,
+                  static_cast<double>(t_ns - battery_t_ns) * 1e-9);
+  }
+  battery_t_ns = t_ns;
+  const double vbat = battery.voltage();
+  log_param.set_log("pm.vbat", vbat);
+  log_param.set_log("pm.vbatMV", std::round(vbat * 1000.0));
+  log_param.set_log("pm.batteryLevel", battery.level_pct());
+  log_param.set_log("pm.state",
+                    battery.state(log_param.param("pm.lowVoltage").value_or(0.0),
+                                  log_param.param("pm.criticalLowVoltage").value_or(0.0)));
+  // Full names spelled out: set_log() compares views, so nothing here allocates.
+  constexpr const char* kPosition[] = {"stateEstimate.x", "stateEstimate.y", "stateEstimate.z"};
+  constexpr const char* kVelocity[] = {"stateEstimate.vx", "stateEstimate.vy", "stateEstimate.vz"};
+  for (int i = 0; i < 3; ++i) {
+    log_param.set_log(kPosition[i], w.position_m[i]);
+    log_param.set_log(kVelocity[i], w.velocity_mps[i]);
+  }
+  const double roll_deg = w.scalars.roll_rad * kRadToDeg;
+  const double pitch_deg = w.scalars.pitch_rad * kRadToDeg;
+  const double yaw_deg = w.scalars.yaw_rad * kRadToDeg;
+  log_param.set_log("stateEstimate.roll", roll_deg);
+  log_param.set_log("stateEstimate.pitch", pitch_deg);
+  log_param.set_log("stateEstimate.yaw", yaw_deg);
+  log_param.set_log("stabilizer.roll", roll_deg);
+  log_param.set_log("stabilizer.pitch", pitch_deg);
+  log_param.set_log("stabilizer.yaw", yaw_deg);
+  log_param.set_log("stabilizer.thrust", w.scalars.thrust);
+  unsigned info = 0;
+  if (w.scalars.supervisor == sim::SupervisorState::kLocked) {
+    info |= kInfoIsLocked;
+  } else {
+    info |= kInfoCanFly;
+  }
+  if (w.scalars.motors_on) {
+    info |= kInfoIsFlying;
+  }
+  log_param.set_log("supervisor.info", info);
+}
+
+bool LiveWorld::Impl::answer_log_param(const crtp::Packet& p, const sockaddr_in& from,
+                                       std::int64_t t_ns) {
+  if (p.port() != crtp::Port::kLog && p.port() != crtp::Port::kParam) {
+    return false;
+  }
+  if (boot_ns == 0) {
+    boot_ns = t_ns;
+  }
+  log_peer = from;
+  refresh_log_values(t_ns);
+  if (const auto reply = log_param.handle(p, t_ns - boot_ns)) {
+    std::array<std::uint8_t, crtp::kMaxFrameBytes> frame{};
+    send_to(from, frame.data(), reply->write_frame(frame));
+  }
+  return true;
+}
+
+void LiveWorld::Impl::send_due_log(std::int64_t t_ns) {
+  if (!log_peer || log_param.active_blocks() == 0) {
+    return;
+  }
+  refresh_log_values(t_ns);
+  std::array<crtp::Packet, sim::LogParamService::kMaxBlocks> due;
+  const std::size_t n = log_param.due(t_ns - boot_ns, due);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::array<std::uint8_t, crtp::kMaxFrameBytes> frame{};
+    send_to(*log_peer, frame.data(), due[i].write_frame(frame));
+  }
+}
+
+}  // namespace fbpf::world
