@@ -1,6 +1,7 @@
 // The simulated Crazyflie's log and param services answer bad requests as the firmware does
 // (log.c, param_logic.c): E2BIG, ENOENT, ENOEXEC, EEXIST, silence for a read-only write,
-// set-by-name errors, the TOC's lone [0x02] past the end; data packets on the period grid.
+// set-by-name errors, the TOC's lone [0x02] past the end; data packets on the period grid; the
+// battery drains with thrust, sags under load and goes low before it shuts down.
 #include "core/sim/log_param_service.hpp"
 
 #include <array>
@@ -9,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "core/proto/crtp/toc.hpp"
+#include "core/sim/battery.hpp"
 
 namespace crtp = fbpf::core::proto::crtp;
 namespace sim = fbpf::core::sim;
@@ -151,4 +153,41 @@ TEST(LogParamService, ParamRepliesAsTheFirmware) {
   EXPECT_EQ(by_name("stabilizer", "nope", 0x08), crtp::kErrNoEntry);
   EXPECT_EQ(by_name("stabilizer", "estimator", 0x08), 0);
   EXPECT_EQ(*s.param("stabilizer.estimator"), 1);
+}
+
+TEST(Battery, DrainsWithThrustSagsUnderLoadAndGoesLowBeforeShutdown) {
+  sim::Battery b;
+  b.drain(0.0, 1.0);
+  EXPECT_NEAR(b.voltage(), 4.2, 0.02);
+  EXPECT_EQ(b.level_pct(), 100);
+  EXPECT_EQ(b.state(3.2, 3.0), sim::kPmBattery);
+  const double rest_v = b.voltage();
+  b.drain(0.5, 0.001);
+  EXPECT_LT(b.voltage(), rest_v - 0.3) << "sag under load";
+  // Half thrust until the firmware's thresholds (3.2 V low, 3.0 V critical) are crossed.
+  double last_charge = b.charge();
+  int low_s = -1;
+  int shutdown_s = -1;
+  for (int s = 0; s < 3600 && shutdown_s < 0; ++s) {
+    b.drain(0.5, 1.0);
+    ASSERT_LE(b.charge(), last_charge);
+    last_charge = b.charge();
+    if (low_s < 0 && b.state(3.2, 3.0) == sim::kPmLowPower) {
+      low_s = s;
+    }
+    if (b.state(3.2, 3.0) == sim::kPmShutDown) {
+      shutdown_s = s;
+    }
+  }
+  ASSERT_GT(low_s, 0);
+  EXPECT_GT(shutdown_s, low_s);
+  // A few minutes of flight on 250 mAh, as a Crazyflie 2.1.
+  EXPECT_GT(low_s, 120);
+  EXPECT_LT(shutdown_s, 900);
+  // Idle draws far less than flight: 10 minutes at rest lose under 10 % of a full charge.
+  sim::Battery idle;
+  for (int s = 0; s < 600; ++s) {
+    idle.drain(0.0, 1.0);
+  }
+  EXPECT_GT(idle.charge(), 0.9);
 }
