@@ -79,6 +79,9 @@ void LiveWorld::Impl::answer(Vehicle& v, const std::uint8_t* datagram, std::size
     }
     return;
   }
+  if (answer_log_param(v, p, from, t_ns)) {
+    return;
+  }
   if (!v.uplink.try_push(Uplink{t_ns, p})) {
     v.crtp_queue_full.fetch_add(1, std::memory_order_relaxed);
   }
@@ -92,7 +95,12 @@ void LiveWorld::Impl::run_crtp(const std::stop_token& stop) {
     fds.push_back({v->crtp_fd, POLLIN, 0});
   }
   while (!stop.stop_requested()) {
-    if (poll(fds.data(), fds.size(), kCrtpPollMs) <= 0) {
+    const int ready = poll(fds.data(), fds.size(), crtp_wait_ms());
+    const std::int64_t now_ns = platform::now_ns();
+    for (const auto& v : vehicles) {
+      send_due_log(*v, now_ns);
+    }
+    if (ready <= 0) {
       continue;
     }
     for (std::size_t k = 0; k < fds.size(); ++k) {

@@ -252,7 +252,8 @@ void LiveWorld::Impl::step(Vehicle& v, std::int64_t t, double dt_s) {
                                .supervisor = v.firmware.state(),
                                .motors_on = target.thrust > 0,
                                .thrust_locked = v.firmware.thrust_locked(),
-                               .link = v.firmware.counts()},
+                               .link = v.firmware.counts(),
+                               .thrust = target.thrust},
                    .position_m = {p.x(), p.y(), p.z()},
                    .velocity_mps = {vel.x(), vel.y(), vel.z()}});
 }

@@ -31,7 +31,9 @@
 #include "core/proto/natnet/messages.hpp"
 #include "core/rt/latest_cell.hpp"
 #include "core/rt/spsc_ring.hpp"
+#include "core/sim/battery.hpp"
 #include "core/sim/camera_renderer.hpp"
+#include "core/sim/log_param_service.hpp"
 #include "core/sim/mocap.hpp"
 #include "core/sim/quadrotor.hpp"
 #include "daemon/world/live_world.hpp"
@@ -102,6 +104,13 @@ struct Vehicle {
   std::int32_t last_delivered = -1;
   // The camera thread's own.
   std::optional<sim::CameraRenderer> renderer;
+  // The CRTP thread's own: the log and param services, the battery they report, and where the
+  // log data goes (the last peer that spoke to them).
+  sim::LogParamService log_param;
+  sim::Battery battery;
+  std::optional<sockaddr_in> log_peer;
+  std::int64_t boot_ns = 0;
+  std::int64_t battery_t_ns = 0;
 
   // Between the threads.
   core::rt::SpscRing<Uplink> uplink{kUplinkCapacity};     // CRTP thread -> physics
@@ -198,6 +207,12 @@ struct LiveWorld::Impl {
   void receive_all(Vehicle& v) const;  // every datagram waiting on v's socket
   void answer(Vehicle& v, const std::uint8_t* datagram, std::size_t size, const sockaddr_in& from,
               std::int64_t t_ns) const;
+  // live_logparam.cpp: the log and param ports of each vehicle, answered on the CRTP thread.
+  bool answer_log_param(Vehicle& v, const crtp::Packet& p, const sockaddr_in& from,
+                        std::int64_t t_ns) const;
+  void send_due_log(Vehicle& v, std::int64_t t_ns) const;
+  static void refresh_log_values(Vehicle& v, std::int64_t t_ns);
+  [[nodiscard]] int crtp_wait_ms() const;
 };
 
 }  // namespace fbpf::world

@@ -1,4 +1,4 @@
-// Link URIs (docs/crtp.md §8): `radio://DONGLE[/CHANNEL[/RATE[/ADDRESS]]][?KEY=VALUE&...]` as
+// Link URIs (docs/crtp.md §9): `radio://DONGLE[/CHANNEL[/RATE[/ADDRESS]]][?KEY=VALUE&...]` as
 // Bitcraze's crazyflie-lib-python (cflib) and crazyflie-link-cpp (Crazyswarm2) write them, and
 // `udp://HOST[:PORT]` (default port 19850, CrazySim and cflib).
 //   DONGLE   the Crazyradio's index among those found (0 = the first), `*` for the first one that

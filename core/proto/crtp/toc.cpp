@@ -16,27 +16,6 @@ Packet toc_packet(Port port) {
   return p;
 }
 
-Decoded<void> expect_toc(const Packet& p, Port port, std::uint8_t cmd) {
-  return expect_typed(p, port, kTocChannel, cmd);
-}
-
-// A NUL-terminated printable string at `bytes[offset..]`; advances `offset` past the NUL.
-std::optional<std::string_view> take_string(std::span<const std::uint8_t> bytes,
-                                            std::size_t& offset) {
-  const auto begin = bytes.begin() + static_cast<std::ptrdiff_t>(offset);
-  const auto nul = std::find(begin, bytes.end(), std::uint8_t{0});
-  if (nul == bytes.end()) {
-    return std::nullopt;
-  }
-  if (!std::all_of(begin, nul, [](std::uint8_t c) { return c > 0x20 && c < 0x7F; })) {
-    return std::nullopt;
-  }
-  const std::string_view s(reinterpret_cast<const char*>(&*begin),
-                           static_cast<std::size_t>(nul - begin));
-  offset += s.size() + 1;
-  return s;
-}
-
 }  // namespace
 
 Packet encode_toc_info_request(Port port) {
@@ -54,7 +33,7 @@ Packet encode_toc_item_request(Port port, std::uint16_t id) {
 }
 
 Decoded<TocInfo> decode_toc_info(const Packet& p, Port port) {
-  if (auto ok = expect_toc(p, port, kTocCmdInfoV2); !ok) {
+  if (auto ok = expect_typed(p, port, kTocChannel, kTocCmdInfoV2); !ok) {
     return decode_error(ok.error());
   }
   const bool log = port == Port::kLog;
@@ -73,10 +52,10 @@ Decoded<TocInfo> decode_toc_info(const Packet& p, Port port) {
 }
 
 Decoded<TocItemView> decode_toc_item(const Packet& p, Port port) {
-  if (auto ok = expect_toc(p, port, kTocCmdItemV2); !ok) {
+  if (auto ok = expect_typed(p, port, kTocChannel, kTocCmdItemV2); !ok) {
     return decode_error(ok.error());
   }
-  // Group and name take at least 1 and 2 bytes (an empty group would still need its NUL).
+  // Group and name take at least 1 and 2 bytes (an empty group still has its NUL).
   if (p.size < kItemFixedBytes + 3) {
     return decode_error(DecodeError::kTooShort);
   }
@@ -85,8 +64,8 @@ Decoded<TocItemView> decode_toc_item(const Packet& p, Port port) {
   item.id = r.u16();
   item.type = r.u8();
   std::size_t offset = kItemFixedBytes;
-  const auto group = take_string(p.payload(), offset);
-  const auto name = group ? take_string(p.payload(), offset) : std::nullopt;
+  const auto group = read_toc_name(p.payload(), offset);
+  const auto name = group ? read_toc_name(p.payload(), offset) : std::nullopt;
   if (!group || !name || name->empty()) {
     return decode_error(DecodeError::kBadValue);
   }
@@ -121,12 +100,8 @@ Decoded<Packet> encode_toc_item_reply(Port port, const TocItemView& item) {
   w.u8(kTocCmdItemV2);
   w.u16(item.id);
   w.u8(item.type);
-  const auto put = [&](std::string_view s) {
-    w.bytes({reinterpret_cast<const std::uint8_t*>(s.data()), s.size()});
-    w.u8(0);
-  };
-  put(item.group);
-  put(item.name);
+  write_toc_name(w, item.group);
+  write_toc_name(w, item.name);
   return p;
 }
 
@@ -134,6 +109,28 @@ Packet encode_toc_item_past_end(Port port) {
   Packet p = toc_packet(port);
   PayloadWriter(p).u8(kTocCmdItemV2);
   return p;
+}
+
+std::optional<std::string_view> read_toc_name(std::span<const std::uint8_t> bytes,
+                                              std::size_t& offset) {
+  if (offset >= bytes.size()) {
+    return std::nullopt;
+  }
+  const auto begin = bytes.begin() + static_cast<std::ptrdiff_t>(offset);
+  const auto nul = std::find(begin, bytes.end(), std::uint8_t{0});
+  if (nul == bytes.end() ||
+      !std::all_of(begin, nul, [](std::uint8_t c) { return c > 0x20 && c < 0x7F; })) {
+    return std::nullopt;
+  }
+  const std::string_view s(reinterpret_cast<const char*>(bytes.data() + offset),
+                           static_cast<std::size_t>(nul - begin));
+  offset += s.size() + 1;
+  return s;
+}
+
+void write_toc_name(PayloadWriter& w, std::string_view name) {
+  w.bytes({reinterpret_cast<const std::uint8_t*>(name.data()), name.size()});
+  w.u8(0);
 }
 
 Toc::Toc(std::uint32_t crc, std::vector<TocEntry> entries)
