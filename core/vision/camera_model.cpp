@@ -95,15 +95,24 @@ cv::Point2d radtan_undistort(const CameraParams& p, cv::Point2d d) {
   return f.dot(f) < 1e-18 ? u : cv::Point2d(kNaN, kNaN);
 }
 
+// A whole number within 0..kMaxImageSidePx, checked before the conversion (a double out of
+// int's range, or NaN, must never reach static_cast<int>).
+Expected<int> int_of(double value, const char* key) {
+  if (!std::isfinite(value) || value != std::floor(value)) {
+    return make_error(std::string(key) + ": expected an integer", key);
+  }
+  if (value < 0.0 || value > kMaxImageSidePx) {
+    return make_error(std::string(key) + ": out of range 0.." + std::to_string(kMaxImageSidePx),
+                      key);
+  }
+  return static_cast<int>(value);
+}
+
 Expected<int> read_int(const cv::FileNode& node, const char* key) {
   if (node.empty() || !(node.isInt() || node.isReal())) {
     return make_error(std::string(key) + ": expected a number", key);
   }
-  const double value = static_cast<double>(node);
-  if (value != std::floor(value)) {
-    return make_error(std::string(key) + ": expected an integer", key);
-  }
-  return static_cast<int>(value);
+  return int_of(static_cast<double>(node), key);
 }
 
 std::string lower(std::string text) {
@@ -139,8 +148,12 @@ Expected<CameraParams> parse_storage(cv::FileStorage& fs) {
     if (wh.size() != 2) {
       return make_error("image size missing: give image_width and image_height", "image_width");
     }
-    p.width_px = static_cast<int>(wh[0]);
-    p.height_px = static_cast<int>(wh[1]);
+    auto w = int_of(wh[0], key);
+    if (!w) return Unexpected(w.error());
+    auto h = int_of(wh[1], key);
+    if (!h) return Unexpected(h.error());
+    p.width_px = *w;
+    p.height_px = *h;
   }
 
   cv::Mat k;

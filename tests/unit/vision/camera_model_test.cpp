@@ -213,6 +213,14 @@ TEST(CameraModel, BadCalibrationsAreClearErrors) {
   EXPECT_NE(error_of("not a calibration at all {{{").find("cam.yaml"), std::string::npos);
   EXPECT_NE(error_of("%YAML:1.0\n---\nimage_width: 720\nimage_height: 480\n").find("camera_matrix"),
             std::string::npos);
+  // issue 18: a size beyond int is refused by name before any conversion (UB before).
+  EXPECT_NE(error_of("%YAML:1.0\n---\nimage_width: 1e20\nimage_height: 480\n").find("image_width"),
+            std::string::npos);
+  EXPECT_NE(
+      error_of("%YAML:1.0\n---\nimage_width: 720\nimage_height: -3e19\n").find("image_height"),
+      std::string::npos);
+  EXPECT_NE(error_of("%YAML:1.0\n---\nimage_size: [ 1e20, 480 ]\n").find("image_size"),
+            std::string::npos);
   cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
   fs << "image_width" << 720 << "image_height" << 480 << "camera_matrix" << k_of(p)
      << "distortion_coefficients" << cv::Mat(1, 3, CV_64F, cv::Scalar(0.1));
