@@ -14,6 +14,13 @@ namespace fbpf::core::control {
 
 namespace {
 
+// A pose may be stamped this far after the step's time (clock-mapping error of the mid-exposure
+// stamp); beyond it, it is from the future and refused.
+constexpr std::int64_t kMaxPoseAheadNs = 20'000'000;
+
+// Below this fraction of the hover thrust the vehicle is held up by something else.
+constexpr double kLowThrustFraction = 0.5;
+
 double seconds(std::int64_t ns) {
   return static_cast<double>(ns) * 1e-9;
 }
@@ -54,6 +61,8 @@ struct FlightController::Impl {
 
   FailsafeMonitors monitors;
   FlightStateMachine machine;
+  // The previous step's thrust was low (Situation::thrust_low): for touchdown on an obstacle.
+  bool thrust_low = false;
   OutputStage output;
 
   StepOutput out;
@@ -68,6 +77,12 @@ struct FlightController::Impl {
   void ingest_pose(const PoseInput& pose) {
     if (!pose.valid || (has_pose && pose.stamp_ns == pose_stamp_ns)) {
       return;  // nothing new
+    }
+    if (pose.stamp_ns > t_ns + kMaxPoseAheadNs) {
+      // Not accepted, so it neither counts as fresh nor makes the real poses after it look
+      // like time going back.
+      push({.kind = EventKind::kInputRejected, .reason = Reason::kFromFuture});
+      return;
     }
     if (has_pose && pose.stamp_ns < pose_stamp_ns) {
       push({.kind = EventKind::kInputRejected, .reason = Reason::kTimeWentBack});
@@ -156,7 +171,8 @@ struct FlightController::Impl {
                         .pose_fresh = monitors.pose_fresh(),
                         .pose_lost = monitors.active(Failsafe::kPoseStale),
                         .vision_lost = monitors.active(Failsafe::kVisionLost),
-                        .geofence_breach = monitors.active(Failsafe::kGeofence)};
+                        .geofence_breach = monitors.active(Failsafe::kGeofence),
+                        .thrust_low = thrust_low};
     machine.step(command, now, out.events);
     if (machine.take_loops_reset()) {
       output.reset_loops();
@@ -176,6 +192,9 @@ struct FlightController::Impl {
                     .features = vision.features,
                     .inlier_count = vision.inlier_count},
                    dt_s, out.setpoint, out.telemetry);
+    thrust_low = params.output_mode != OutputMode::kRpyt ||
+                 out.setpoint.kind != SetpointKind::kRpyt ||
+                 out.setpoint.thrust < kLowThrustFraction * params.vehicle.hover_thrust;
     out.state = machine.state();
     out.sub_state = machine.sub_state();
     out.failsafes = monitors.bits();

@@ -25,7 +25,7 @@ constexpr std::array<const char*, 8> kEventKindNames = {
     "state_changed",    "command_accepted", "command_rejected", "failsafe_raised",
     "failsafe_cleared", "goal_reached",     "step_gap",         "input_rejected"};
 static_assert(kEventKindNames.size() == static_cast<std::size_t>(EventKind::kInputRejected) + 1);
-constexpr std::array<const char*, 23> kReasonNames = {
+constexpr std::array<const char*, 25> kReasonNames = {
     "none",
     "command",
     "command not allowed in this state",
@@ -38,6 +38,7 @@ constexpr std::array<const char*, 23> kReasonNames = {
     "take-off timed out",
     "goal reached",
     "touchdown",
+    "landing timed out: motors off",
     "armed too long without take-off",
     "pose lost: controlled descent",
     "pose recovered: hover",
@@ -48,8 +49,9 @@ constexpr std::array<const char*, 23> kReasonNames = {
     "geofence breach",
     "geofence: landing after the hover",
     "non-finite input",
-    "time went backwards"};
-static_assert(kReasonNames.size() == static_cast<std::size_t>(Reason::kTimeWentBack) + 1);
+    "time went backwards",
+    "stamped in the future"};
+static_assert(kReasonNames.size() == static_cast<std::size_t>(Reason::kFromFuture) + 1);
 
 }  // namespace
 

@@ -66,7 +66,7 @@ enum class EventKind : std::uint8_t {
   kFailsafeCleared,  // `failsafe`
   kGoalReached,      // navigation ended inside the goal radius
   kStepGap,          // step() was called later than max_step_gap after the previous call
-  kInputRejected,    // a pose or vision input was malformed (non-finite, time going back)
+  kInputRejected,    // a pose or vision input was malformed (non-finite, time going back, future)
 };
 
 // Why something happened or was refused. Fixed texts in to_string().
@@ -83,6 +83,7 @@ enum class Reason : std::uint8_t {
   kTakeoffTimeout,       // take-off did not reach its height in time
   kGoalReached,
   kTouchdown,          // landed: motors off
+  kLandTimeout,        // landing took longer than land_timeout: motors off
   kArmTimeout,         // armed too long without take-off
   kPoseLost,           // pose stale while airborne: controlled descent
   kPoseRecovered,      // pose back during the descent: hover
@@ -94,6 +95,7 @@ enum class Reason : std::uint8_t {
   kGeofenceLand,  // the hover after a breach is over: land
   kNonFinite,     // an input carried NaN or infinity
   kTimeWentBack,  // an input's stamp (or t) went backwards
+  kFromFuture,    // a pose stamped more than 20 ms after the controller's time
 };
 
 struct Event {

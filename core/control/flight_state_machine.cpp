@@ -332,12 +332,33 @@ void FlightStateMachine::conditions() {
       navigation_conditions();
       break;
     case FlightState::kLanding:
-      if (position.z() <= ground_z_m_ + f.touchdown_height_m) {
-        change_state(FlightState::kIdle, Reason::kTouchdown);
-      }
+      landing_conditions(position);
       break;
     default:
       break;
+  }
+}
+
+void FlightStateMachine::landing_conditions(const Eigen::Vector3d& position) {
+  const FlightParams& f = params_.flight;
+  if (position.z() <= ground_z_m_ + f.touchdown_height_m) {
+    change_state(FlightState::kIdle, Reason::kTouchdown);
+    return;
+  }
+  // Resting on something: the setpoint is down, the thrust is low, the height does not move.
+  const bool resting_possible = !blind_.active && z_sp_m_ <= ground_z_m_ && now_->thrust_low;
+  if (!resting_possible) {
+    settle_.active = false;
+  } else if (!settle_.active || std::abs(position.z() - settle_.z_m) > f.touchdown_height_m) {
+    settle_ = Settle{.active = true, .since_ns = t_ns_, .z_m = position.z()};
+  } else if (t_ns_ - settle_.since_ns >= f.touchdown_settle_ns) {
+    settle_.active = false;
+    change_state(FlightState::kIdle, Reason::kTouchdown);
+    return;
+  }
+  if (t_ns_ - state_since_ns_ >= f.land_timeout_ns) {
+    settle_.active = false;
+    change_state(FlightState::kIdle, Reason::kLandTimeout);
   }
 }
 

@@ -26,6 +26,9 @@ struct Situation {
   bool pose_lost = false;        // Failsafe::kPoseStale active
   bool vision_lost = false;      // Failsafe::kVisionLost active
   bool geofence_breach = false;  // Failsafe::kGeofence active
+  // The last commanded thrust was below half the hover thrust, or the thrust is not the host's
+  // (velocity output mode): landing may have touched down on something.
+  bool thrust_low = false;
 };
 
 enum class GuidanceKind : std::uint8_t {
@@ -86,6 +89,7 @@ class FlightStateMachine {
   void handle_goto(const Command& c);
   void conditions();
   void navigation_conditions();
+  void landing_conditions(const Eigen::Vector3d& position);
   void ramp_z(double target, double speed, double dt_s);
 
   ControlParams params_;
@@ -125,6 +129,12 @@ class FlightStateMachine {
     double accel_s = 0.0;  // duration of the accelerating phase
     double total_s = 0.0;  // then motors off
   } blind_;
+  // Landing: since when the vehicle has rested at settle_z_m (touchdown above the ground).
+  struct Settle {
+    bool active = false;
+    std::int64_t since_ns = 0;
+    double z_m = 0.0;
+  } settle_;
 };
 
 }  // namespace fbpf::core::control

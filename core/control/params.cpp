@@ -136,6 +136,9 @@ Expected<void> validate(const ControlParams& p) {
   c.positive("flight.touchdown_height_m", f.touchdown_height_m);
   c.rule(f.touchdown_height_m < f.min_height_m, "flight.touchdown_height_m",
          "must be below min_height_m");
+  c.in("flight.touchdown_settle_ms", ms(f.touchdown_settle_ns), 100.0, 60000.0,
+       "in [100, 60000] ms");
+  c.in("flight.land_timeout_ms", ms(f.land_timeout_ns), 1000.0, 600000.0, "in [1000, 600000] ms");
   c.in("flight.unlock_ms", ms(f.unlock_ns), 20.0, 5000.0, "in [20, 5000] ms");
   c.in("flight.arm_timeout_ms", ms(f.arm_timeout_ns), 100.0, 3600000.0, "in [100, 3600000] ms");
 

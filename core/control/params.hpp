@@ -153,6 +153,12 @@ struct FlightParams {
   double takeoff_tolerance_m = 0.05;
   std::int64_t takeoff_timeout_ns = 10 * kNsPerS;  // then land
   double touchdown_height_m = 0.05;                // above ground: motors off, back to Idle
+  // Touchdown on something higher than the ground (a vehicle landing over an obstacle): the
+  // altitude setpoint at the ground, the commanded thrust below half the hover thrust (or not
+  // the host's: the velocity output mode) and the height steady within touchdown_height_m for
+  // this long.
+  std::int64_t touchdown_settle_ns = 1 * kNsPerS;
+  std::int64_t land_timeout_ns = 30 * kNsPerS;  // landing longer than this: motors off
   // Zero-thrust setpoints streamed in Armed before take-off may start (unlocks the firmware).
   std::int64_t unlock_ns = 200 * kNsPerMs;
   std::int64_t arm_timeout_ns = 30 * kNsPerS;  // Armed without take-off → Idle

@@ -320,6 +320,8 @@ void read_control(TableReader& t, core::control::ControlParams& p) {
                         {"takeoff_tolerance_m", &f.takeoff_tolerance_m}});
   read_ms(flight, "takeoff_timeout_ms", f.takeoff_timeout_ns);
   flight.number("touchdown_height_m", f.touchdown_height_m);
+  read_ms(flight, "touchdown_settle_ms", f.touchdown_settle_ns);
+  read_ms(flight, "land_timeout_ms", f.land_timeout_ns);
   read_ms(flight, "unlock_ms", f.unlock_ns);
   read_ms(flight, "arm_timeout_ms", f.arm_timeout_ns);
 

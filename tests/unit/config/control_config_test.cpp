@@ -83,6 +83,8 @@ descent_speed_mps = 0.15
 takeoff_tolerance_m = 0.04
 takeoff_timeout_ms = 8000
 touchdown_height_m = 0.04
+touchdown_settle_ms = 1500
+land_timeout_ms = 25000
 unlock_ms = 300
 arm_timeout_ms = 20000
 [control.failsafe]
@@ -159,6 +161,8 @@ hover_ms = 1500
   EXPECT_DOUBLE_EQ(p.flight.takeoff_tolerance_m, 0.04);
   EXPECT_EQ(p.flight.takeoff_timeout_ns, 8000 * kNsPerMs);
   EXPECT_DOUBLE_EQ(p.flight.touchdown_height_m, 0.04);
+  EXPECT_EQ(p.flight.touchdown_settle_ns, 1500 * kNsPerMs);
+  EXPECT_EQ(p.flight.land_timeout_ns, 25000 * kNsPerMs);
   EXPECT_EQ(p.flight.unlock_ns, 300 * kNsPerMs);
   EXPECT_EQ(p.flight.arm_timeout_ns, 20000 * kNsPerMs);
   const auto& f = p.failsafe;
@@ -263,6 +267,8 @@ TEST(ControlConfig, ShippedFileDocumentsTheDefaults) {
   EXPECT_DOUBLE_EQ(p.shaping.lambda_adapt.lambda_max, d.shaping.lambda_adapt.lambda_max);
   EXPECT_EQ(p.shaping.lambda_adapt.thin_inliers, d.shaping.lambda_adapt.thin_inliers);
   EXPECT_DOUBLE_EQ(p.flight.touchdown_height_m, d.flight.touchdown_height_m);
+  EXPECT_EQ(p.flight.touchdown_settle_ns, d.flight.touchdown_settle_ns);
+  EXPECT_EQ(p.flight.land_timeout_ns, d.flight.land_timeout_ns);
   EXPECT_EQ(p.flight.unlock_ns, d.flight.unlock_ns);
   EXPECT_EQ(p.flight.arm_timeout_ns, d.flight.arm_timeout_ns);
   EXPECT_EQ(p.failsafe.pose_stale_ns, d.failsafe.pose_stale_ns);

@@ -476,6 +476,62 @@ TEST(Inputs, StepGapsTimeGoingBackAndBadPoses) {
   EXPECT_EQ(rig.last.state, S::kHovering);
 }
 
+// issue 18: a pose stamped in the future is refused (and reported), is not fresh, and the real
+// poses after it are accepted, not rejected as time going back.
+TEST(Inputs, APoseFromTheFutureIsRefusedAndDoesNotPoisonTheRest) {
+  Rig rig;
+  ASSERT_TRUE(rig.take_off());
+  rig.events.clear();
+  rig.pose_enabled = false;
+  rig.pose = rig.plant.pose(rig.t_ns + 10'000 * kMs);  // 10 s ahead
+  rig.pose.position_m.z() += 0.5;
+  rig.tick();
+  EXPECT_NE(rig.find(EventKind::kInputRejected, Reason::kFromFuture), nullptr);
+  EXPECT_LT(rig.last.telemetry.position_m.z(), rig.pose.position_m.z() - 0.25);
+  // Within the tolerance (a clock-mapping error) a pose is still taken.
+  rig.events.clear();
+  rig.pose = rig.plant.pose(rig.t_ns + 10 * kMs);
+  rig.tick();
+  EXPECT_EQ(rig.find(EventKind::kInputRejected), nullptr);
+  rig.pose_enabled = true;
+  rig.run_for(0.5);
+  EXPECT_EQ(rig.find(EventKind::kInputRejected, Reason::kTimeWentBack), nullptr);
+  EXPECT_EQ(rig.find(EventKind::kFailsafeRaised), nullptr);
+  EXPECT_EQ(rig.last.state, S::kHovering);
+  EXPECT_EQ(std::string(to_string(Reason::kFromFuture)), "stamped in the future");
+}
+
+// issue 18: a landing over an obstacle (the surface 0.3 m above the take-off ground) ends: the
+// thrust falls low and the height stays put, so it is a touchdown (it went on forever before).
+TEST(Landing, OverAnObstacleTouchesDown) {
+  Rig rig;
+  ASSERT_TRUE(rig.take_off());
+  rig.plant.floor_z_m = 0.3;
+  rig.events.clear();
+  rig.command(CommandKind::kLand);
+  ASSERT_TRUE(rig.run_until_state(S::kIdle, 10.0));
+  ASSERT_NE(rig.find(EventKind::kStateChanged, Reason::kTouchdown), nullptr);
+  EXPECT_NEAR(rig.plant.position_m.z(), 0.3, 0.01);
+  EXPECT_EQ(rig.last.setpoint.thrust, 0);
+}
+
+// With that detection slowed past the landing timeout, the timeout turns the motors off.
+TEST(Landing, TimesOutWhenNoTouchdownIsSeen) {
+  ControlParams slow = testing::test_params();
+  slow.flight.touchdown_settle_ns = 60 * kNsPerS;
+  slow.flight.land_timeout_ns = 8 * kNsPerS;
+  Rig late(slow);
+  ASSERT_TRUE(late.take_off());
+  late.plant.floor_z_m = 0.3;
+  late.events.clear();
+  late.command(CommandKind::kLand);
+  const std::int64_t t_land = late.t_ns - testing::kStepNs;
+  ASSERT_TRUE(late.run_until_state(S::kIdle, 12.0));
+  ASSERT_NE(late.find(EventKind::kStateChanged, Reason::kLandTimeout), nullptr);
+  EXPECT_EQ(late.find(EventKind::kStateChanged, Reason::kTouchdown), nullptr);
+  EXPECT_NEAR(static_cast<double>(late.t_ns - t_land) * 1e-9, 8.0, 0.05);
+}
+
 TEST(Outputs, EveryStepStreamsASetpoint) {
   Rig rig;
   std::int64_t last_t = rig.t_ns;

@@ -34,6 +34,7 @@ class Plant {
   double thrust_n = 0.0;
   bool unlocked = false;
   Vec3 disturbance_mps2 = Vec3::Zero();
+  double floor_z_m = 0.0;  // the surface under the vehicle (raise it: an obstacle slid under)
 
   // Advances by dt under the setpoint (right-hand attitude, raw thrust).
   void advance(const Setpoint& sp, double dt_s) {
@@ -55,16 +56,16 @@ class Plant {
     const Eigen::Matrix3d r = orientation().toRotationMatrix();
     Vec3 a = r * Vec3(0.0, 0.0, thrust_n / p_.mass_kg) - Vec3(0.0, 0.0, kGravityMps2) -
              p_.drag_per_s * velocity_mps + disturbance_mps2;
-    const bool on_floor = position_m.z() <= 0.0;
+    const bool on_floor = position_m.z() <= floor_z_m;
     if (on_floor && a.z() <= 0.0) {
       a = Vec3::Zero();
       velocity_mps = Vec3::Zero();
     }
     velocity_mps += a * dt_s;
     position_m += velocity_mps * dt_s;
-    if (position_m.z() < 0.0) {
+    if (position_m.z() < floor_z_m) {
       touchdown_speed_mps = std::max(touchdown_speed_mps, -velocity_mps.z());
-      position_m.z() = 0.0;
+      position_m.z() = floor_z_m;
       velocity_mps = Vec3::Zero();
     }
   }
