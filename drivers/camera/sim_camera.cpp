@@ -96,6 +96,20 @@ SimCamera::Read SimCamera::read_exact(std::uint8_t* data, std::size_t size,
   return Read::kDone;
 }
 
+SimCamera::Read SimCamera::read_payload(std::uint8_t* dst, const sim_stream::Header& h,
+                                        std::int64_t deadline_ns) noexcept {
+  // The slot holds width x height; a wider stride on the wire is row padding, read past.
+  const auto width = static_cast<std::size_t>(h.width_px);
+  const auto padding = static_cast<std::size_t>(h.stride_bytes) - width;
+  if (padding == 0) return read_exact(dst, h.payload_bytes, deadline_ns, false);
+  for (int y = 0; y < h.height_px; ++y) {
+    Read r = read_exact(dst + static_cast<std::size_t>(y) * width, width, deadline_ns, false);
+    if (r == Read::kDone) r = read_exact(padding_.data(), padding, deadline_ns, false);
+    if (r != Read::kDone) return r;
+  }
+  return Read::kDone;
+}
+
 bool SimCamera::read_announcement(std::int64_t deadline_ns) noexcept {
   std::uint8_t raw[sim_stream::kHeaderBytes];
   if (read_exact(raw, sizeof raw, deadline_ns, false) != Read::kDone) {
@@ -140,6 +154,7 @@ Expected<void> SimCamera::start() {
       static_cast<std::size_t>(format_.width_px) * static_cast<std::size_t>(format_.height_px);
   pool_.reset(static_cast<std::uint32_t>(options_.pool_slots), frame_bytes);
   scratch_.assign(frame_bytes, 0);
+  padding_.assign(static_cast<std::size_t>(sim_stream::kMaxStrideBytes), 0);
   backoff_.configure(options_.reopen_min_ms, options_.reopen_max_ms);
   started_ = true;
   return {};
@@ -186,8 +201,7 @@ Status SimCamera::next(FrameView& out, std::int64_t timeout_ns) noexcept {
       if (slot == LumaPool::kNoSlot) slot = held;
       // Every slot held by the consumer: the payload is read past, into the scratch frame.
       std::uint8_t* dst = slot == LumaPool::kNoSlot ? scratch_.data() : pool_.data(slot);
-      const Read p =
-          read_exact(dst, h.payload_bytes, platform::now_ns() + kFrameCompletionNs, false);
+      const Read p = read_payload(dst, h, platform::now_ns() + kFrameCompletionNs);
       if (p != Read::kDone) {
         if (slot != LumaPool::kNoSlot) pool_.release(slot);  // partly overwritten
         if (slot == held) held = LumaPool::kNoSlot;

@@ -13,6 +13,7 @@
 #include "drivers/camera/backoff.hpp"
 #include "drivers/camera/camera.hpp"
 #include "drivers/camera/options.hpp"
+#include "drivers/camera/sim_stream.hpp"
 
 namespace fbpf::drivers::camera {
 
@@ -35,11 +36,16 @@ class SimCamera final : public Camera {
   void lose(const char* why) noexcept;
   Read read_exact(std::uint8_t* data, std::size_t size, std::int64_t deadline_ns,
                   bool may_be_empty) noexcept;
+  // A frame's payload: `h.height_px` rows of `h.stride_bytes`, of which the first `h.width_px`
+  // bytes go to `dst` (rows of width) and the rest is read past.
+  Read read_payload(std::uint8_t* dst, const sim_stream::Header& h,
+                    std::int64_t deadline_ns) noexcept;
   bool read_announcement(std::int64_t deadline_ns) noexcept;
 
   std::string path_;
   Options options_;
   std::vector<std::uint8_t> scratch_;  // payloads read past when the pool is exhausted
+  std::vector<std::uint8_t> padding_;  // row padding (stride beyond width) read past
   Backoff backoff_;
   int fd_ = -1;
   bool started_ = false;

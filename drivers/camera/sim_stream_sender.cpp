@@ -9,6 +9,7 @@
 #include <poll.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
 
@@ -40,16 +41,30 @@ Expected<std::unique_ptr<SimFrameSender>> SimFrameSender::listen(
   }
   auto addr = unix_address(socket_path);
   if (!addr) return Unexpected(addr.error());
+  struct stat existing {};
+  if (::lstat(socket_path.c_str(), &existing) == 0) {
+    if (!S_ISSOCK(existing.st_mode)) {
+      return make_error("sim sender: " + socket_path.string() +
+                        " exists and is not a socket; not replacing it");
+    }
+    ::unlink(socket_path.c_str());  // a stale socket of an earlier run
+  }
   const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd < 0) return make_error(std::string("sim sender: socket: ") + std::strerror(errno));
-  ::unlink(socket_path.c_str());
+  // The mode is set between bind and listen: nobody can connect before listen(), so the
+  // process's umask never decides who may (and the umask, process-wide, is left alone).
+  struct stat made {};
   if (::bind(fd, reinterpret_cast<const sockaddr*>(&*addr), sizeof(sockaddr_un)) < 0 ||
+      ::chmod(socket_path.c_str(), kSocketMode) < 0 || ::lstat(socket_path.c_str(), &made) < 0 ||
       ::listen(fd, kMaxClients) < 0) {
     const std::string why = std::strerror(errno);
     ::close(fd);
     return make_error("sim sender: " + socket_path.string() + ": " + why);
   }
-  return std::unique_ptr<SimFrameSender>(new SimFrameSender(socket_path, fd, options));
+  std::unique_ptr<SimFrameSender> sender(new SimFrameSender(socket_path, fd, options));
+  sender->socket_dev_ = made.st_dev;
+  sender->socket_ino_ = made.st_ino;
+  return sender;
 }
 
 SimFrameSender::SimFrameSender(std::filesystem::path path, int listen_fd,
@@ -63,7 +78,11 @@ SimFrameSender::~SimFrameSender() {
     drop(i);
   if (listen_fd_ >= 0) {
     ::close(listen_fd_);
-    ::unlink(path_.c_str());
+    struct stat now {};
+    if (::lstat(path_.c_str(), &now) == 0 && S_ISSOCK(now.st_mode) && now.st_dev == socket_dev_ &&
+        now.st_ino == socket_ino_) {
+      ::unlink(path_.c_str());
+    }
   }
 }
 

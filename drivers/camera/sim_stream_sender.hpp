@@ -37,7 +37,10 @@ class SimFrameSender {
  public:
   static constexpr int kMaxClients = 4;
 
-  // Binds and listens on `socket_path` (an existing socket file there is replaced).
+  // Binds and listens on `socket_path`, created with mode kSocketMode (owner and group may
+  // connect). A stale socket file there is replaced; anything else there (a regular file, a
+  // directory, a link) is an error and left alone.
+  static constexpr unsigned kSocketMode = 0660;
   static Expected<std::unique_ptr<SimFrameSender>> listen(const std::filesystem::path& socket_path,
                                                           const SimSenderOptions& options);
   ~SimFrameSender();
@@ -59,6 +62,10 @@ class SimFrameSender {
 
  private:
   SimFrameSender(std::filesystem::path path, int listen_fd, const SimSenderOptions& options);
+  // The socket file this sender made (its device and inode): the destructor removes the path
+  // only while it still names that file.
+  std::uint64_t socket_dev_ = 0;
+  std::uint64_t socket_ino_ = 0;
   bool send_all(int fd, const void* data, std::size_t size) noexcept;
   bool send_frame(int fd, const std::uint8_t* header, const std::uint8_t* luma,
                   int stride_bytes) noexcept;

@@ -2,6 +2,7 @@
 #include "drivers/camera/sim_stream.hpp"
 
 #include <atomic>
+#include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <random>
@@ -10,6 +11,7 @@
 
 #include <gtest/gtest.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
 
@@ -153,23 +155,120 @@ TEST(SimStream, NewestFrameWinsWhenTheConsumerIsSlow) {
   camera->release(v);
 }
 
-TEST(SimStream, GarbageIsCountedAndTheCameraReconnects) {
-  const std::string path = socket_path("garbage");
-  // A raw server that announces correctly, then sends a corrupt header.
+// A raw server (a peer that need not follow the sender's habits) listening on `path`.
+int raw_listen(const std::string& path) {
   const int server = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
   sockaddr_un addr{};
   addr.sun_family = AF_UNIX;
   std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", path.c_str());
   ::unlink(path.c_str());
-  ASSERT_EQ(::bind(server, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
-  ASSERT_EQ(::listen(server, 2), 0);
+  if (::bind(server, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 ||
+      ::listen(server, 2) != 0) {
+    ::close(server);
+    return -1;
+  }
+  return server;
+}
+
+// Accepts one camera and announces kW x kH to it; returns the connection.
+int raw_accept_and_announce(int server) {
+  const int c = ::accept(server, nullptr, nullptr);
+  std::uint8_t h[sim_stream::kHeaderBytes];
+  sim_stream::encode(
+      {.kind = sim_stream::Kind::kFormat, .width_px = kW, .height_px = kH, .stride_bytes = kW}, h);
+  EXPECT_EQ(::write(c, h, sizeof h), static_cast<ssize_t>(sizeof h));
+  return c;
+}
+
+void write_all(int fd, const std::uint8_t* data, std::size_t size) {
+  while (size > 0) {
+    const ssize_t n = ::send(fd, data, size, MSG_NOSIGNAL);
+    ASSERT_GT(n, 0);
+    data += n;
+    size -= static_cast<std::size_t>(n);
+  }
+}
+
+// issue 18: a peer may send rows wider than the announced width (stride up to 16384, as the
+// header allows); the slot holds width x height, so the padding must be read past, not into it.
+TEST(SimStream, AWideStrideFromAPeerIsReadRowByRowIntoTheFrame) {
+  const std::string path = socket_path("stride");
+  const int server = raw_listen(path);
+  ASSERT_GE(server, 0);
+  constexpr int kStride = sim_stream::kMaxStrideBytes;
   std::thread raw([&] {
-    const int c = ::accept(server, nullptr, nullptr);
+    const int c = raw_accept_and_announce(server);
+    const auto f = frame_for(7, kStride);
     std::uint8_t h[sim_stream::kHeaderBytes];
-    sim_stream::encode(
-        {.kind = sim_stream::Kind::kFormat, .width_px = kW, .height_px = kH, .stride_bytes = kW},
-        h);
-    EXPECT_EQ(::write(c, h, sizeof h), static_cast<ssize_t>(sizeof h));
+    sim_stream::encode({.kind = sim_stream::Kind::kFrame,
+                        .width_px = kW,
+                        .height_px = kH,
+                        .stride_bytes = kStride,
+                        .t_ns = 70,
+                        .sequence = 7,
+                        .payload_bytes = static_cast<std::uint32_t>(kStride * kH)},
+                       h);
+    write_all(c, h, sizeof h);
+    write_all(c, f.data(), f.size());
+    ::close(c);
+    ::close(server);
+  });
+  auto camera = open_camera("sim://" + path);
+  ASSERT_TRUE(camera);
+  ASSERT_TRUE((*camera)->start());
+  FrameView v;
+  const Status s = (*camera)->next(v, kTimeoutNs);
+  raw.join();
+  ASSERT_EQ(s, Status::kFrame) << (*camera)->last_error();
+  EXPECT_EQ(v.sequence, 7U);
+  EXPECT_EQ(v.stride_bytes, kW);
+  EXPECT_TRUE(matches(v, 7));
+  (*camera)->release(v);
+  ::unlink(path.c_str());
+}
+
+// issue 18: the sender replaces only a stale socket, never another file at its path, and makes
+// its socket 0660 whatever the umask; its destructor removes only the socket it made.
+TEST(SimStream, TheSenderReplacesOnlyASocketAndSetsItsMode) {
+  const std::string path = socket_path("owned");
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs("not a socket\n", f);
+    std::fclose(f);
+  }
+  auto refused = SimFrameSender::listen(path, {.width_px = kW, .height_px = kH});
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("not a socket"), std::string::npos)
+      << refused.error().message;
+  EXPECT_TRUE(std::filesystem::is_regular_file(path));
+  ::unlink(path.c_str());
+
+  const mode_t old_mask = ::umask(0);
+  auto sender = SimFrameSender::listen(path, {.width_px = kW, .height_px = kH});
+  ::umask(old_mask);
+  ASSERT_TRUE(sender) << sender.error().message;
+  struct stat st {};
+  ASSERT_EQ(::lstat(path.c_str(), &st), 0);
+  EXPECT_TRUE(S_ISSOCK(st.st_mode));
+  EXPECT_EQ(st.st_mode & 0777, SimFrameSender::kSocketMode);
+  // A stale socket from an earlier run is replaced.
+  auto again = SimFrameSender::listen(path, {.width_px = kW, .height_px = kH});
+  ASSERT_TRUE(again) << again.error().message;
+  // The first sender's socket is gone (replaced): its destructor leaves the new one.
+  sender->reset();
+  EXPECT_EQ(::lstat(path.c_str(), &st), 0);
+  again->reset();
+  EXPECT_NE(::lstat(path.c_str(), &st), 0);
+}
+
+TEST(SimStream, GarbageIsCountedAndTheCameraReconnects) {
+  const std::string path = socket_path("garbage");
+  // A raw server that announces correctly, then sends a corrupt header.
+  const int server = raw_listen(path);
+  ASSERT_GE(server, 0);
+  std::thread raw([&] {
+    const int c = raw_accept_and_announce(server);
     std::uint8_t junk[sim_stream::kHeaderBytes] = {'J', 'U', 'N', 'K'};
     EXPECT_EQ(::write(c, junk, sizeof junk), static_cast<ssize_t>(sizeof junk));
     ::close(c);
