@@ -52,7 +52,17 @@ void read_texture(TableReader& t, Texture& texture, const std::filesystem::path&
       t.fail("image", "kind = \"image\" needs image = \"FILE\"");
       return;
     }
-    const std::filesystem::path file = dir / image;
+    // The image lives beside the arena file: no absolute path, no climbing out with "..".
+    const std::filesystem::path relative(image);
+    const bool climbs = std::any_of(relative.begin(), relative.end(),
+                                    [](const std::filesystem::path& part) { return part == ".."; });
+    if (relative.has_root_path() || climbs) {
+      t.fail("image", "\"" + image +
+                          "\": must be a relative path inside the arena file's folder (no leading "
+                          "/, no \"..\")");
+      return;
+    }
+    const std::filesystem::path file = dir / relative;
     texture.image = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
     texture.image_path = file.string();
     if (texture.image.empty()) {

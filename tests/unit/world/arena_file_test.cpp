@@ -94,6 +94,17 @@ TEST(ArenaFile, ErrorsNameTheFileTheLineAndTheKey) {
   expect_error("size_m = [4.0, 3.0\n", "bad.toml:");
 }
 
+// issue 18: an arena names images beside itself, never elsewhere on the host.
+TEST(ArenaFile, ImagePathsStayInsideTheArenasFolder) {
+  for (const char* image : {"/etc/passwd", "../secret.png", "textures/../../secret.png"}) {
+    const std::string text = std::string("[region.x]\nkind = \"image\"\nimage = \"") + image +
+                             "\"\nrect_m = [0, 0, 1, 1]\n";
+    expect_error(text, "bad.toml:3");
+    expect_error(text, "region.x.image");
+    expect_error(text, "must be a relative path inside the arena file's folder");
+  }
+}
+
 TEST(ArenaFile, ShippedDefaultArenaBuildsItsFloor) {
   auto a = load_arena(kArenas / "paper.toml");
   ASSERT_TRUE(a) << a.error().message;
