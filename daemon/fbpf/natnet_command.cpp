@@ -71,7 +71,7 @@ class Decoder {
         }
         server_version_ = info.natnet_version;
         clock_hz_ = info.clock_frequency_hz;
-        out["app"] = std::string(info.app_name);
+        out["app"] = printable(info.app_name);
         out["app_version"] = proto::to_string(info.app_version);
         out["natnet_version"] = proto::to_string(info.natnet_version);
         if (info.connection_info_valid) {
@@ -89,7 +89,7 @@ class Decoder {
           return fail(ok.error());
         }
         if (request.has_sender) {
-          out["app"] = std::string(request.app_name);
+          out["app"] = printable(request.app_name);
           out["app_version"] = proto::to_string(request.app_version);
           out["natnet_version"] = proto::to_string(request.natnet_version);
         }

@@ -1,11 +1,13 @@
 // `fbpf natnet decode` on the real capture and on datagram files: the JSON shapes of issue 7.
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <unistd.h>
 
 #include "tests/unit/natnet/fixture.hpp"
 
@@ -102,6 +104,35 @@ TEST(NatNetTool, DatagramFilesAndForcedVersion) {
   EXPECT_EQ(run.lines[0]["type"], "server_info");
   EXPECT_EQ(run.lines[0]["clock_hz"], 3312787);
   EXPECT_NEAR(run.lines[1]["latency_ms"]["system"].get<double>(), 5.50, 0.005);
+}
+
+// issue 18: a server info whose name is not UTF-8 (any byte may come from the wire) is printed
+// with the name filtered, and the datagrams after it are still decoded.
+TEST(NatNetTool, ANameThatIsNotUtf8IsFilteredNotFatal) {
+  const auto dir = fbpf::test::natnet_fixture_dir();
+  FBPF_REQUIRE_FIXTURE(dir / "serverinfo_packet_v3.bin");
+  std::vector<std::uint8_t> info = fbpf::test::read_bytes(dir / "serverinfo_packet_v3.bin");
+  ASSERT_GT(info.size(), 10U);
+  // The app name starts after the 4-byte header ("Motive"): make it invalid UTF-8.
+  ASSERT_EQ(info[4], 'M');
+  info[4] = 0xFF;
+  info[5] = 0xC3;
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("fbpf-natnet-badname-" + std::to_string(::getpid()) + ".bin");
+  {
+    std::FILE* f = std::fopen(path.c_str(), "wb");
+    ASSERT_NE(f, nullptr);
+    ASSERT_EQ(std::fwrite(info.data(), 1, info.size(), f), info.size());
+    std::fclose(f);
+  }
+  const ToolRun run = run_fbpf("natnet decode --json " + path.string() + " " +
+                               (dir / "mocapframe_packet_v3.bin").string());
+  std::filesystem::remove(path);
+  EXPECT_EQ(run.status, 0);
+  ASSERT_EQ(run.lines.size(), 2U);
+  EXPECT_EQ(run.lines[0]["type"], "server_info");
+  EXPECT_EQ(run.lines[0]["app"], "??tive");
+  EXPECT_EQ(run.lines[1]["frame"], 162734);
 }
 
 }  // namespace
