@@ -1,13 +1,28 @@
 #include "core/proto/natnet/latency.hpp"
 
+#include <limits>
+
 #include "core/common/units.hpp"
 
 namespace fbpf::core::proto::natnet {
 
 namespace {
 
-// In uint64, as the tick counts it multiplies.
-constexpr auto kNsPerSUnsigned = static_cast<std::uint64_t>(kNsPerS);
+// The product ticks x 1e9 needs up to 94 bits.
+__extension__ using Wide = unsigned __int128;
+constexpr std::int64_t kMaxNs = std::numeric_limits<std::int64_t>::max();
+
+// a + b and a - b, saturated at the int64 range (a hostile clock must not wrap time around).
+std::int64_t add_saturated(std::int64_t a, std::int64_t b) {
+  std::int64_t sum = 0;
+  if (__builtin_add_overflow(a, b, &sum)) return b > 0 ? kMaxNs : -kMaxNs - 1;
+  return sum;
+}
+std::int64_t sub_saturated(std::int64_t a, std::int64_t b) {
+  std::int64_t difference = 0;
+  if (__builtin_sub_overflow(a, b, &difference)) return b < 0 ? kMaxNs : -kMaxNs - 1;
+  return difference;
+}
 
 double ticks_to_seconds(std::uint64_t ticks, std::uint64_t frequency_hz) {
   return static_cast<double>(ticks) / static_cast<double>(frequency_hz);
@@ -19,10 +34,8 @@ std::int64_t ticks_to_ns(std::uint64_t ticks, std::uint64_t clock_frequency_hz) 
   if (clock_frequency_hz == 0) {
     return 0;
   }
-  const std::uint64_t seconds = ticks / clock_frequency_hz;
-  const std::uint64_t rest = ticks % clock_frequency_hz;
-  return static_cast<std::int64_t>(seconds * kNsPerSUnsigned +
-                                   rest * kNsPerSUnsigned / clock_frequency_hz);
+  const Wide ns = static_cast<Wide>(ticks) * static_cast<Wide>(kNsPerS) / clock_frequency_hz;
+  return ns > static_cast<Wide>(kMaxNs) ? kMaxNs : static_cast<std::int64_t>(ns);
 }
 
 FrameLatency frame_latency(const FrameOfData& frame, std::uint64_t clock_frequency_hz) {
@@ -58,7 +71,7 @@ bool ClockSync::add_exchange(std::int64_t t_send_ns, std::int64_t t_receive_ns,
   Sample sample;
   sample.round_trip_ns = t_receive_ns - t_send_ns;
   const std::int64_t server_ns = ticks_to_ns(server_ticks, frequency_hz_);
-  sample.offset_ns = t_send_ns + sample.round_trip_ns / 2 - server_ns;
+  sample.offset_ns = sub_saturated(t_send_ns + sample.round_trip_ns / 2, server_ns);
   samples_[next_] = sample;
   next_ = (next_ + 1) % kWindow;
   if (count_ < kWindow) {
@@ -88,7 +101,7 @@ std::int64_t ClockSync::best_round_trip_ns() const {
 }
 
 std::int64_t ClockSync::to_client_ns(std::uint64_t ticks) const {
-  return ticks_to_ns(ticks, frequency_hz_) + offset_ns();
+  return add_saturated(ticks_to_ns(ticks, frequency_hz_), offset_ns());
 }
 
 void ClockSync::reset() {

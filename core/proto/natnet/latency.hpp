@@ -11,8 +11,8 @@
 
 namespace fbpf::core::proto::natnet {
 
-// Server ticks to nanoseconds at `clock_frequency_hz` (exact integer arithmetic for any
-// frequency below 1.8e10 Hz; 0 when the frequency is 0).
+// Server ticks to nanoseconds at `clock_frequency_hz`: floor(ticks x 1e9 / frequency), exact for
+// any ticks and frequency, saturated at INT64_MAX (292 years); 0 when the frequency is 0.
 [[nodiscard]] std::int64_t ticks_to_ns(std::uint64_t ticks, std::uint64_t clock_frequency_hz);
 
 struct FrameLatency {
@@ -55,6 +55,7 @@ class ClockSync {
   [[nodiscard]] std::int64_t best_round_trip_ns() const;
   // Client CLOCK_MONOTONIC ns at which the server's clock read `ticks`. Meaningful only when
   // synchronized().
+  // Saturated at the int64 range.
   [[nodiscard]] std::int64_t to_client_ns(std::uint64_t ticks) const;
   void reset();
 

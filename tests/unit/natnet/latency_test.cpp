@@ -1,6 +1,8 @@
 // Latency from the stamps, and Cristian's clock mapping from echo exchanges.
 #include "core/proto/natnet/latency.hpp"
 
+#include <limits>
+
 #include <gtest/gtest.h>
 
 namespace fbpf::core::proto::natnet {
@@ -12,6 +14,25 @@ TEST(NatNetLatency, TicksToNsIsExact) {
   EXPECT_EQ(ticks_to_ns(1416497730518ULL, 3312787), 427584909780797LL);
   EXPECT_EQ(ticks_to_ns(15, 10), 1'500'000'000);
   EXPECT_EQ(ticks_to_ns(123, 0), 0);
+}
+
+// issue 18: hostile stamps and frequencies neither wrap nor overflow (UBSan: no signed
+// overflow in the clock mapping either).
+TEST(NatNetLatency, TicksToNsSaturatesAndIsExactAtAnyFrequency) {
+  constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
+  EXPECT_EQ(ticks_to_ns(std::numeric_limits<std::uint64_t>::max(), 1), kMax);
+  EXPECT_EQ(ticks_to_ns(std::numeric_limits<std::uint64_t>::max(), 1000), kMax);
+  // A frequency above 1.8e10 Hz: rest x 1e9 no longer fits in 64 bits.
+  EXPECT_EQ(ticks_to_ns(99'999'999'999ULL, 100'000'000'000ULL), 999'999'999);
+  EXPECT_EQ(ticks_to_ns(std::numeric_limits<std::uint64_t>::max(),
+                        std::numeric_limits<std::uint64_t>::max()),
+            1'000'000'000);
+  ClockSync sync(1);
+  ASSERT_TRUE(sync.add_exchange(2'000'000'000, 2'000'000'002, 1));  // offset +1 s
+  EXPECT_EQ(sync.to_client_ns(std::numeric_limits<std::uint64_t>::max()), kMax);
+  ClockSync late(1);
+  ASSERT_TRUE(late.add_exchange(0, 2, std::numeric_limits<std::uint64_t>::max()));
+  EXPECT_EQ(late.offset_ns(), 1 - kMax);
 }
 
 TEST(NatNetLatency, SystemAndSoftwareFromStamps) {
