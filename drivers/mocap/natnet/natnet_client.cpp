@@ -117,6 +117,10 @@ Expected<void> NatNetClient::start() {
       if (n <= 0 || static_cast<std::size_t>(n) > buffer_.size()) {
         continue;
       }
+      if (from.ip != server_command_.ip) {
+        bump(stats_.foreign);  // a server info from anyone else is not the server's
+        continue;
+      }
       const std::span<const std::uint8_t> datagram(buffer_.data(), static_cast<std::size_t>(n));
       if (message_id(datagram) == static_cast<std::uint16_t>(proto::MessageId::kServerInfo) &&
           proto::decode_server_info(datagram, info)) {
@@ -169,15 +173,17 @@ Expected<void> NatNetClient::start() {
   }
   clock_.set_frequency(session_.clock_frequency_hz);
 
-  // The data socket: ANY:data_port (binding the interface address would filter out datagrams
-  // addressed to the group), SO_REUSEADDR so that several receivers can share the group.
-  auto data = UdpSocket::open(Endpoint{0, session_.data_port}, true);
+  // The data socket: multicast binds the group's address (binding the interface address would
+  // filter out datagrams addressed to the group; the group is joined on the interface below),
+  // unicast the interface's; SO_REUSEADDR so that several receivers can share the group.
+  std::uint32_t group = 0;
+  (void)parse_ipv4(session_.multicast_group, group);
+  auto data =
+      UdpSocket::open(Endpoint{options_.unicast ? local_ip : group, session_.data_port}, true);
   if (data) {
     data_ = std::move(*data);
     data_.set_receive_buffer(options_.receive_buffer_bytes);
     if (!options_.unicast) {
-      std::uint32_t group = 0;
-      (void)parse_ipv4(session_.multicast_group, group);
       if (auto joined = data_.join_multicast(group, local_ip); !joined) {
         return make_error("NatNet: joining " + session_.multicast_group + " on " +
                           options_.local_ip + ": " + joined.error().message);
@@ -288,6 +294,11 @@ int NatNetClient::drain(const UdpSocket& socket) {
     }
     const std::int64_t t_receive_ns = platform::now_ns();
     bump(stats_.datagrams);
+    if (from.ip != server_command_.ip) {
+      // Not the server (multicast: any host on the network may send to the group).
+      bump(stats_.foreign);
+      continue;
+    }
     if (static_cast<std::size_t>(n) > buffer_.size()) {
       bump(stats_.truncated);
       if (t_receive_ns >= next_malformed_report_ns_) {
@@ -377,14 +388,16 @@ void NatNetClient::handle_frame(std::span<const std::uint8_t> datagram, std::int
   stats_.last_frame_ns.store(t_receive_ns, kRelaxed);
   const std::int32_t number = frame_.frame_number;
   if (have_last_frame_) {
-    if (number <= last_frame_number_) {
+    // In 64 bits: any two int32 frame numbers differ by less than 2^32.
+    const std::int64_t step = static_cast<std::int64_t>(number) - last_frame_number_;
+    if (step <= 0) {
       // A repeat, or Motive restarted its counter: start counting again from here.
       bump(stats_.duplicates);
-      if (number == last_frame_number_) {
+      if (step == 0) {
         return;
       }
-    } else if (number > last_frame_number_ + 1) {
-      bump(stats_.drops, static_cast<std::uint64_t>(number - last_frame_number_ - 1));
+    } else if (step > 1) {
+      bump(stats_.drops, static_cast<std::uint64_t>(step - 1));
     }
   }
   have_last_frame_ = true;

@@ -4,12 +4,14 @@
 // Start-up (connect(), blocking, allocates): sends NAT_CONNECT from a command socket bound to
 // the local interface and waits for the server info (version, data port, group, clock); a
 // forced version in the options replaces the server's, and lets start-up go on when the
-// server never answers. Multicast: a data socket bound to ANY:data_port with SO_REUSEADDR
+// server never answers. Multicast: a data socket bound to group:data_port with SO_REUSEADDR
 // joins the group on the local interface's address. Unicast: frames come to the command
-// socket (the address that sent NAT_CONNECT); a data socket on ANY:data_port is opened too
+// socket (the address that sent NAT_CONNECT); a data socket on local:data_port is opened too
 // when the port is free, and frames are accepted on both; a keep-alive goes out about every
-// second. Model definitions are requested at start and again when a frame's params say the
-// model list changed; the body is chosen by name (through the definitions) or by id.
+// second. Only datagrams whose source is the server's address are read (the server info too);
+// the others are counted as foreign and dropped. Model definitions are requested at start and again
+// when a frame's params say the model list changed; the body is chosen by name (through the
+// definitions) or by id.
 //
 // Running (poll(), the mocap thread): no allocation, no locks, no exceptions, no log
 // formatting; the one blocking call is its own wait for the sockets. Frame-number gaps count
@@ -39,12 +41,13 @@ namespace fbpf::drivers::mocap::natnet {
 // statistic on its own, no ordering with other data is implied).
 struct NatNetStats {
   std::atomic<std::uint64_t> datagrams{0};
-  std::atomic<std::uint64_t> frames{0};        // frames decoded
-  std::atomic<std::uint64_t> published{0};     // poses published
-  std::atomic<std::uint64_t> drops{0};         // frames missing from the frame-number sequence
-  std::atomic<std::uint64_t> duplicates{0};    // frame numbers not above the last one
-  std::atomic<std::uint64_t> malformed{0};     // datagrams rejected by the decoder
-  std::atomic<std::uint64_t> truncated{0};     // datagrams longer than the receive buffer
+  std::atomic<std::uint64_t> frames{0};      // frames decoded
+  std::atomic<std::uint64_t> published{0};   // poses published
+  std::atomic<std::uint64_t> drops{0};       // frames missing from the frame-number sequence
+  std::atomic<std::uint64_t> duplicates{0};  // frame numbers not above the last one
+  std::atomic<std::uint64_t> malformed{0};   // datagrams rejected by the decoder
+  std::atomic<std::uint64_t> truncated{0};   // datagrams longer than the receive buffer
+  std::atomic<std::uint64_t> foreign{0};  // datagrams (and server infos) not from the server's IP
   std::atomic<std::uint64_t> body_missing{0};  // frames without the selected body
   std::atomic<std::uint64_t> model_definitions{0};
   std::atomic<std::uint64_t> model_requests{0};

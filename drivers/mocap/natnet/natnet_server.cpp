@@ -109,6 +109,10 @@ void NatNetServer::handle(std::span<const std::uint8_t> datagram, Endpoint from)
         ++stats_.connects;
         if (!options_.multicast &&
             std::find(clients_.begin(), clients_.end(), from) == clients_.end()) {
+          if (clients_.size() >= kMaxUnicastClients) {
+            ++stats_.clients_refused;  // not answered either: no amplifier for spoofed sources
+            return;
+          }
           clients_.push_back(from);
         }
       } else {

@@ -2,8 +2,8 @@
 // serve` and the simulator: answers connect/discovery with the server info, model-definition
 // requests with the definitions, echo requests with its clock, notes keep-alives and
 // disconnects, and sends frames by multicast (through a chosen interface) or by unicast to
-// every connected client. Its clock is CLOCK_MONOTONIC in ticks of clock_frequency_hz.
-// Thread context: thread-bound (one thread drives it).
+// every connected client (at most kMaxUnicastClients). Its clock is CLOCK_MONOTONIC in ticks of
+// clock_frequency_hz. Thread context: thread-bound (one thread drives it).
 #pragma once
 
 #include <cstdint>
@@ -43,10 +43,15 @@ struct NatNetServerStats {
   std::uint64_t disconnects = 0;
   std::uint64_t requests = 0;
   std::uint64_t frames_sent = 0;
+  std::uint64_t clients_refused = 0;  // unicast connects beyond kMaxUnicastClients
 };
 
 class NatNetServer {
  public:
+  // Unicast: every connected address gets every frame, so their number is bounded; a connect
+  // from one more address is counted and not answered.
+  static constexpr std::size_t kMaxUnicastClients = 8;
+
   [[nodiscard]] static Expected<std::unique_ptr<NatNetServer>> open(
       const NatNetServerOptions& options);
 

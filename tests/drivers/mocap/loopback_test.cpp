@@ -9,8 +9,10 @@
 // other programs do not see each other's frames.
 #include <atomic>
 #include <chrono>
+#include <limits>
 #include <stop_token>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -237,6 +239,93 @@ TEST(NatNetLoopback, MulticastOnLoPosesDropsAndModelChanges) {
   ASSERT_TRUE(pump(*server, *client, [&] { return server->stats().model_requests > requests; }));
   ASSERT_TRUE(pump(*server, *client, [&] { return log.models >= 2; }));
   EXPECT_EQ(client->body_id(), 7);
+}
+
+// A server of the two-body definitions and a client connected to it, following `body`.
+struct Session {
+  std::unique_ptr<NatNetServer> server;
+  core::rt::LatestCell<MocapPose> cell;
+  EventLog log;
+  std::unique_ptr<NatNetClient> client;
+};
+
+void open_session(Session& s, const NatNetServerOptions& so, const std::string& body) {
+  s.server = open_server(so, Names{});
+  ASSERT_NE(s.server, nullptr);
+  s.client = connect_with_server(*s.server, client_options(*s.server, body), s.cell, s.log);
+  ASSERT_NE(s.client, nullptr);
+}
+
+// issue 18: only the server's address is heard. A host that sends frames to the group, or to
+// the client's own port, is counted as foreign and never published; the frame-number gap is
+// computed without overflow whatever the numbers.
+TEST(NatNetLoopback, DatagramsFromAnyoneButTheServerAreCountedNotTrusted) {
+  const NatNetServerOptions so = multicast_on_lo("239.255.77.15", 5);
+  Session session;
+  ASSERT_NO_FATAL_FAILURE(open_session(session, so, "7"));
+  NatNetServer* server = session.server.get();
+  NatNetClient* client = session.client.get();
+  core::rt::LatestCell<MocapPose>& cell = session.cell;
+  const auto published = [&] { return client->stats().published.load(std::memory_order_relaxed); };
+  const auto foreign = [&] { return client->stats().foreign.load(std::memory_order_relaxed); };
+  ASSERT_TRUE(server->send_frame(frame(1, server->ticks_now())));
+  ASSERT_TRUE(pump(*server, *client, [&] { return published() == 1; }));
+
+  // Another host on loopback (127.0.0.2) forges frames: to the group and to the command port.
+  auto forger = UdpSocket::open(Endpoint{0x7F000002, 0}, false);
+  ASSERT_TRUE(forger) << forger.error().message;
+  ASSERT_TRUE(forger->set_multicast_interface(0x7F000001));
+  proto::Datagram forged;
+  proto::FrameOfData fake = frame(2, server->ticks_now());
+  fake.rigid_bodies[1].position_m = proto::Vec3{9.0F, 9.0F, 9.0F};
+  ASSERT_TRUE(proto::encode_frame(forged, so.version, fake));
+  std::uint32_t group = 0;
+  ASSERT_TRUE(parse_ipv4(so.multicast_group, group));
+  ASSERT_TRUE(forger->send_to(Endpoint{group, so.data_port}, forged));
+  ASSERT_TRUE(forger->send_to(client->command_endpoint(), forged));
+  ASSERT_TRUE(pump(*server, *client, [&] { return foreign() >= 2; }));
+  EXPECT_EQ(foreign(), 2U);
+  EXPECT_EQ(published(), 1U);
+  MocapPose pose;
+  ASSERT_NE(cell.read(pose), 0U);
+  EXPECT_EQ(pose.frame_number, 1);
+
+  // Hostile frame numbers from the server itself: INT32_MIN, then INT32_MAX is a gap of
+  // 2^32 - 2 frames (computed in 64 bits), then back to 1 is a restart.
+  constexpr std::int32_t kMin = std::numeric_limits<std::int32_t>::min();
+  constexpr std::int32_t kMax = std::numeric_limits<std::int32_t>::max();
+  for (const std::int32_t number : {kMin, kMax, 1}) {
+    ASSERT_TRUE(server->send_frame(frame(number, server->ticks_now())));
+  }
+  ASSERT_TRUE(pump(*server, *client, [&] { return published() == 4; }));
+  EXPECT_EQ(client->stats().drops.load(std::memory_order_relaxed), 4294967294U);
+  EXPECT_EQ(client->stats().duplicates.load(std::memory_order_relaxed), 2U);
+}
+
+// issue 18: the test server's unicast client list is bounded (every client gets every frame).
+TEST(NatNetLoopback, TheServerBoundsItsUnicastClients) {
+  NatNetServerOptions so;
+  so.multicast = false;
+  so.data_port = test_port(6);
+  auto server = open_server(so, Names{});
+  ASSERT_NE(server, nullptr);
+  proto::Datagram connect;
+  proto::ConnectRequest request;
+  ASSERT_TRUE(proto::encode_connect(connect, request));
+  std::vector<UdpSocket> peers;
+  for (std::size_t i = 0; i <= NatNetServer::kMaxUnicastClients; ++i) {
+    auto peer = UdpSocket::open(Endpoint{0x7F000001, 0}, false);
+    ASSERT_TRUE(peer);
+    ASSERT_TRUE(peer->send_to(server->command_endpoint(), connect));
+    peers.push_back(std::move(*peer));
+  }
+  for (int i = 0;
+       i < kMaxIterations && server->stats().connects <= NatNetServer::kMaxUnicastClients; ++i) {
+    server->poll_commands(1 * kMs);
+  }
+  EXPECT_EQ(server->stats().connects, NatNetServer::kMaxUnicastClients + 1);
+  EXPECT_EQ(server->unicast_clients(), NatNetServer::kMaxUnicastClients);
+  EXPECT_EQ(server->stats().clients_refused, 1U);
 }
 
 // The mocap thread: the receiver connects, polls on its own RtThread, publishes poses to the
