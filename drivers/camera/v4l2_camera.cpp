@@ -195,8 +195,9 @@ V4l2Camera::Drain V4l2Camera::drain(v4l2_buffer& newest) noexcept {
          (options_.field == Field::kBottom && buffer_field != Field::kBottom));
     if ((b.flags & V4L2_BUF_FLAG_ERROR) != 0) {
       bump(counters_.error_frames);
-    } else if ((compressed && b.bytesused == 0) ||
+    } else if ((compressed && (b.bytesused == 0 || b.bytesused > buffers_[b.index].length)) ||
                (!compressed && b.bytesused != 0 && b.bytesused < needed)) {
+      // A compressed frame is read up to bytesused: never past the mapped buffer.
       bump(counters_.bad_frames);
     } else if (!wrong_parity) {
       if (have) {

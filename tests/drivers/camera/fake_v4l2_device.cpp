@@ -118,6 +118,7 @@ void FakeV4l2Device::inject(const FakeV4l2Faults& faults) {
   state_->counts.eagain_pending += faults.eagain;
   state_->counts.eintr_pending += faults.eintr;
   state_->errors += faults.error_frames;
+  state_->oversized += faults.oversized_frames;
 }
 
 std::vector<FakeFrameRecord> FakeV4l2Device::completed() const {

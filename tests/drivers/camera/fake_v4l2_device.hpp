@@ -52,6 +52,7 @@ struct FakeV4l2Faults {
   int eagain = 0;                  // the next `eagain` DQBUFs say EAGAIN
   int eintr = 0;                   // the next `eintr` ioctls say EINTR
   int error_frames = 0;            // the next `error_frames` frames carry V4L2_BUF_FLAG_ERROR
+  int oversized_frames = 0;        // the next ones claim bytesused 0x80000000, beyond their buffer
 };
 
 // What the fake counted, at one instant.

@@ -72,6 +72,8 @@ struct FakeV4l2Device::State {
   bool on_demand_armed = true;
   // Faults and records.
   int errors = 0;
+  int oversized = 0;
+  static constexpr std::uint32_t kOversizedBytesUsed = 0x80000000U;
   FakeV4l2Counts counts;  // with the pending EAGAINs and EINTRs
   std::vector<FakeFrameRecord> completed, dequeued;
 
@@ -194,6 +196,10 @@ struct FakeV4l2Device::State {
     const bool error = errors > 0;
     if (error) --errors;
     m.info.bytesused = error ? 0 : draw(index, sequence, buffer_field);
+    if (!error && oversized > 0) {
+      --oversized;
+      m.info.bytesused = kOversizedBytesUsed;
+    }
     m.info.flags = config.timestamp_flags | V4L2_BUF_FLAG_DONE | (error ? V4L2_BUF_FLAG_ERROR : 0);
     m.info.field = buffer_field;
     m.info.sequence = sequence;

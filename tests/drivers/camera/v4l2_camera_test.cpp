@@ -242,6 +242,19 @@ TEST(V4l2Camera, MjpegIsDecodedWhenItIsAllTheCardOffers) {
   camera->release(frame);
 }
 
+// issue 18: a driver that claims more bytes than its buffer holds (bytesused > length) gets
+// the frame counted as bad; the decoder never reads past the buffer.
+TEST(V4l2Camera, AnMjpegFrameLongerThanItsBufferIsCountedNotRead) {
+  SKIP_UNLESS_PRELOADED();
+  auto [fake, camera] = start_on_fake({.formats = {V4L2_PIX_FMT_MJPEG}, .rate_hz = 0.0});
+  ASSERT_TRUE(camera);
+  fake->inject({.oversized_frames = 1});
+  FrameView frame;
+  ASSERT_EQ(camera->next(frame, kTimeoutNs), Status::kFrame) << camera->last_error();
+  EXPECT_EQ(camera->stats().bad_frames, 1U);
+  camera->release(frame);
+}
+
 TEST(V4l2Camera, SetsTheConfiguredInput) {
   SKIP_UNLESS_PRELOADED();
   auto fake = FakeV4l2Device::create({});
