@@ -231,8 +231,11 @@ Crazyradio::~Crazyradio() {
 LinkError Crazyradio::control(RadioRequest request, std::uint16_t value,
                               std::span<const std::uint8_t> data) {
   // libusb takes a non-const buffer for both directions; an OUT transfer only reads it.
-  std::array<unsigned char, 8> buffer{};
-  std::copy_n(data.begin(), std::min(data.size(), buffer.size()), buffer.begin());
+  std::array<unsigned char, kMaxControlBytes> buffer{};
+  if (data.size() > buffer.size()) {
+    return LinkError::kIo;  // wLength must never exceed the buffer libusb reads from
+  }
+  std::copy(data.begin(), data.end(), buffer.begin());
   const int rc = libusb_control_transfer(
       handle_, kRequestTypeVendorOut, static_cast<std::uint8_t>(request), value, 0, buffer.data(),
       static_cast<std::uint16_t>(data.size()), timeouts_.control_ms);

@@ -8,6 +8,7 @@
 // configure() that changes nothing do not allocate; open/list do.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -126,6 +127,9 @@ class Crazyradio {
 
  private:
   Crazyradio(libusb_device_handle* handle, DongleInfo info, UsbTimeouts timeouts);
+  // A vendor OUT request with up to kMaxControlBytes of data (the address takes 5); more is
+  // refused (kIo) without a transfer.
+  static constexpr std::size_t kMaxControlBytes = 8;
   LinkError control(RadioRequest request, std::uint16_t value,
                     std::span<const std::uint8_t> data = {});
   LinkError drain();
