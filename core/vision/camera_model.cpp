@@ -372,7 +372,8 @@ void CameraModel::undistort_px(std::span<const cv::Point2f> raw_px,
       out[i] = raw_px[i];
       continue;
     }
-    const cv::Point2d u = undistort_px(cv::Point2d(raw_px[i].x, raw_px[i].y));
+    const cv::Point2d u = undistort_px(
+        cv::Point2d(static_cast<double>(raw_px[i].x), static_cast<double>(raw_px[i].y)));
     out[i] = cv::Point2f(static_cast<float>(u.x), static_cast<float>(u.y));
   }
 }

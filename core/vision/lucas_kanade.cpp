@@ -430,9 +430,9 @@ bool LucasKanade::track_point(const ImagePyramid& a, const ImagePyramid& b, cv::
     if (!make_template(ia, from * scale, g)) {
       return false;
     }
-    const double g11 = g[0];
-    const double g12 = g[1];
-    const double g22 = g[2];
+    const auto g11 = static_cast<double>(g[0]);
+    const auto g12 = static_cast<double>(g[1]);
+    const auto g22 = static_cast<double>(g[2]);
     const double det = g11 * g22 - g12 * g12;
     const double min_eig = (g11 + g22 - std::sqrt((g11 - g22) * (g11 - g22) + 4.0 * g12 * g12)) /
                            (2.0 * area) * kGradientScale;

@@ -298,8 +298,8 @@ double TwoViewEstimator::orb_score(bool homography, const cv::Matx33d& m,
     return total;
   }
   for (std::size_t i = 0; i < n_; ++i) {
-    const cv::Vec3d a(p0[i].x, p0[i].y, 1.0);
-    const cv::Vec3d b(p1[i].x, p1[i].y, 1.0);
+    const cv::Vec3d a(static_cast<double>(p0[i].x), static_cast<double>(p0[i].y), 1.0);
+    const cv::Vec3d b(static_cast<double>(p1[i].x), static_cast<double>(p1[i].y), 1.0);
     const cv::Vec3d l1 = m * a;      // epipolar line in image 1
     const cv::Vec3d l0 = m.t() * b;  // epipolar line in image 0
     const double num = b.dot(l1);
