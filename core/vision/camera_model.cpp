@@ -2,6 +2,7 @@
 
 #include <cctype>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -269,6 +270,9 @@ Expected<CameraParams> parse_opencv_calibration(std::string_view text, std::stri
     return params;
   } catch (const cv::Exception& e) {
     return make_error(where + ": cannot parse: " + e.msg);
+  } catch (const std::exception& e) {
+    // OpenCV's parser also lets std::length_error and std::bad_alloc out (fuzz_calibration).
+    return make_error(where + ": cannot parse: " + e.what());
   }
 }
 
