@@ -2,6 +2,7 @@
 
 #include <cctype>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -95,15 +96,24 @@ cv::Point2d radtan_undistort(const CameraParams& p, cv::Point2d d) {
   return f.dot(f) < 1e-18 ? u : cv::Point2d(kNaN, kNaN);
 }
 
+// A whole number within 0..kMaxImageSidePx, checked before the conversion (a double out of
+// int's range, or NaN, must never reach static_cast<int>).
+Expected<int> int_of(double value, const char* key) {
+  if (!std::isfinite(value) || value != std::floor(value)) {
+    return make_error(std::string(key) + ": expected an integer", key);
+  }
+  if (value < 0.0 || value > kMaxImageSidePx) {
+    return make_error(std::string(key) + ": out of range 0.." + std::to_string(kMaxImageSidePx),
+                      key);
+  }
+  return static_cast<int>(value);
+}
+
 Expected<int> read_int(const cv::FileNode& node, const char* key) {
   if (node.empty() || !(node.isInt() || node.isReal())) {
     return make_error(std::string(key) + ": expected a number", key);
   }
-  const double value = static_cast<double>(node);
-  if (value != std::floor(value)) {
-    return make_error(std::string(key) + ": expected an integer", key);
-  }
-  return static_cast<int>(value);
+  return int_of(static_cast<double>(node), key);
 }
 
 std::string lower(std::string text) {
@@ -139,8 +149,12 @@ Expected<CameraParams> parse_storage(cv::FileStorage& fs) {
     if (wh.size() != 2) {
       return make_error("image size missing: give image_width and image_height", "image_width");
     }
-    p.width_px = static_cast<int>(wh[0]);
-    p.height_px = static_cast<int>(wh[1]);
+    auto w = int_of(wh[0], key);
+    if (!w) return Unexpected(w.error());
+    auto h = int_of(wh[1], key);
+    if (!h) return Unexpected(h.error());
+    p.width_px = *w;
+    p.height_px = *h;
   }
 
   cv::Mat k;
@@ -256,6 +270,9 @@ Expected<CameraParams> parse_opencv_calibration(std::string_view text, std::stri
     return params;
   } catch (const cv::Exception& e) {
     return make_error(where + ": cannot parse: " + e.msg);
+  } catch (const std::exception& e) {
+    // OpenCV's parser also lets std::length_error and std::bad_alloc out (fuzz_calibration).
+    return make_error(where + ": cannot parse: " + e.what());
   }
 }
 
@@ -359,7 +376,8 @@ void CameraModel::undistort_px(std::span<const cv::Point2f> raw_px,
       out[i] = raw_px[i];
       continue;
     }
-    const cv::Point2d u = undistort_px(cv::Point2d(raw_px[i].x, raw_px[i].y));
+    const cv::Point2d u = undistort_px(
+        cv::Point2d(static_cast<double>(raw_px[i].x), static_cast<double>(raw_px[i].y)));
     out[i] = cv::Point2f(static_cast<float>(u.x), static_cast<float>(u.y));
   }
 }
