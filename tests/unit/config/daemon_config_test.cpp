@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "daemon/common/config.hpp"
+#include "tests/support/config_errors.hpp"
 
 namespace fbpf::config {
 namespace {
@@ -55,26 +56,13 @@ cpu = 0
 }
 
 TEST(DaemonConfig, ErrorsNameTheFileLineAndKey) {
-  const auto high = parse_config("[daemon.radio]\npriority = 100\n", "d.toml");
-  ASSERT_FALSE(high);
-  EXPECT_NE(high.error().message.find("d.toml:2: daemon.radio.priority"), std::string::npos)
-      << high.error().message;
-  const auto cpu = parse_config("[daemon.capture]\n\ncpu = -2\n", "d.toml");
-  ASSERT_FALSE(cpu);
-  EXPECT_NE(cpu.error().message.find("d.toml:3: daemon.capture.cpu"), std::string::npos)
-      << cpu.error().message;
-  const auto type = parse_config("[daemon.mocap]\ncpu = \"1\"\n", "d.toml");
-  ASSERT_FALSE(type);
-  EXPECT_NE(type.error().message.find("daemon.mocap.cpu"), std::string::npos)
-      << type.error().message;
-  const auto unknown_key = parse_config("[daemon.control]\nnice = 5\n", "d.toml");
-  ASSERT_FALSE(unknown_key);
-  EXPECT_NE(unknown_key.error().message.find("d.toml:2: daemon.control.nice"), std::string::npos)
-      << unknown_key.error().message;
-  const auto unknown_thread = parse_config("[daemon.gui]\npriority = 1\n", "d.toml");
-  ASSERT_FALSE(unknown_thread);
-  EXPECT_NE(unknown_thread.error().message.find("daemon.gui"), std::string::npos)
-      << unknown_thread.error().message;
+  using testing::expect_error_naming;
+  expect_error_naming("[daemon.radio]\npriority = 100\n", "cfg.toml:2: daemon.radio.priority");
+  expect_error_naming("[daemon.capture]\n\ncpu = -2\n", "cfg.toml:3: daemon.capture.cpu");
+  expect_error_naming("[daemon.mocap]\ncpu = \"1\"\n", "daemon.mocap.cpu");
+  // An unknown key, an unknown thread.
+  expect_error_naming("[daemon.control]\nnice = 5\n", "cfg.toml:2: daemon.control.nice");
+  expect_error_naming("[daemon.gui]\npriority = 1\n", "daemon.gui");
 }
 
 }  // namespace
