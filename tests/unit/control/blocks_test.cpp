@@ -485,46 +485,35 @@ TEST(Hysteresis, RaisesAfterTheDelayAndClearsAfterTheHold) {
 
 TEST(ControlParams, DefaultsAreValidAndEveryRuleNamesItsKey) {
   EXPECT_TRUE(validate(ControlParams{}).has_value());
-  const auto field_of = [](const ControlParams& p) {
-    const auto r = validate(p);
-    return r.has_value() ? std::string("ok") : r.error().field;
+  struct Case {
+    const char* field;  // the key the error names
+    void (*spoil)(ControlParams&);
   };
-  ControlParams p;
-  p.vehicle.mass_kg = -1.0;
-  EXPECT_EQ(field_of(p), "vehicle.mass_kg");
-  p = {};
-  p.vehicle.max_thrust_n = 0.2;  // cannot lift 32 g
-  EXPECT_EQ(field_of(p), "vehicle.max_thrust_n");
-  p = {};
-  p.vehicle.hover_thrust = 61000.0;
-  EXPECT_EQ(field_of(p), "vehicle.hover_thrust");
-  p = {};
-  p.velocity_pid.output_limit = 0.0;
-  EXPECT_EQ(field_of(p), "velocity_pid.output_limit");
-  p = {};
-  p.vertical_velocity_pid.kp = std::nan("");
-  EXPECT_EQ(field_of(p), "vertical_velocity_pid.kp");
-  p = {};
-  p.altitude.max_speed_mps = 0.0;
-  EXPECT_EQ(field_of(p), "altitude.max_speed_mps");
-  p = {};
-  p.goal.min_speed_mps = 1.0;
-  EXPECT_EQ(field_of(p), "goal.min_speed_mps");
-  p = {};
-  p.shaping.lambda_adapt.lambda_min = 0.9;
-  EXPECT_EQ(field_of(p), "lambda_adapt.lambda_min");
-  p = {};
-  p.failsafe.max_step_gap_ns = 300 * kNsPerMs;  // not well inside the 500 ms watchdog
-  EXPECT_EQ(field_of(p), "failsafe.max_step_gap_ms");
-  p = {};
-  p.failsafe.recover_inliers = 10;
-  EXPECT_EQ(field_of(p), "failsafe.recover_inliers");
-  p = {};
-  p.geofence.x_max_m = p.geofence.x_min_m;
-  EXPECT_EQ(field_of(p), "geofence.x_max_m");
-  p = {};
-  p.flight.touchdown_height_m = 1.0;
-  EXPECT_EQ(field_of(p), "flight.touchdown_height_m");
+  const Case cases[] = {
+      {"vehicle.mass_kg", [](ControlParams& p) { p.vehicle.mass_kg = -1.0; }},
+      {"vehicle.max_thrust_n",
+       [](ControlParams& p) { p.vehicle.max_thrust_n = 0.2; }},  // cannot lift 32 g
+      {"vehicle.hover_thrust", [](ControlParams& p) { p.vehicle.hover_thrust = 61000.0; }},
+      {"velocity_pid.output_limit", [](ControlParams& p) { p.velocity_pid.output_limit = 0.0; }},
+      {"vertical_velocity_pid.kp",
+       [](ControlParams& p) { p.vertical_velocity_pid.kp = std::nan(""); }},
+      {"altitude.max_speed_mps", [](ControlParams& p) { p.altitude.max_speed_mps = 0.0; }},
+      {"goal.min_speed_mps", [](ControlParams& p) { p.goal.min_speed_mps = 1.0; }},
+      {"lambda_adapt.lambda_min",
+       [](ControlParams& p) { p.shaping.lambda_adapt.lambda_min = 0.9; }},
+      {"failsafe.max_step_gap_ms",  // not well inside the 500 ms watchdog
+       [](ControlParams& p) { p.failsafe.max_step_gap_ns = 300 * kNsPerMs; }},
+      {"failsafe.recover_inliers", [](ControlParams& p) { p.failsafe.recover_inliers = 10; }},
+      {"geofence.x_max_m", [](ControlParams& p) { p.geofence.x_max_m = p.geofence.x_min_m; }},
+      {"flight.touchdown_height_m", [](ControlParams& p) { p.flight.touchdown_height_m = 1.0; }},
+  };
+  for (const Case& c : cases) {
+    ControlParams p;
+    c.spoil(p);
+    const auto r = validate(p);
+    ASSERT_FALSE(r.has_value()) << c.field;
+    EXPECT_EQ(r.error().field, c.field);
+  }
 }
 
 }  // namespace
