@@ -14,10 +14,6 @@ namespace fbpf::core::control {
 
 namespace {
 
-double seconds(std::int64_t ns) {
-  return static_cast<double>(ns) * 1e-9;
-}
-
 double yaw_of(const Eigen::Quaterniond& q) {
   // Heading of the body x axis in the world's horizontal plane (ZYX yaw).
   return std::atan2(2.0 * (q.w() * q.z() + q.x() * q.y()),
@@ -82,7 +78,7 @@ struct FlightController::Impl {
     if (pose.has_velocity) {
       velocity_filter.reset(pose.velocity_mps);
     } else if (has_pose) {
-      const double dt = seconds(pose.stamp_ns - pose_stamp_ns);
+      const double dt = step_seconds(pose.stamp_ns - pose_stamp_ns);
       // A gap longer than the staleness limit makes the difference meaningless: restart.
       if (pose.stamp_ns - pose_stamp_ns > params.failsafe.pose_stale_ns) {
         velocity_filter.reset(Vec3::Zero());
@@ -128,7 +124,7 @@ struct FlightController::Impl {
       if (gap > params.failsafe.max_step_gap_ns) {
         push({.kind = EventKind::kStepGap});
       }
-      dt_s = seconds(std::min(gap, params.failsafe.max_step_gap_ns));
+      dt_s = step_seconds(std::min(gap, params.failsafe.max_step_gap_ns));
     }
     t_last_ns = t_ns;
   }

@@ -12,10 +12,6 @@ namespace fbpf::core::control {
 
 namespace {
 
-double seconds(std::int64_t ns) {
-  return static_cast<double>(ns) * 1e-9;
-}
-
 // Moves `value` towards `target` by at most `step`.
 double approach(double value, double target, double step) {
   return value + std::clamp(target - value, -step, step);
@@ -384,7 +380,7 @@ Guidance FlightStateMachine::guidance(const Situation& now, double dt_s) {
     g.kind = GuidanceKind::kMotorsOff;
   } else if (blind_.active) {
     g.kind = GuidanceKind::kBlindDescent;
-    g.blind_elapsed_s = seconds(now.t_ns - blind_.since_ns);
+    g.blind_elapsed_s = step_seconds(now.t_ns - blind_.since_ns);
     g.blind_accel_s = blind_.accel_s;
   } else {
     const FlightParams& f = params_.flight;

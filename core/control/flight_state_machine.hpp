@@ -17,6 +17,12 @@ namespace fbpf::core::control {
 
 struct Command;  // core/control/flight_controller.hpp
 
+// A time in nanoseconds as the controller's seconds: ns * 1e-9 (the rounding the controller has
+// always used; core::ns_to_seconds divides, which can differ in the last bit).
+[[nodiscard]] inline double step_seconds(std::int64_t ns) {
+  return static_cast<double>(ns) * 1e-9;
+}
+
 // What the state machine reads each step.
 struct Situation {
   std::int64_t t_ns = 0;                                 // the controller's time (never going back)
