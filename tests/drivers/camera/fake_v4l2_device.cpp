@@ -69,13 +69,14 @@ void FakeV4l2Device::reappear() {
       "\nE: SUBSYSTEM=video4linux\nE: MAJOR=81\nE: MINOR=0\nA: name=" +
       "fbpf fake analog grabber\nA: dev=81:0\n";
   GError* error = nullptr;
-  if (!umockdev_testbed_add_from_string(s.testbed, description.c_str(), &error)) {
+  if (umockdev_testbed_add_from_string(s.testbed, description.c_str(), &error) == FALSE) {
     const std::string why = error ? error->message : "?";
     if (error) g_error_free(error);
     throw std::runtime_error("umockdev: cannot add the fake V4L2 device: " + why);
   }
   s.syspath = "/sys/devices/pci0000:00/0000:00:14.0/usb1/1-1/1-1:1.0/video4linux/" + s.name;
-  if (!umockdev_testbed_attach_ioctl(s.testbed, ("/dev/" + s.name).c_str(), s.handler, &error)) {
+  if (umockdev_testbed_attach_ioctl(s.testbed, ("/dev/" + s.name).c_str(), s.handler, &error) ==
+      FALSE) {
     const std::string why = error ? error->message : "?";
     if (error) g_error_free(error);
     throw std::runtime_error("umockdev: cannot attach the V4L2 ioctl handler: " + why);

@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -45,6 +46,8 @@ class Files : public ::testing::Test {
       ASSERT_TRUE(cv::imwrite((dir_ / name).string(), picture(k)));
     }
   }
+  // A file in the directory that is not an image (or not one OpenCV reads).
+  void write_text(const char* name, const char* text) const { std::ofstream(dir_ / name) << text; }
   fs::path dir_;
 };
 
@@ -155,9 +158,7 @@ TEST_F(Files, PacedSourceSupersedesWhatASlowConsumerMissed) {
 
 TEST_F(Files, UnreadableAndMisSizedImagesAreCountedAndSkipped) {
   write_images(2);
-  std::FILE* junk = std::fopen((dir_ / "frame_001x.png").c_str(), "w");
-  std::fputs("not a png", junk);
-  std::fclose(junk);
+  write_text("frame_001x.png", "not a png");
   ASSERT_TRUE(
       cv::imwrite((dir_ / "frame_002.png").string(), cv::Mat(10, 10, CV_8U, cv::Scalar(1))));
   auto camera = started("images://" + dir_.string() + "?rate=0");
@@ -175,19 +176,18 @@ TEST_F(Files, UnreadableAndMisSizedImagesAreCountedAndSkipped) {
 TEST_F(Files, ADirectoryHoldsEveryImageKindAndColourBecomesGreyByOpenCvsWeights) {
   cv::Mat colour(48, 64, CV_8UC3);
   for (int y = 0; y < colour.rows; ++y) {
-    for (int x = 0; x < colour.cols; ++x)
+    for (int x = 0; x < colour.cols; ++x) {
       colour.at<cv::Vec3b>(y, x) =
           cv::Vec3b(static_cast<std::uint8_t>(3 * x), static_cast<std::uint8_t>(4 * y),
                     static_cast<std::uint8_t>(x + y));
+    }
   }
   cv::Mat deep;
   picture(1).convertTo(deep, CV_16U, 256.0);
   ASSERT_TRUE(cv::imwrite((dir_ / "a.png").string(), colour));
   ASSERT_TRUE(cv::imwrite((dir_ / "b.PGM").string(), picture(2)));
   ASSERT_TRUE(cv::imwrite((dir_ / "c.tif").string(), deep));
-  std::FILE* text = std::fopen((dir_ / "d.txt").c_str(), "w");
-  std::fputs("not an image", text);
-  std::fclose(text);
+  write_text("d.txt", "not an image");
   auto camera = started("images://" + dir_.string() + "?rate=0");
   ASSERT_TRUE(camera);
   auto* files = dynamic_cast<VideoFileCamera*>(camera.get());
@@ -210,9 +210,7 @@ TEST_F(Files, ADirectoryHoldsEveryImageKindAndColourBecomesGreyByOpenCvsWeights)
 
 TEST_F(Files, ASkippedImageIsNamedInTheLastError) {
   write_images(1);
-  std::FILE* junk = std::fopen((dir_ / "frame_001.png").c_str(), "w");
-  std::fputs("not a png", junk);
-  std::fclose(junk);
+  write_text("frame_001.png", "not a png");
   auto camera = started("images://" + dir_.string() + "?rate=0");
   ASSERT_TRUE(camera);
   FrameView v;
