@@ -119,6 +119,8 @@ struct RequestError {
                                        const nlohmann::json& body);
 
 // A reply as fbpfctl reads it.
+// NOLINTNEXTLINE(bugprone-exception-escape): nlohmann::json's noexcept destructor may reach a throw
+// (its non-recursive destroy() grows a std::vector); Reply's implicit members inherit that.
 struct Reply {
   std::optional<std::uint64_t> id;
   bool ok = false;

@@ -96,6 +96,7 @@ class CommandServerTest : public ::testing::Test {
   }
   [[nodiscard]] std::filesystem::path socket() const { return options.socket_path; }
 
+ public:  // the tests' own fields, read and set as a struct's
   SocketDir dir;
   Served served;
   CommandServerOptions options = options_in(dir);
