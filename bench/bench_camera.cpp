@@ -36,11 +36,6 @@ std::vector<std::uint8_t> yuyv_frame() {
   return f;
 }
 
-// The conversions' settings: microseconds, the median of five runs.
-void per_frame(benchmark::internal::Benchmark* b) {
-  b->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
-}
-
 // One 720x480 YUYV frame (or, with every other row, one field) to luma by `convert`.
 using LumaConvert = void (*)(const std::uint8_t*, int, std::uint8_t*, int, int, int);
 void convert_bench(benchmark::State& state, LumaConvert convert, int src_stride_bytes, int rows) {
@@ -56,17 +51,17 @@ void convert_bench(benchmark::State& state, LumaConvert convert, int src_stride_
 void BM_yuyv_to_luma(benchmark::State& state) {
   convert_bench(state, cam::yuyv_to_luma, 2 * kWidthPx, kHeightPx);
 }
-BENCHMARK(BM_yuyv_to_luma)->Apply(per_frame);
+BENCHMARK(BM_yuyv_to_luma)->Apply(fbpf::bench::median_of<5, benchmark::kMicrosecond>);
 
 void BM_yuyv_to_luma_scalar(benchmark::State& state) {
   convert_bench(state, cam::yuyv_to_luma_scalar, 2 * kWidthPx, kHeightPx);
 }
-BENCHMARK(BM_yuyv_to_luma_scalar)->Apply(per_frame);
+BENCHMARK(BM_yuyv_to_luma_scalar)->Apply(fbpf::bench::median_of<5, benchmark::kMicrosecond>);
 
 void BM_yuyv_field(benchmark::State& state) {
   convert_bench(state, cam::yuyv_to_luma, 4 * kWidthPx, kHeightPx / 2);
 }
-BENCHMARK(BM_yuyv_field)->Apply(per_frame);
+BENCHMARK(BM_yuyv_field)->Apply(fbpf::bench::median_of<5, benchmark::kMicrosecond>);
 
 void BM_capture_fake(benchmark::State& state) {
   if (!fbpf::test::FakeV4l2Device::preload_active()) {
@@ -93,11 +88,7 @@ void BM_capture_fake(benchmark::State& state) {
   state.counters["superseded"] = static_cast<double>((*camera)->stats().superseded);
   (*camera)->stop();
 }
-BENCHMARK(BM_capture_fake)
-    ->Unit(benchmark::kMicrosecond)
-    ->MinTime(0.5)
-    ->Repetitions(3)
-    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_capture_fake)->MinTime(0.5)->Apply(fbpf::bench::median_of<3, benchmark::kMicrosecond>);
 
 // One ioctl round trip through umockdev's preload and socket (VIDIOC_QUERYCAP), for scale.
 void BM_umockdev_ioctl(benchmark::State& state) {

@@ -56,11 +56,7 @@ void BM_fieldmap(benchmark::State& state) {
   state.counters["evals"] = static_cast<double>(map.cells.size());
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(map.cells.size()));
 }
-BENCHMARK(BM_fieldmap)
-    ->Arg(1)
-    ->Unit(benchmark::kMillisecond)
-    ->Repetitions(3)
-    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_fieldmap)->Arg(1)->Apply(fbpf::bench::median_of<3, benchmark::kMillisecond>);
 
 }  // namespace
 

@@ -145,6 +145,21 @@ struct MoodycamelQueue {
   bool pop(std::int64_t& v) { return q.try_dequeue(v); }
 };
 
+// Busy-wait until the queue takes (or yields) one item: the benchmarks time the queues, not a wait.
+template <class Queue>
+void spin_push(Queue& queue, std::int64_t value) {
+  while (!queue.push(value)) {
+    rt::cpu_relax();
+  }
+}
+
+template <class Queue>
+void spin_pop(Queue& queue, std::int64_t& value) {
+  while (!queue.pop(value)) {
+    rt::cpu_relax();
+  }
+}
+
 template <class Queue>
 void BM_throughput(benchmark::State& state) {
   PinnedScope pinned(kMainCpu);
@@ -155,24 +170,20 @@ void BM_throughput(benchmark::State& state) {
     // untimed, and the figure would depend on how fast each queue fills up while the consumer
     // is still being set up.
     std::atomic<bool> go{false};
-    platform::RtThread producer = start_helper([&](std::stop_token) {
+    platform::RtThread producer = start_helper([&](const std::stop_token&) {
       // Acquire/release: only the handshake; the queue orders its own elements.
       while (!go.load(std::memory_order_acquire)) {
         rt::cpu_relax();
       }
       for (std::int64_t i = 0; i < kThroughputItems; ++i) {
-        while (!queue.push(i)) {
-          rt::cpu_relax();
-        }
+        spin_push(queue, i);
       }
     });
     const std::int64_t start_ns = platform::now_ns();
     go.store(true, std::memory_order_release);
     std::int64_t value = 0;
     for (std::int64_t i = 0; i < kThroughputItems; ++i) {
-      while (!queue.pop(value)) {
-        rt::cpu_relax();
-      }
+      spin_pop(queue, value);
       sum_errors += value == i ? 0 : 1;
     }
     const std::int64_t elapsed_ns = platform::now_ns() - start_ns;
@@ -192,26 +203,18 @@ void BM_round_trip(benchmark::State& state) {
   for (auto _ : state) {
     Queue ping;
     Queue pong;
-    platform::RtThread echo = start_helper([&](std::stop_token) {
+    platform::RtThread echo = start_helper([&](const std::stop_token&) {
       std::int64_t v = 0;
       for (std::int64_t i = 0; i < kRoundTrips; ++i) {
-        while (!ping.pop(v)) {
-          rt::cpu_relax();
-        }
-        while (!pong.push(v)) {
-          rt::cpu_relax();
-        }
+        spin_pop(ping, v);
+        spin_push(pong, v);
       }
     });
     const std::int64_t start_ns = platform::now_ns();
     std::int64_t v = 0;
     for (std::int64_t i = 0; i < kRoundTrips; ++i) {
-      while (!ping.push(i)) {
-        rt::cpu_relax();
-      }
-      while (!pong.pop(v)) {
-        rt::cpu_relax();
-      }
+      spin_push(ping, i);
+      spin_pop(pong, v);
     }
     const std::int64_t elapsed_ns = platform::now_ns() - start_ns;
     echo.join();
@@ -268,7 +271,7 @@ BENCHMARK(BM_cell_read)->Repetitions(kRepeats)->ReportAggregatesOnly(true);
 void BM_cell_read_contended(benchmark::State& state) {
   PinnedScope pinned(kMainCpu);
   rt::LatestCell<Pose> cell;
-  platform::RtThread writer = start_helper([&](std::stop_token stop) {
+  platform::RtThread writer = start_helper([&](const std::stop_token& stop) {
     Pose pose{};
     while (!stop.stop_requested()) {
       pose.stamp_ns += 1;
@@ -290,7 +293,7 @@ BENCHMARK(BM_cell_read_contended)->MinTime(0.1)->Repetitions(kRepeats)->ReportAg
 void BM_cell_write_contended(benchmark::State& state) {
   PinnedScope pinned(kMainCpu);
   rt::LatestCell<Pose> cell;
-  platform::RtThread reader_thread = start_helper([&](std::stop_token stop) {
+  platform::RtThread reader_thread = start_helper([&](const std::stop_token& stop) {
     rt::LatestReader<Pose> reader(cell);
     Pose out{};
     while (!stop.stop_requested()) {

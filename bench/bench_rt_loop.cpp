@@ -56,7 +56,7 @@ Setup& setup() {
     result.cpu = cpus > kCpu ? kCpu : 0;
     // Probe: can a thread get SCHED_FIFO here?
     auto probe = platform::RtThread::start({.name = "fifo-probe", .fifo_priority = kPriority},
-                                           [](std::stop_token) {});
+                                           [](const std::stop_token&) {});
     result.fifo = probe && probe->report().realtime();
     std::fprintf(stderr, "# %s\n# %s\n", result.memory.describe().c_str(),
                  probe ? probe->report().describe().c_str() : "probe thread failed to start");
@@ -71,7 +71,7 @@ void run_ours(std::int64_t interval_us, std::int64_t cycles, rt::LatencyHistogra
   platform::PeriodicLoop loop({.period_ns = interval_us * fbpf::core::kNsPerUs});
   auto thread = platform::RtThread::start(
       {.name = "bench-loop", .fifo_priority = s.fifo ? kPriority : 0, .cpu = s.cpu},
-      [&](std::stop_token stop) {
+      [&](const std::stop_token& stop) {
         loop.run(stop, [&](const platform::Tick& tick) {
           return static_cast<std::int64_t>(tick.cycle) + 1 < cycles;
         });
@@ -143,7 +143,10 @@ void BM_loop_vs_cyclictest(benchmark::State& state) {
   const auto a = ours.summary();
   const auto b = theirs.summary();
   // cyclictest reports whole µs (truncated): compare at that resolution.
-  const auto us = [](std::int64_t ns) { return static_cast<double>(ns / fbpf::core::kNsPerUs); };
+  const auto us = [](std::int64_t ns) {
+    const std::int64_t whole_us = ns / fbpf::core::kNsPerUs;
+    return static_cast<double>(whole_us);
+  };
   state.counters["loop_p50_us"] = us(a.p50_ns);
   state.counters["loop_p99_us"] = us(a.p99_ns);
   state.counters["loop_max_us"] = us(a.max_ns);

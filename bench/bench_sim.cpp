@@ -55,13 +55,8 @@ void BM_render(benchmark::State& state) {
     benchmark::DoNotOptimize(image.data);
   }
 }
-BENCHMARK(BM_render)
-    ->Args({0, 1})
-    ->Args({1, 1})
-    ->Args({0, 0})
-    ->Unit(benchmark::kMillisecond)
-    ->Repetitions(5)
-    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_render)->Args({0, 1})->Args({1, 1})->Args({0, 0})->Apply(
+    fbpf::bench::median_of<5, benchmark::kMillisecond>);
 
 // A renderer's set-up. Arg 0: with a geometry of its own (solving the nodes' rays, footprints,
 // vignetting, then the noise table); 1: on a geometry built once and shared by the renderers of
@@ -80,9 +75,7 @@ void BM_renderer_create(benchmark::State& state) {
 BENCHMARK(BM_renderer_create)
     ->Arg(0)
     ->Arg(1)
-    ->Unit(benchmark::kMillisecond)
-    ->Repetitions(3)
-    ->ReportAggregatesOnly(true);
+    ->Apply(fbpf::bench::median_of<3, benchmark::kMillisecond>);
 
 void BM_dynamics_second(benchmark::State& state) {
   QuadrotorState s;
@@ -96,10 +89,7 @@ void BM_dynamics_second(benchmark::State& state) {
     benchmark::DoNotOptimize(q->state().position_m.data());
   }
 }
-BENCHMARK(BM_dynamics_second)
-    ->Unit(benchmark::kMicrosecond)
-    ->Repetitions(3)
-    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_dynamics_second)->Apply(fbpf::bench::median_of<3, benchmark::kMicrosecond>);
 
 }  // namespace
 }  // namespace fbpf::core::sim

@@ -251,9 +251,7 @@ void BM_corner_strength(benchmark::State& state) {
 BENCHMARK(BM_corner_strength)
     ->Arg(1)
     ->Arg(0)
-    ->Unit(benchmark::kMicrosecond)
-    ->Repetitions(5)
-    ->ReportAggregatesOnly(true);
+    ->Apply(fbpf::bench::median_of<5, benchmark::kMicrosecond>);
 
 void BM_lucas_kanade(benchmark::State& state) {
   const KernelInput& in = kernel_input();
@@ -271,9 +269,7 @@ void BM_lucas_kanade(benchmark::State& state) {
 BENCHMARK(BM_lucas_kanade)
     ->Arg(1)
     ->Arg(0)
-    ->Unit(benchmark::kMicrosecond)
-    ->Repetitions(5)
-    ->ReportAggregatesOnly(true);
+    ->Apply(fbpf::bench::median_of<5, benchmark::kMicrosecond>);
 
 }  // namespace
 

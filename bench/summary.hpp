@@ -31,6 +31,13 @@ int run_with_summary(int argc, char** argv,
 int run_interleaved_with_summary(int argc, char** argv,
                                  const std::function<std::string(const Figures&)>& summarize);
 
+// How fbpf benchmarks report, for Apply(): the median (and spread) of `Repetitions` runs in
+// `Unit`, without the single runs; the summary reads the median.
+template <int Repetitions, benchmark::TimeUnit Unit>
+void median_of(benchmark::internal::Benchmark* b) {
+  b->Unit(Unit)->Repetitions(Repetitions)->ReportAggregatesOnly(true);
+}
+
 // A figure by name, or NaN when that benchmark did not run (filtered out).
 double real_ns(const Figures& figures, const std::string& name);
 double cpu_ns(const Figures& figures, const std::string& name);
