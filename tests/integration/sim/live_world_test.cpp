@@ -260,7 +260,8 @@ TEST(LiveWorld, ServesTheRenderedCameraAt30Hz) {
                       static_cast<std::size_t>(x)];
       }
     }
-    mean_luma = sum / ((v.height_px / 8) * (v.width_px / 8));
+    const int samples = (v.height_px / 8) * (v.width_px / 8);
+    mean_luma = sum / samples;
     (*camera)->release(v);
     ++frames;
   }

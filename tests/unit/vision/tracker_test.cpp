@@ -216,6 +216,7 @@ TEST(Tracker, LucasKanadeSameWithAndWithoutAvx2) {
     portable.allocate(params);
     portable.disable_avx2();
     std::vector<cv::Point2f> from;
+    from.reserve(300);
     cv::RNG rng(11);
     for (int i = 0; i < 300; ++i) {
       from.emplace_back(rng.uniform(-5.0f, static_cast<float>(kImage.width) + 5.0f),
@@ -252,8 +253,8 @@ Pairs pairs_with_outliers(std::uint64_t seed) {
   Tracker tracker = make_tracker(config);
   Pairs pairs;
   cv::RNG rng(seed);
-  for (std::size_t k = 0; k < frames.size(); ++k) {
-    const TrackResult& r = tracker.process(frames[k], 0);
+  for (const cv::Mat& frame : frames) {
+    const TrackResult& r = tracker.process(frame, 0);
     for (const TrackedFeature& f : r.features) {
       if (f.age_frames == 0) continue;
       cv::Point2f cur = f.raw_px;
@@ -483,7 +484,7 @@ TEST(Tracker, GridSelectionSpreadsFeaturesPastAStrongPatch) {
     const TrackResult& r = tracker.process(frame, 0);
     int inside = 0;
     for (const auto& f : r.features) {
-      inside += f.raw_px.x < 360 && f.raw_px.y < 240;
+      inside += f.raw_px.x < 360 && f.raw_px.y < 240 ? 1 : 0;
       if (cells)
         cells->insert(static_cast<int>(f.raw_px.y / 48) * 10 + static_cast<int>(f.raw_px.x / 72));
     }
