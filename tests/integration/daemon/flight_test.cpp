@@ -3,6 +3,7 @@
 // this process (fbpf::daemon) or as its executable (SIGTERM). Bounds on time are generous: the
 // machine is shared; what is asserted is the outcome (reached, localized, landed, motors off).
 #include <cmath>
+#include <csignal>
 #include <fstream>
 #include <iterator>
 #include <memory>
@@ -10,7 +11,6 @@
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
-#include <signal.h>
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -73,6 +73,8 @@ void take_off(Client& c, const world::LiveWorld& w) {
   ASSERT_TRUE(wait_state(c, "hovering", 30.0)) << status(c).dump(2);
 }
 
+// NOLINTNEXTLINE(bugprone-exception-escape): nlohmann::json's noexcept destructor may reach a throw
+// (its non-recursive destroy() grows a std::vector); Mission's implicit members inherit that.
 struct Mission {
   json navigation;
   bool vision_lost_seen = false;
