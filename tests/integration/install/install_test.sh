@@ -23,6 +23,10 @@ want -f /usr/lib/systemd/system/fbpfd.service
 want -f /usr/lib/systemd/system/fbpfd@.service
 want -f /usr/lib/sysusers.d/fbpf.conf
 want -f /usr/lib/udev/rules.d/70-fbpf.rules
+for tool in fbpf fbpfd fbpfctl; do
+  want -f /usr/share/man/man1/$tool.1.gz
+  want -f /usr/share/bash-completion/completions/$tool
+done
 # Nothing lands beside the FHS places (no /usr/etc, no /usr/local).
 for bad in /usr/etc /usr/local; do
   if test -e "$dest$bad"; then echo "FAIL: $bad installed"; fail=1; fi
@@ -44,6 +48,13 @@ if test "$(wc -l <"$dest.shared")" -lt 10 || test -n "$missing"; then
   echo "FAIL: fbpfd@.service lacks fbpfd.service's hardening: $missing"; fail=1
 fi
 rm -f "$dest.shared"
+# /run/fbpf is shared by the single daemon and the instances: a unit that stops must not take
+# the others' sockets with it (systemd removes an unpreserved RuntimeDirectory= on stop).
+for u in "$unit" "$instance"; do
+  if ! grep -qx 'RuntimeDirectory=fbpf' "$u" || ! grep -qx 'RuntimeDirectoryPreserve=yes' "$u"; then
+    echo "FAIL: $(basename "$u") does not preserve the shared /run/fbpf"; fail=1
+  fi
+done
 if ! grep -q '^u fbpf ' "$dest/usr/lib/sysusers.d/fbpf.conf"; then
   echo "FAIL: no user fbpf in sysusers.d"; fail=1
 fi

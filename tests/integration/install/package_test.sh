@@ -30,6 +30,28 @@ for script in postinst prerm postrm; do
   fi
 done
 dpkg-deb -I "$deb" postinst | grep 'systemd-sysusers fbpf.conf' >/dev/null || { echo "FAIL: postinst makes no user"; fail=1; }
+# prerm on "remove" stops every running instance, then the single daemon. Played here against
+# a fake systemctl and deb-systemd-invoke on PATH that record what they are asked; the script's
+# "is systemd running" test is forced true in a copy, as this machine's PID 1 is not systemd.
+fake=$out/prerm-fake
+mkdir -p "$fake"
+cat >"$fake/systemctl" <<'FAKE'
+#!/bin/sh
+echo "fbpfd@cf1.service loaded active running fbpfd for vehicle cf1"
+echo "fbpfd@cf2.service loaded active running fbpfd for vehicle cf2"
+FAKE
+cat >"$fake/deb-systemd-invoke" <<'FAKE'
+#!/bin/sh
+echo "$*" >>"$(dirname "$0")/invoked"
+FAKE
+chmod +x "$fake/systemctl" "$fake/deb-systemd-invoke"
+dpkg-deb -I "$deb" prerm | sed 's|\[ -d /run/systemd/system \]|true|' >"$fake/prerm"
+PATH="$fake:$PATH" sh "$fake/prerm" remove
+want_stops=$(printf 'stop fbpfd@cf1.service\nstop fbpfd@cf2.service\nstop fbpfd.service')
+if test "$(cat "$fake/invoked" 2>/dev/null)" != "$want_stops"; then
+  echo "FAIL: prerm remove stopped: $(cat "$fake/invoked" 2>/dev/null) (want the instances, then fbpfd)"
+  fail=1
+fi
 # lintian (scripts/deps/package.txt): no error; warnings printed (each is explained in
 # packaging/debian/lintian-overrides or the README's note on the package).
 if command -v lintian >/dev/null; then
