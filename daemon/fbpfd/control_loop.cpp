@@ -172,6 +172,9 @@ void run_control(DaemonCore& d, const std::stop_token& stop) {
   control::FlightController& controller = *d.controller;
   const int protocol = core::proto::crtp::kProtocolSupervisorPort;
   d.control_loop.run(stop, [&](const platform::Tick& tick) {
+    if (d.before_control_step) {
+      d.before_control_step();
+    }
     const std::int64_t t = tick.wake_ns;
     // Inputs: the newest pose and vision result (their stamps decide freshness).
     bool new_pose = false;

@@ -113,6 +113,7 @@ Expected<std::unique_ptr<Daemon>> Daemon::create(DaemonOptions options) {
   DaemonCore& d = impl->d;
   d.config = with_localization(std::move(options.config));
   d.config_path = std::move(options.config_path);
+  d.before_control_step = std::move(options.before_control_step);
   auto model = camera_model(d.config);
   if (!model) {
     return Unexpected(model.error());

@@ -24,6 +24,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <stop_token>
 #include <string>
@@ -36,6 +37,10 @@ namespace fbpf::daemon {
 struct DaemonOptions {
   config::Config config;
   std::filesystem::path config_path;  // shown in status; "" when built in code
+  // Fault injection for tests (docs/testing.md): called on the control thread at the start of
+  // every step, so that blocking in it stalls the control loop as a bug would. fbpfd's
+  // executable never sets it.
+  std::function<void()> before_control_step;
 };
 
 class Daemon {

@@ -18,6 +18,7 @@
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -173,6 +174,7 @@ struct Rates {
 struct DaemonCore {
   config::Config config;
   std::filesystem::path config_path;
+  std::function<void()> before_control_step;  // DaemonOptions'; tests only
   core::vision::CameraModel camera_model = core::vision::CameraModel::ideal(2, 2);
   std::string radio_uri, mocap_uri, camera_uri;
   std::int64_t started_ns = 0;

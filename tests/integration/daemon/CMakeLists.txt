@@ -22,11 +22,12 @@ if(TARGET fbpf::fake_crazyradio)
     LIBS fbpf::daemon fbpf::world_live fbpf::fake_crazyradio
     LABELS umockdev integration WRAPPER ${FBPF_UMOCKDEV_WRAPPER} TIMEOUT 240)
 endif()
-# The notify protocol (READY, STATUS, WATCHDOG, STOPPING) with the test as systemd.
+# The notify protocol (READY, STATUS, WATCHDOG, STOPPING) with the test as systemd: the
+# executable with no devices, and the daemon flying the live world with a stalled control step.
 fbpf_test(NAME test_fbpfd_notify SOURCES notify_test.cpp
-  LIBS fbpf::daemon
+  LIBS fbpf::daemon fbpf::world_live
   LABELS integration
-  DEPENDS fbpfd TIMEOUT 120)
+  DEPENDS fbpfd TIMEOUT 180)
 # The journal sink (PRIORITY=, FBPF_EVENT=, FBPF_STATE=) with the test as journald, and the
 # fbpfd executable sending to it.
 fbpf_test(NAME test_fbpfd_journal SOURCES journal_test.cpp

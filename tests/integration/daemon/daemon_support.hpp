@@ -12,6 +12,7 @@
 #include <stop_token>
 #include <string>
 #include <thread>
+#include <utility>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -54,8 +55,11 @@ struct InProcessDaemon {
   std::stop_source graceful, urgent;
   std::thread runner;
 
-  explicit InProcessDaemon(const std::string& config_text) {
-    auto created = daemon::Daemon::create({.config = parse_test_config(config_text)});
+  // `before_control_step`: DaemonOptions' fault hook (none by default).
+  explicit InProcessDaemon(const std::string& config_text,
+                           std::function<void()> before_control_step = {}) {
+    auto created = daemon::Daemon::create({.config = parse_test_config(config_text),
+                                           .before_control_step = std::move(before_control_step)});
     EXPECT_TRUE(created) << (created ? "" : created.error().message);
     if (!created) return;
     daemon = std::move(*created);

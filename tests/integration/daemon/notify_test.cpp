@@ -1,13 +1,18 @@
 // fbpfd's notify protocol without systemd: the test plays systemd's side (a NOTIFY_SOCKET
-// datagram socket, WATCHDOG_USEC) and runs the fbpfd executable, its devices all absent.
+// datagram socket, WATCHDOG_USEC) and runs the fbpfd executable, its devices all absent, and the
+// daemon in this process flying the live simulated world.
 #include "daemon/fbpfd/notify.hpp"
 
+#include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstring>
 #include <fstream>
+#include <functional>
+#include <mutex>
 #include <string>
 #include <string_view>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -17,6 +22,8 @@
 #include <unistd.h>
 
 #include "tests/integration/daemon/daemon_support.hpp"
+#include "tests/integration/daemon/flight_support.hpp"
+#include "tests/support/sanitizers.hpp"
 
 namespace fbpf::test {
 namespace {
@@ -198,6 +205,125 @@ TEST(FbpfdNotify, TheWatchdogIsNotFedWhileTheControlCyclesStandStill) {
   EXPECT_EQ(notify.receive(), "");
   ::unsetenv("NOTIFY_SOCKET");  // NOLINT(concurrency-mt-unsafe)
   ::unsetenv("WATCHDOG_USEC");  // NOLINT(concurrency-mt-unsafe)
+}
+
+// Everything the notify socket receives, stamped on arrival, from a thread of its own.
+class NotifyRecorder {
+ public:
+  explicit NotifyRecorder(const NotifySocket& socket)
+      : thread_([this, &socket](const std::stop_token& stop) {
+          while (!stop.stop_requested()) {
+            if (std::string m = socket.receive(); !m.empty()) {
+              const std::lock_guard lock(mutex_);
+              messages_.push_back({Clock::now(), std::move(m)});
+            }
+          }
+        }) {}
+  [[nodiscard]] std::vector<Message> messages() const {
+    const std::lock_guard lock(mutex_);
+    return messages_;
+  }
+  // Whether a message received in [from, to) holds `line` (or contains `text`, for STATUS=).
+  [[nodiscard]] bool any(Clock::time_point from, Clock::time_point to,
+                         const std::function<bool(const Message&)>& match) const {
+    for (const Message& m : messages()) {
+      if (m.at >= from && m.at < to && match(m)) return true;
+    }
+    return false;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::vector<Message> messages_;
+  std::jthread thread_;  // last: stops (and joins) before the members it uses go
+};
+
+// fbpfd as systemd runs it, flying the live world (CRTP over UDP, NatNet on lo, the sim://
+// camera): STATUS= in words while it navigates; the watchdog fed from the control thread's
+// heartbeat only, so a control step that stalls (the test's fault hook) stops the feeding, and
+// the vehicle's supervisor cuts the motors 2 s after the last setpoint (docs/daemon.md); fed again
+// once the loop steps; STOPPING=1 at shutdown.
+TEST(FbpfdNotify, FlyingTheStatusSaysWhereAndAStalledControlThreadStopsTheFeeding) {
+  if (FBPF_THREAD_SANITIZER) GTEST_SKIP() << "real-time flight: not under TSan";
+  const SocketDir dir;
+  const NotifySocket notify(dir.path() / "notify.sock");
+  constexpr int kWatchdogUsecFlight = 400'000;  // fed every 100 ms
+  // NOLINTBEGIN(concurrency-mt-unsafe): set before any thread of the daemon starts
+  ::setenv("NOTIFY_SOCKET", notify.path().c_str(), 1);
+  ::setenv("WATCHDOG_USEC", std::to_string(kWatchdogUsecFlight).c_str(), 1);
+  // NOLINTEND(concurrency-mt-unsafe)
+  auto started = world::LiveWorld::start(world_options(dir));
+  ASSERT_TRUE(started) << started.error().message;
+  const std::unique_ptr<world::LiveWorld> world = std::move(*started);
+  std::atomic<bool> stall{false};
+  std::atomic<bool> stalled{false};
+  const NotifyRecorder recorder(notify);
+  InProcessDaemon daemon(
+      flight_config(world->radio_uri(), world->mocap_uri(), world->camera_uri(), dir), [&] {
+        while (stall.load(std::memory_order_acquire)) {
+          stalled.store(true, std::memory_order_release);
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        }
+      });
+  ASSERT_TRUE(daemon.daemon);
+  Client client(daemon.socket());
+  ASSERT_TRUE(client.connected());
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const nlohmann::json s = status(client);
+        return s["flight"].value("pose_valid", false) &&
+               device(s, "camera").value("state", "") == "streaming" &&
+               s["vision"].value("frames", 0) > 5;
+      },
+      30.0))
+      << status(client).dump(2);
+  take_off(client, *world);
+  const Eigen::Vector2d goal = world->layout().goal_m;
+  const nlohmann::json reply = command(
+      client,
+      {{"cmd", "goto"}, {"x", goal.x()}, {"y", goal.y()}, {"z", world->layout().flight_height_m}});
+  ASSERT_TRUE(reply.value("ok", false)) << reply.dump();
+  const auto says_navigating = [](const Message& m) {
+    return m.text.find("STATUS=navigating to (") != std::string::npos &&
+           m.text.find(" inliers") != std::string::npos;
+  };
+  EXPECT_TRUE(wait_until(
+      [&] { return recorder.any(Clock::time_point::min(), Clock::now(), says_navigating); }, 10.0));
+  const auto fed = [](const Message& m) { return m.has("WATCHDOG=1"); };
+  const auto before = Clock::now();
+  EXPECT_TRUE(wait_until([&] { return recorder.any(before, Clock::now(), fed); }, 2.0))
+      << "not fed while flying";
+
+  // The control thread stalls inside a step for 2.5 s.
+  stall.store(true, std::memory_order_release);
+  ASSERT_TRUE(wait_until([&] { return stalled.load(std::memory_order_acquire); }, 2.0));
+  const auto stall_start = Clock::now();
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+  const bool motors_cut = !world->truth(0).motors_on;
+  const auto stall_end = Clock::now();
+  stall.store(false, std::memory_order_release);
+  // A feed already on its way when the step stalled may still arrive: a quarter interval's grace.
+  const auto grace = std::chrono::microseconds(kWatchdogUsecFlight / 4 + 50'000);
+  EXPECT_FALSE(recorder.any(stall_start + grace, stall_end, fed)) << "fed while the control "
+                                                                     "thread stood still";
+  EXPECT_TRUE(motors_cut) << "the simulated supervisor kept the motors on 2.5 s without a setpoint";
+  EXPECT_TRUE(wait_until([&] { return recorder.any(stall_end, Clock::now(), fed); }, 2.0))
+      << "not fed again once the control loop stepped";
+
+  const nlohmann::json stopped = command(client, {{"cmd", "stop"}});
+  EXPECT_TRUE(stopped.value("ok", false)) << stopped.dump();
+  const auto shutdown = Clock::now();
+  daemon.stop();
+  EXPECT_TRUE(wait_until(
+      [&] {
+        return recorder.any(shutdown, Clock::now(),
+                            [](const Message& m) { return m.has("STOPPING=1"); });
+      },
+      2.0));
+  // NOLINTBEGIN(concurrency-mt-unsafe): the daemon's threads are joined
+  ::unsetenv("NOTIFY_SOCKET");
+  ::unsetenv("WATCHDOG_USEC");
+  // NOLINTEND(concurrency-mt-unsafe)
 }
 
 TEST(FbpfdNotify, TheStatusNamesTheSummaryAndTheDevicesWaited) {
