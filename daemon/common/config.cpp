@@ -499,10 +499,21 @@ Expected<Config> load_config(const std::filesystem::path& path) {
   if (!config) {
     return config;
   }
-  // Files the configuration names are found beside it when their paths are relative.
+  // Files the configuration names are found beside it when their paths are relative: the
+  // calibration, and the camera's clip, image folder or sim:// socket (a v4l2:// device is a
+  // device node, left as written).
+  const auto beside = [&](const std::string& file) {
+    return (path.parent_path() / file).lexically_normal().string();
+  };
   std::string& calibration = config->vision.calibration_file;
   if (!calibration.empty() && std::filesystem::path(calibration).is_relative()) {
-    calibration = (path.parent_path() / calibration).lexically_normal().string();
+    calibration = beside(calibration);
+  }
+  if (auto uri = drivers::camera::parse_uri(config->camera.uri);
+      uri && (uri->scheme == "file" || uri->scheme == "images" || uri->scheme == "sim") &&
+      std::filesystem::path(uri->path).is_relative()) {
+    config->camera.uri =
+        uri->scheme + "://" + beside(uri->path) + (uri->query.empty() ? "" : "?" + uri->query);
   }
   return config;
 }

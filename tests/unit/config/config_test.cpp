@@ -104,5 +104,38 @@ TEST(Config, OversizedFileIsRefusedUnread) {
       << c.error().message;
 }
 
+// Every path a configuration names is read from the configuration's folder when relative, so a
+// config with its calibration and clip beside it works from any directory (issue 19, point 3).
+TEST(Config, RelativePathsResolveAgainstTheConfigFolder) {
+  const auto dir = std::filesystem::temp_directory_path() / "fbpf_config_test_relative" / "cfg";
+  std::filesystem::create_directories(dir);
+  const auto write = [&](const std::string& camera_uri, const std::string& calibration) {
+    std::ofstream(dir / "fbpf.toml") << "[camera]\nuri = \"" << camera_uri
+                                     << "\"\n[vision]\ncalibration = \"" << calibration << "\"\n";
+    return load_config(dir / "fbpf.toml");
+  };
+  const std::string d = dir.string();
+  const auto rel = write("file://clips/run1.mp4?rate=0", "../calib/cam.yaml");
+  ASSERT_TRUE(rel.has_value()) << rel.error().message;
+  EXPECT_EQ(rel->vision.calibration_file, (dir.parent_path() / "calib" / "cam.yaml").string());
+  EXPECT_EQ(rel->camera.uri, "file://" + d + "/clips/run1.mp4?rate=0");
+  const auto images = write("images://frames/*.png", "cam.yaml");
+  ASSERT_TRUE(images.has_value()) << images.error().message;
+  EXPECT_EQ(images->camera.uri, "images://" + d + "/frames/*.png");
+  EXPECT_EQ(images->vision.calibration_file, d + "/cam.yaml");
+  const auto sim = write("sim://camera.sock", "/abs/cam.yaml");
+  ASSERT_TRUE(sim.has_value()) << sim.error().message;
+  EXPECT_EQ(sim->camera.uri, "sim://" + d + "/camera.sock");
+  // Absolute paths and device nodes stay as written.
+  EXPECT_EQ(sim->vision.calibration_file, "/abs/cam.yaml");
+  const auto absolute = write("images:///data/run1/*.png?loop=1", "/abs/cam.yaml");
+  ASSERT_TRUE(absolute.has_value()) << absolute.error().message;
+  EXPECT_EQ(absolute->camera.uri, "images:///data/run1/*.png?loop=1");
+  const auto device = write("v4l2:///dev/video0", "/abs/cam.yaml");
+  ASSERT_TRUE(device.has_value()) << device.error().message;
+  EXPECT_EQ(device->camera.uri, "v4l2:///dev/video0");
+  std::filesystem::remove_all(dir.parent_path());
+}
+
 }  // namespace
 }  // namespace fbpf::config
