@@ -328,19 +328,25 @@ int run_decode(const DecodeOptions& o) {
       ++unreadable;
       continue;
     }
-    spdlog::info("{}: {} packets, {} UDP, {} skipped (not IPv4 UDP, or fragments)", path,
-                 stats->packets, stats->udp, stats->skipped);
+    spdlog::info(
+        "{}: {} packets, {} UDP datagrams ({} reassembled from {} fragments), {} skipped (not "
+        "IPv4 UDP), {} malformed and {} incomplete fragmented datagrams",
+        path, stats->packets, stats->udp, stats->reassembled, stats->fragments, stats->skipped,
+        stats->malformed, stats->incomplete);
   }
   return unreadable + decoder.errors() == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
 }
 
+// Where `listen` connects without a URI or a configuration.
+constexpr const char* kDefaultListenUri = "natnet://127.0.0.1?local=127.0.0.1";
+
 struct ListenOptions {
-  std::string uri = "natnet://127.0.0.1?local=127.0.0.1";
+  std::string uri;  // empty: the configuration's [mocap] uri, else kDefaultListenUri
   bool json = false;
   long count = 0;
   std::string version;
-  std::string up_axis = "y";
-  std::string config;  // [daemon.mocap]: the mocap thread's priority and CPU
+  std::string up_axis;  // empty: the configuration's, else y
+  std::string config;   // [mocap], and [daemon.mocap]: the mocap thread's priority and CPU
 };
 
 // How often `listen` looks for a new pose and for the mocap thread's events.
@@ -371,18 +377,10 @@ void log_event(void*, const nn::NatNetEvent& event) {
 
 int run_listen(const ListenOptions& o) {
   const common::StopSignals stop;
+  // The configuration's [mocap] (its URI applied) first, then what the command line gives.
   nn::NatNetOptions options;
-  if (auto ok = nn::apply_natnet_uri(o.uri, options); !ok) {
-    spdlog::error("{}", ok.error().message);
-    return EXIT_FAILURE;
-  }
-  if (!o.version.empty() && !proto::parse_version(o.version, options.forced_version)) {
-    spdlog::error("--natnet-version: expected a.b[.c.d], got \"{}\"", o.version);
-    return EXIT_FAILURE;
-  }
-  options.up_axis = o.up_axis == "z" ? nn::UpAxis::kZUp : nn::UpAxis::kYUp;
-  core::rt::LatestCell<drivers::mocap::MocapPose> cell;
   config::DaemonConfig daemon;
+  std::string uri = o.uri.empty() ? kDefaultListenUri : o.uri;
   if (!o.config.empty()) {
     auto loaded = config::load_config(o.config);
     if (!loaded) {
@@ -390,10 +388,34 @@ int run_listen(const ListenOptions& o) {
       return EXIT_FAILURE;
     }
     daemon = loaded->daemon;
+    options = loaded->mocap;
+    uri = o.uri;  // the configuration's URI is in `options` already
   }
+  if (!uri.empty()) {
+    if (auto ok = nn::apply_natnet_uri(uri, options); !ok) {
+      spdlog::error("{}", ok.error().message);
+      return EXIT_FAILURE;
+    }
+  }
+  if (!o.version.empty() && !proto::parse_version(o.version, options.forced_version)) {
+    spdlog::error("--natnet-version: expected a.b[.c.d], got \"{}\"", o.version);
+    return EXIT_FAILURE;
+  }
+  if (!o.up_axis.empty()) {
+    options.up_axis = o.up_axis == "z" ? nn::UpAxis::kZUp : nn::UpAxis::kYUp;
+  }
+  core::rt::LatestCell<drivers::mocap::MocapPose> cell;
   auto receiver = nn::NatNetReceiver::start(options, cell, {.thread = daemon.mocap});
   if (!receiver) {
-    spdlog::error("{}", receiver.error().message);
+    // The client names the configuration key; on this command line it is a flag.
+    std::string message = receiver.error().message;
+    if (receiver.error().field == "natnet_version") {
+      if (const auto at = message.find("set natnet_version"); at != std::string::npos) {
+        message.replace(at, std::string("set natnet_version").size(),
+                        "give --natnet-version A.B (or [mocap] natnet_version in --config)");
+      }
+    }
+    spdlog::error("{}", message);
     return EXIT_FAILURE;
   }
   drivers::platform::log_thread_report((*receiver)->report());
@@ -558,15 +580,19 @@ void add_natnet_command(CLI::App& app, int& exit_code) {
   auto listen = std::make_shared<ListenOptions>();
   CLI::App* l = natnet->add_subcommand("listen", "Follow a live NatNet stream");
   l->add_option("uri", listen->uri,
-                "natnet://SERVER?local=IP&multicast=GROUP&unicast=0|1&body=NAME-OR-ID")
-      ->capture_default_str();
+                "natnet://SERVER?local=IP&multicast=GROUP&unicast=0|1&body=NAME-OR-ID (SERVER an "
+                "IPv4 address or a host name; the query percent-decoded, body=Rigid%20Body); "
+                "default: --config's [mocap] uri, else " +
+                    std::string(kDefaultListenUri));
   l->add_flag("--json", listen->json, "Print every pose as a JSON line");
   l->add_option("--count", listen->count, "Stop after N poses (0: until interrupted)");
   l->add_option("--natnet-version", listen->version, "Force the bitstream version (a.b)");
   l->add_option("--config", listen->config,
-                "Configuration file; its [daemon.mocap] sets the mocap thread's priority and CPU")
+                "Configuration file: its [mocap] table (the URI, timings, axis, version) and "
+                "[daemon.mocap] (the mocap thread's priority and CPU); the flags override it")
       ->check(CLI::ExistingFile);
-  l->add_option("--up-axis", listen->up_axis, "Motive's up axis: y (default) or z")
+  l->add_option("--up-axis", listen->up_axis,
+                "Motive's up axis: y or z (default: --config's [mocap] up_axis, else y)")
       ->check(CLI::IsMember({"y", "z"}));
   l->callback([listen, &exit_code] { exit_code = run_listen(*listen); });
 

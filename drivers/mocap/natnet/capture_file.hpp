@@ -1,9 +1,16 @@
 // Reads the UDP datagrams of a pcap or pcapng capture file (libpcap reads both), in order.
 // Link types: Ethernet (with 802.1Q tags), Linux cooked (SLL, SLL2), raw IPv4, BSD loopback.
-// IPv4 only; IP fragments other than the first cannot be reassembled and are reported as
-// skipped. Thread context: thread-bound (tools and tests).
+// IPv4 only. Fragmented datagrams (NatNet frames and model definitions above the MTU) are
+// reassembled as RFC 791 §3.2 describes, keyed by source, destination, protocol and
+// identification, from fragments in any order; a datagram is delivered, stamped with the time of
+// the fragment that completed it, once every byte up to its last fragment has arrived.
+// Fragments that overlap, run past 65535 bytes or leave a hole before the last are malformed
+// (the datagram is dropped, counted); datagrams still missing a fragment at the end of the file,
+// or pushed out by kMaxPendingDatagrams newer ones, are counted as incomplete.
+// Thread context: thread-bound (tools and tests).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <span>
@@ -24,9 +31,17 @@ struct UdpDatagram {
 
 struct CaptureStats {
   std::uint64_t packets = 0;
-  std::uint64_t udp = 0;
-  std::uint64_t skipped = 0;  // not IPv4 UDP, fragments, or cut short by the snap length
+  std::uint64_t udp = 0;          // datagrams delivered, reassembled ones included
+  std::uint64_t skipped = 0;      // not IPv4 UDP, or cut short by the snap length
+  std::uint64_t fragments = 0;    // IPv4 fragments of UDP datagrams read
+  std::uint64_t reassembled = 0;  // datagrams delivered from fragments
+  std::uint64_t malformed = 0;    // fragmented datagrams dropped for a bad fragment
+  std::uint64_t incomplete = 0;   // fragmented datagrams never completed
 };
+
+// Fragmented datagrams held at once while their other fragments are awaited; the oldest is
+// dropped (incomplete) to make room.
+inline constexpr std::size_t kMaxPendingDatagrams = 64;
 
 // Calls `on_datagram` for each UDP datagram of the file. An unreadable file or an unsupported
 // link type is an error.

@@ -73,10 +73,12 @@ Expected<std::unique_ptr<NatNetClient>> NatNetClient::connect(const NatNetOption
 
 Expected<void> NatNetClient::start() {
   std::uint32_t local_ip = 0;
-  std::uint32_t server_ip = 0;
   (void)parse_ipv4(options_.local_ip, local_ip);
-  (void)parse_ipv4(options_.server_ip, server_ip);
-  server_command_ = Endpoint{server_ip, options_.command_port};
+  const auto server_ip = resolve_ipv4(options_.server_ip);
+  if (!server_ip) {
+    return make_error("NatNet server: " + server_ip.error().message, "uri");
+  }
+  server_command_ = Endpoint{*server_ip, options_.command_port};
 
   // The command socket: an ephemeral port on the mocap interface (never 1510, which Motive
   // holds when it runs on this host).

@@ -48,6 +48,31 @@ bool parse_ipv4(std::string_view text, std::uint32_t& out) {
   return true;
 }
 
+bool is_host_name(std::string_view text) {
+  constexpr std::size_t kMaxNameChars = 253;
+  constexpr std::size_t kMaxLabelChars = 63;
+  if (text.empty() || text.size() > kMaxNameChars) {
+    return false;
+  }
+  std::size_t label = 0;
+  char previous = '.';
+  for (const char c : text) {
+    if (c == '.') {
+      if (label == 0 || previous == '-') {
+        return false;
+      }
+      label = 0;
+    } else {
+      const bool alnum = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9');
+      if (!(alnum || (c == '-' && label > 0)) || ++label > kMaxLabelChars) {
+        return false;
+      }
+    }
+    previous = c;
+  }
+  return previous != '-';
+}
+
 Expected<void> apply_natnet_uri(std::string_view uri, NatNetOptions& options) {
   constexpr std::string_view kScheme = "natnet://";
   if (uri.substr(0, kScheme.size()) != kScheme) {
@@ -65,9 +90,10 @@ Expected<void> apply_natnet_uri(std::string_view uri, NatNetOptions& options) {
     const std::size_t colon = authority.find(':');
     const std::string_view host = authority.substr(0, colon);
     std::uint32_t ip = 0;
-    if (!parse_ipv4(host, ip)) {
-      return make_error(
-          "mocap URI: server must be an IPv4 address, got \"" + std::string(host) + "\"", "uri");
+    if (!parse_ipv4(host, ip) && !is_host_name(host)) {
+      return make_error("mocap URI: server must be an IPv4 address or a host name, got \"" +
+                            std::string(host) + "\"",
+                        "uri");
     }
     options.server_ip = std::string(host);
     if (colon != std::string_view::npos &&
@@ -116,8 +142,9 @@ Expected<void> apply_natnet_uri(std::string_view uri, NatNetOptions& options) {
 
 Expected<void> validate(const NatNetOptions& o) {
   std::uint32_t ip = 0;
-  if (!parse_ipv4(o.server_ip, ip)) {
-    return make_error("server: expected an IPv4 address, got \"" + o.server_ip + "\"", "uri");
+  if (!parse_ipv4(o.server_ip, ip) && !is_host_name(o.server_ip)) {
+    return make_error(
+        "server: expected an IPv4 address or a host name, got \"" + o.server_ip + "\"", "uri");
   }
   if (!parse_ipv4(o.local_ip, ip) || ip == 0) {
     return make_error("local: expected the IPv4 address of an interface (not 0.0.0.0), got \"" +

@@ -28,7 +28,8 @@ inline constexpr std::uint16_t kDefaultDataPort = 1511;
 inline constexpr const char* kDefaultMulticastGroup = "239.255.42.99";
 
 struct NatNetOptions {
-  std::string server_ip = "127.0.0.1";  // Motive's IPv4 address
+  // Motive's IPv4 address, or its host name (resolved when the client starts: udp.hpp).
+  std::string server_ip = "127.0.0.1";
   // IPv4 address of the local interface on the mocap network: the command socket binds to it
   // and the multicast group is joined on it (never INADDR_ANY, which picks the default route).
   std::string local_ip = "127.0.0.1";
@@ -61,8 +62,13 @@ struct NatNetOptions {
 // Unknown keys, bad addresses and bad numbers are errors naming the key.
 [[nodiscard]] Expected<void> apply_natnet_uri(std::string_view uri, NatNetOptions& options);
 
-// Checks the ranges of every field (addresses are IPv4 dotted quads; the group is multicast).
+// Checks the ranges of every field (the server is an IPv4 dotted quad or a host name, the other
+// addresses dotted quads; the group is multicast).
 [[nodiscard]] Expected<void> validate(const NatNetOptions& options);
+
+// A host name as RFC 1123 §2.1 writes one: dot-separated labels of letters, digits and '-',
+// 1..63 characters each, not starting or ending with '-'; 253 characters at most.
+[[nodiscard]] bool is_host_name(std::string_view text);
 
 // Parses a dotted-quad IPv4 address into host byte order.
 [[nodiscard]] bool parse_ipv4(std::string_view text, std::uint32_t& out);

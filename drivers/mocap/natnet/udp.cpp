@@ -7,10 +7,13 @@
 
 #include <arpa/inet.h>
 #include <fcntl.h>
+#include <netdb.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
+
+#include "drivers/mocap/natnet/natnet_options.hpp"
 
 namespace fbpf::drivers::mocap::natnet {
 
@@ -159,6 +162,26 @@ unsigned wait_readable(std::span<const UdpSocket* const> sockets, std::int64_t t
     }
   }
   return mask;
+}
+
+Expected<std::uint32_t> resolve_ipv4(const std::string& host) {
+  std::uint32_t ip = 0;
+  if (parse_ipv4(host, ip)) {
+    return ip;
+  }
+  addrinfo hints{};
+  hints.ai_family = AF_INET;
+  hints.ai_socktype = SOCK_DGRAM;
+  addrinfo* found = nullptr;
+  const int rc = ::getaddrinfo(host.c_str(), nullptr, &hints, &found);
+  if (rc != 0 || found == nullptr) {
+    return make_error("cannot resolve \"" + host + "\" to an IPv4 address: " +
+                          (rc == EAI_SYSTEM ? std::strerror(errno) : ::gai_strerror(rc)),
+                      "uri");
+  }
+  ip = ntohl(reinterpret_cast<const sockaddr_in*>(found->ai_addr)->sin_addr.s_addr);
+  ::freeaddrinfo(found);
+  return ip;
 }
 
 }  // namespace fbpf::drivers::mocap::natnet

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <span>
+#include <string>
 
 #include "core/common/expected.hpp"
 
@@ -53,6 +54,11 @@ class UdpSocket {
   explicit UdpSocket(int fd) : fd_(fd) {}
   int fd_ = -1;
 };
+
+// The IPv4 address of `host`: a dotted quad as it is, else a host name resolved by the system's
+// resolver (getaddrinfo(3), AF_INET: /etc/hosts, DNS, mDNS as nsswitch.conf says). The error
+// names the host. Start-up work: it may block on the network.
+[[nodiscard]] Expected<std::uint32_t> resolve_ipv4(const std::string& host);
 
 // Waits until one of the sockets is readable or `timeout_ns` passes (poll(2)). Returns a bit
 // mask: bit i set when sockets[i] is readable; 0 on timeout or interruption.

@@ -1,15 +1,20 @@
 // The real capture: every frame of traffic.pcapng decodes, with the version from the capture's
 // own server info, and the latencies match what the vendor's SampleClient printed.
+#include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "core/proto/natnet/decode.hpp"
 #include "core/proto/natnet/latency.hpp"
 #include "drivers/mocap/natnet/capture_file.hpp"
+#include "tests/support/pcap_writer.hpp"
 #include "tests/unit/natnet/fixture.hpp"
 
 namespace fbpf::drivers::mocap::natnet {
@@ -139,6 +144,119 @@ TEST(NatNetCapture, MissingFileIsAnError) {
   auto stats = read_udp_capture("/nonexistent/capture.pcapng", [](const UdpDatagram&) {});
   ASSERT_FALSE(stats);
   EXPECT_NE(stats.error().message.find("/nonexistent/capture.pcapng"), std::string::npos);
+}
+
+// The datagrams of a capture written by the test, with the reader's counts.
+struct Read {
+  std::vector<test::Bytes> payloads;
+  std::vector<std::uint16_t> ports;
+  CaptureStats stats;
+};
+
+Read read_frames(const std::vector<test::Bytes>& frames, const std::string& name) {
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("fbpf_capture_test_" + name + std::to_string(::getpid()) + ".pcap");
+  EXPECT_TRUE(test::write_pcap(path.string(), frames));
+  Read read;
+  auto stats = read_udp_capture(path.string(), [&](const UdpDatagram& d) {
+    read.payloads.emplace_back(d.payload.begin(), d.payload.end());
+    read.ports.push_back(d.destination_port);
+  });
+  std::filesystem::remove(path);
+  EXPECT_TRUE(stats) << stats.error().message;
+  if (stats) {
+    read.stats = *stats;
+  }
+  return read;
+}
+
+test::Bytes pattern(std::size_t bytes, std::uint8_t salt) {
+  test::Bytes out(bytes);
+  for (std::size_t i = 0; i < bytes; ++i) {
+    out[i] = static_cast<std::uint8_t>(i * 7 + salt);
+  }
+  return out;
+}
+
+// Frames and model definitions above the MTU arrive as IPv4 fragments (issue 19, point 4): they
+// are reassembled whatever their order, interleaved with other datagrams, and delivered when
+// the last missing piece arrives.
+TEST(NatNetCapture, FragmentedDatagramsAreReassembledInAnyOrder) {
+  const test::Bytes a = pattern(4000, 1);
+  const test::Bytes b = pattern(100, 2);
+  const test::Bytes c = pattern(3000, 3);
+  const auto fa = test::fragment(1, test::udp_datagram(1510, 1511, a));
+  const auto fb = test::fragment(2, test::udp_datagram(1510, 1512, b));
+  const auto fc = test::fragment(3, test::udp_datagram(1510, 1513, c));
+  ASSERT_EQ(fa.size(), 3U);
+  ASSERT_EQ(fb.size(), 1U);
+  ASSERT_EQ(fc.size(), 3U);
+  const Read read = read_frames({fa[2], fc[0], fb[0], fa[0], fc[1], fa[1], fc[2]}, "order");
+  ASSERT_EQ(read.payloads.size(), 3U);
+  EXPECT_EQ(read.payloads[0], b);
+  EXPECT_EQ(read.payloads[1], a);
+  EXPECT_EQ(read.payloads[2], c);
+  EXPECT_EQ(read.ports, (std::vector<std::uint16_t>{1512, 1511, 1513}));
+  EXPECT_EQ(read.stats.packets, 7U);
+  EXPECT_EQ(read.stats.udp, 3U);
+  EXPECT_EQ(read.stats.fragments, 6U);
+  EXPECT_EQ(read.stats.reassembled, 2U);
+  EXPECT_EQ(read.stats.skipped, 0U);
+  EXPECT_EQ(read.stats.malformed, 0U);
+  EXPECT_EQ(read.stats.incomplete, 0U);
+}
+
+// Bad fragments drop their datagram and are counted; the capture goes on.
+TEST(NatNetCapture, MalformedFragmentsAreCountedNotDelivered) {
+  const test::Bytes big = test::udp_datagram(1510, 1511, pattern(4000, 4));
+  const std::uint8_t* p = big.data();
+  const test::Bytes good = pattern(64, 5);
+  const Read read = read_frames(
+      {
+          // Overlap: 0..1480 then 8..1488; the last fragment after it is ignored.
+          test::ipv4_frame(10, 0, true, p, 1480),
+          test::ipv4_frame(10, 8, true, p, 1480),
+          test::ipv4_frame(10, 2960, false, p, 100),
+          // Past 65535 bytes.
+          test::ipv4_frame(11, 8191 * 8, false, p, 100),
+          // A fragment before the last whose length is not a multiple of 8.
+          test::ipv4_frame(12, 0, true, p, 1001),
+          // A last fragment ending before bytes already received.
+          test::ipv4_frame(14, 1480, true, p, 1480),
+          test::ipv4_frame(14, 8, false, p, 8),
+          // An empty fragment that says more follow.
+          test::ipv4_frame(15, 0, true, p, 0),
+          // A first fragment whose others never come.
+          test::ipv4_frame(13, 0, true, p, 1480),
+          // Reassembled, but its UDP length says more than arrived.
+          test::ipv4_frame(16, 0, true, p, 8),
+          test::ipv4_frame(16, 8, false, p + 8, 8),
+          test::fragment(20, test::udp_datagram(1510, 1511, good))[0],
+      },
+      "malformed");
+  ASSERT_EQ(read.payloads.size(), 1U);
+  EXPECT_EQ(read.payloads[0], good);
+  EXPECT_EQ(read.stats.malformed, 5U);
+  EXPECT_EQ(read.stats.incomplete, 1U);
+  EXPECT_EQ(read.stats.reassembled, 1U);
+  EXPECT_EQ(read.stats.skipped, 1U) << "the reassembled datagram with a bad UDP length";
+  EXPECT_EQ(read.stats.udp, 1U);
+}
+
+// Fragments whose datagrams never complete hold at most kMaxPendingDatagrams buffers.
+TEST(NatNetCapture, PendingDatagramsAreBounded) {
+  const test::Bytes big = test::udp_datagram(1510, 1511, pattern(1480, 6));
+  std::vector<test::Bytes> frames;
+  const std::size_t lone = kMaxPendingDatagrams + 6;
+  for (std::size_t id = 0; id < lone; ++id) {
+    frames.push_back(test::ipv4_frame(static_cast<std::uint16_t>(id), 0, true, big.data(), 1480));
+  }
+  // The first datagram's second half: its first half was pushed out, so it never completes.
+  frames.push_back(test::ipv4_frame(0, 1480, false, big.data(), 8));
+  const Read read = read_frames(frames, "bounded");
+  EXPECT_TRUE(read.payloads.empty());
+  EXPECT_EQ(read.stats.incomplete, lone + 1);
+  EXPECT_EQ(read.stats.malformed, 0U);
 }
 
 }  // namespace

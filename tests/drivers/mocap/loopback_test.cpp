@@ -149,6 +149,15 @@ NatNetServerOptions multicast_on_lo(const char* group, int salt) {
   return so;
 }
 
+// A NatNet 3.0 server sending frames by unicast, on a data port of its own (`salt`).
+NatNetServerOptions unicast_v3(int salt) {
+  NatNetServerOptions so;
+  so.multicast = false;
+  so.data_port = test_port(salt);
+  so.version = proto::Version{3, 0, 0, 0};
+  return so;
+}
+
 NatNetOptions client_options(const NatNetServer& server, const std::string& body) {
   NatNetOptions o;
   o.server_ip = "127.0.0.1";
@@ -371,10 +380,7 @@ TEST(NatNetLoopback, ReceiverRunsTheClientOnTheMocapThread) {
 }
 
 TEST(NatNetLoopback, UnicastConnectKeepAliveAndDisconnect) {
-  NatNetServerOptions so;
-  so.multicast = false;
-  so.data_port = test_port(2);
-  so.version = proto::Version{3, 0, 0, 0};
+  const NatNetServerOptions so = unicast_v3(2);
   const Names names;
   auto server = open_server(so, names);
   ASSERT_NE(server, nullptr);
@@ -382,6 +388,9 @@ TEST(NatNetLoopback, UnicastConnectKeepAliveAndDisconnect) {
   core::rt::LatestCell<MocapPose> cell;
   EventLog log;
   NatNetOptions o = client_options(*server, "7");  // by id
+  // By host name, as Motive users write the server (issue 19, point 4): resolved when the
+  // client starts, its replies recognised by the resolved address.
+  o.server_ip = "localhost";  // /etc/hosts
   o.unicast = true;
   o.keepalive_period_ns = 10 * kMs;
   o.up_axis = UpAxis::kZUp;

@@ -28,7 +28,13 @@ TEST(NatNetUri, EveryKey) {
 TEST(NatNetUri, Rejections) {
   NatNetOptions o;
   EXPECT_FALSE(apply_natnet_uri("udp://1.2.3.4", o));
-  EXPECT_FALSE(apply_natnet_uri("natnet://motive.local", o));
+  EXPECT_FALSE(apply_natnet_uri("natnet://motive_pc", o));
+  EXPECT_FALSE(apply_natnet_uri("natnet://-motive.local", o));
+  EXPECT_FALSE(apply_natnet_uri("natnet://motive..local", o));
+  const auto bad_host = apply_natnet_uri("natnet://mo%20tive", o);
+  ASSERT_FALSE(bad_host);
+  EXPECT_NE(bad_host.error().message.find("IPv4 address or a host name"), std::string::npos)
+      << bad_host.error().message;
   EXPECT_FALSE(apply_natnet_uri("natnet://1.2.3.4:0", o));
   EXPECT_FALSE(apply_natnet_uri("natnet://1.2.3.4?local=1.2.3", o));
   EXPECT_FALSE(apply_natnet_uri("natnet://1.2.3.4?multicast=10.0.0.1", o));
@@ -39,6 +45,23 @@ TEST(NatNetUri, Rejections) {
   NatNetOptions any;
   any.local_ip = "0.0.0.0";
   EXPECT_FALSE(validate(any)) << "joining on INADDR_ANY is refused";
+}
+
+// Motive's PC by name (issue 19, point 4): resolved when the client starts (udp.hpp).
+TEST(NatNetUri, TheServerMayBeAHostName) {
+  NatNetOptions o;
+  ASSERT_TRUE(apply_natnet_uri("natnet://motive-pc.lab.local:1510?local=192.168.0.100", o));
+  EXPECT_EQ(o.server_ip, "motive-pc.lab.local");
+  EXPECT_TRUE(validate(o));
+  EXPECT_TRUE(is_host_name("localhost"));
+  EXPECT_TRUE(is_host_name("a" + std::string(62, 'b')));
+  EXPECT_FALSE(is_host_name("a" + std::string(63, 'b'))) << "a label is at most 63 characters";
+  EXPECT_FALSE(is_host_name(""));
+  EXPECT_FALSE(is_host_name("host-"));
+  EXPECT_FALSE(is_host_name("host.-x"));
+  NatNetOptions bad;
+  bad.server_ip = "not a host";
+  EXPECT_FALSE(validate(bad));
 }
 
 TEST(NatNetUri, QueryIsPercentDecoded) {

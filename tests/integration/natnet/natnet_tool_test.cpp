@@ -1,4 +1,5 @@
-// `fbpf natnet decode` on the real capture and on datagram files: the JSON shapes of issue 7.
+// `fbpf natnet decode` on the real capture, on datagram files and on captures of datagrams above
+// the MTU: the JSON shapes of issue 7, the IPv4 fragments of issue 19.
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -9,6 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
+#include "core/proto/natnet/encode.hpp"
+#include "tests/support/pcap_writer.hpp"
 #include "tests/unit/natnet/fixture.hpp"
 
 namespace {
@@ -133,6 +136,63 @@ TEST(NatNetTool, ANameThatIsNotUtf8IsFilteredNotFatal) {
   EXPECT_EQ(run.lines[0]["type"], "server_info");
   EXPECT_EQ(run.lines[0]["app"], "??tive");
   EXPECT_EQ(run.lines[1]["frame"], 162734);
+}
+
+// Model definitions and a frame above the MTU, as Motive sends them on a 1500-byte link: IPv4
+// fragments, here out of order. Each is decoded once whole (issue 19, point 4).
+TEST(NatNetTool, DecodeReassemblesFragmentedDatagrams) {
+  namespace proto = fbpf::core::proto::natnet;
+  const proto::Version version{4, 2, 0, 0};
+  constexpr int kBodies = 40;
+  std::vector<std::string> names;
+  for (int i = 0; i < kBodies; ++i) {
+    names.push_back("Crazyflie_" + std::to_string(i) + std::string(40, 'x'));
+  }
+  proto::ModelDefinitions models;
+  for (int i = 0; i < kBodies; ++i) {
+    proto::RigidBodyDescription body;
+    body.name = names[static_cast<std::size_t>(i)];
+    body.id = i + 1;
+    models.rigid_bodies.push_back(body);
+    models.order.push_back({proto::DescriptionType::kRigidBody, static_cast<std::uint32_t>(i)});
+  }
+  proto::Datagram definitions;
+  ASSERT_TRUE(proto::encode_model_definitions(definitions, version, models));
+  proto::FrameOfData frame;
+  frame.frame_number = 4242;
+  for (int i = 0; i < 30; ++i) {
+    proto::RigidBody body;
+    body.id = i + 1;
+    frame.rigid_bodies.push_back(body);
+  }
+  for (int i = 0; i < 150; ++i) {
+    frame.labeled_markers.push_back(proto::LabeledMarker{});
+  }
+  proto::Datagram frame_bytes;
+  ASSERT_TRUE(proto::encode_frame(frame_bytes, version, frame));
+  ASSERT_GT(definitions.size(), 1500U);
+  ASSERT_GT(frame_bytes.size(), 1500U);
+  auto d = fbpf::test::fragment(7, fbpf::test::udp_datagram(1510, 50000, definitions));
+  auto f = fbpf::test::fragment(8, fbpf::test::udp_datagram(1510, 1511, frame_bytes));
+  ASSERT_GE(d.size(), 2U);
+  ASSERT_GE(f.size(), 2U);
+  std::vector<fbpf::test::Bytes> packets(d.rbegin(), d.rend());  // last fragment first
+  packets.insert(packets.end(), f.begin(), f.end());
+  std::swap(packets[packets.size() - 1], packets[packets.size() - 2]);
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("fbpf-natnet-fragments-" + std::to_string(::getpid()) + ".pcap");
+  ASSERT_TRUE(fbpf::test::write_pcap(path.string(), packets));
+  const ToolRun run = run_fbpf("natnet decode --json --natnet-version 4.2 " + path.string());
+  std::filesystem::remove(path);
+  EXPECT_EQ(run.status, 0);
+  ASSERT_EQ(run.lines.size(), 2U);
+  EXPECT_EQ(run.lines[0]["type"], "model_def");
+  ASSERT_EQ(run.lines[0]["rigid_bodies"].size(), static_cast<std::size_t>(kBodies));
+  EXPECT_EQ(run.lines[0]["rigid_bodies"][39]["name"], names[39]);
+  EXPECT_EQ(run.lines[1]["type"], "frame");
+  EXPECT_EQ(run.lines[1]["frame"], 4242);
+  EXPECT_EQ(run.lines[1]["bodies"].size(), 30U);
+  EXPECT_EQ(run.lines[1]["labeled_markers"], 150);
 }
 
 }  // namespace
