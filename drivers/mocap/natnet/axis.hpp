@@ -20,25 +20,25 @@ namespace fbpf::drivers::mocap::natnet {
 inline void to_world(UpAxis axis, const core::proto::natnet::Vec3& p,
                      const core::proto::natnet::Quat& q, double p_world_m[3],
                      double q_world_body[4]) {
-  const double x = p.x;
-  const double y = p.y;
-  const double z = p.z;
+  const auto x = static_cast<double>(p.x);
+  const auto y = static_cast<double>(p.y);
+  const auto z = static_cast<double>(p.z);
   if (axis == UpAxis::kYUp) {
     p_world_m[0] = x;
     p_world_m[1] = -z;
     p_world_m[2] = y;
-    q_world_body[0] = q.x;
+    q_world_body[0] = static_cast<double>(q.x);
     q_world_body[1] = -static_cast<double>(q.z);
-    q_world_body[2] = q.y;
-    q_world_body[3] = q.w;
+    q_world_body[2] = static_cast<double>(q.y);
+    q_world_body[3] = static_cast<double>(q.w);
   } else {
     p_world_m[0] = x;
     p_world_m[1] = y;
     p_world_m[2] = z;
-    q_world_body[0] = q.x;
-    q_world_body[1] = q.y;
-    q_world_body[2] = q.z;
-    q_world_body[3] = q.w;
+    q_world_body[0] = static_cast<double>(q.x);
+    q_world_body[1] = static_cast<double>(q.y);
+    q_world_body[2] = static_cast<double>(q.z);
+    q_world_body[3] = static_cast<double>(q.w);
   }
 }
 
