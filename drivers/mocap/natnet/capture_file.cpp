@@ -5,6 +5,7 @@
 #include <map>
 #include <memory>
 #include <tuple>
+#include <utility>
 #include <vector>
 
 #include <pcap/pcap.h>
@@ -216,15 +217,12 @@ std::string ipv4_to_string(std::uint32_t ip) {
          std::to_string((ip >> 8) & 0xFFU) + '.' + std::to_string(ip & 0xFFU);
 }
 
-Expected<CaptureStats> read_udp_capture(
-    const std::string& path, const std::function<void(const UdpDatagram&)>& on_datagram) {
-  char message[PCAP_ERRBUF_SIZE] = {0};
-  std::unique_ptr<pcap_t, decltype(&pcap_close)> pcap(
-      pcap_open_offline_with_tstamp_precision(path.c_str(), PCAP_TSTAMP_PRECISION_NANO, message),
-      &pcap_close);
-  if (!pcap) {
-    return make_error(path + ": " + message);
-  }
+namespace {
+
+using Pcap = std::unique_ptr<pcap_t, decltype(&pcap_close)>;
+
+Expected<CaptureStats> read_opened(Pcap pcap, const std::string& path,
+                                   const std::function<void(const UdpDatagram&)>& on_datagram) {
   const int link = pcap_datalink(pcap.get());
   if (link != DLT_EN10MB && link != DLT_LINUX_SLL && link != DLT_LINUX_SLL2 && link != DLT_RAW &&
       link != DLT_IPV4 && link != DLT_NULL && link != DLT_LOOP) {
@@ -285,6 +283,34 @@ Expected<CaptureStats> read_udp_capture(
     return make_error(path + ": " + pcap_geterr(pcap.get()));
   }
   return stats;
+}
+
+}  // namespace
+
+Expected<CaptureStats> read_udp_capture(
+    const std::string& path, const std::function<void(const UdpDatagram&)>& on_datagram) {
+  char message[PCAP_ERRBUF_SIZE] = {0};
+  Pcap pcap(
+      pcap_open_offline_with_tstamp_precision(path.c_str(), PCAP_TSTAMP_PRECISION_NANO, message),
+      &pcap_close);
+  if (!pcap) {
+    return make_error(path + ": " + message);
+  }
+  return read_opened(std::move(pcap), path, on_datagram);
+}
+
+Expected<CaptureStats> read_udp_capture(
+    std::FILE* file, const std::string& name,
+    const std::function<void(const UdpDatagram&)>& on_datagram) {
+  char message[PCAP_ERRBUF_SIZE] = {0};
+  // libpcap owns the stream once it opened it (pcap_close closes it).
+  Pcap pcap(pcap_fopen_offline_with_tstamp_precision(file, PCAP_TSTAMP_PRECISION_NANO, message),
+            &pcap_close);
+  if (!pcap) {
+    std::fclose(file);
+    return make_error(name + ": " + message);
+  }
+  return read_opened(std::move(pcap), name, on_datagram);
 }
 
 }  // namespace fbpf::drivers::mocap::natnet

@@ -12,6 +12,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <functional>
 #include <span>
 #include <string>
@@ -47,6 +48,12 @@ inline constexpr std::size_t kMaxPendingDatagrams = 64;
 // link type is an error.
 [[nodiscard]] Expected<CaptureStats> read_udp_capture(
     const std::string& path, const std::function<void(const UdpDatagram&)>& on_datagram);
+
+// The same from an open stream (a capture in memory through fmemopen(3): the fuzz target), named
+// `name` in errors. Closes `file`, whatever happens.
+[[nodiscard]] Expected<CaptureStats> read_udp_capture(
+    std::FILE* file, const std::string& name,
+    const std::function<void(const UdpDatagram&)>& on_datagram);
 
 // "a.b.c.d" of a host-order IPv4 address.
 [[nodiscard]] std::string ipv4_to_string(std::uint32_t ip);

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "core/proto/natnet/encode.hpp"
@@ -193,6 +194,36 @@ TEST(NatNetTool, DecodeReassemblesFragmentedDatagrams) {
   EXPECT_EQ(run.lines[1]["frame"], 4242);
   EXPECT_EQ(run.lines[1]["bodies"].size(), 30U);
   EXPECT_EQ(run.lines[1]["labeled_markers"], 150);
+}
+
+// `natnet listen --config` takes the [mocap] URI and timings (issue 19, point 4); with no server
+// the error names the flag that runs without one.
+TEST(NatNetTool, ListenTakesTheConfigsMocapAndNamesTheFlag) {
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("fbpf-natnet-listen-" + std::to_string(::getpid()) + ".toml");
+  // Port 9 (discard) on loopback: nobody answers.
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  std::fputs(
+      "[mocap]\nuri = \"natnet://localhost:9?local=127.0.0.1\"\nserver_info_timeout_ms = 20\n"
+      "server_info_attempts = 1\n",
+      f);
+  std::fclose(f);
+  const std::string command = std::string(FBPF_BINARY_DIR "/daemon/fbpf/fbpf") +
+                              " natnet listen --count 1 --config " + path.string() + " 2>&1";
+  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), &pclose);
+  ASSERT_TRUE(pipe);
+  std::string out;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe.get()) != nullptr) {
+    out += buffer;
+  }
+  const int status = pclose(pipe.release());
+  std::filesystem::remove(path);
+  EXPECT_EQ(WEXITSTATUS(status), 1) << out;
+  EXPECT_NE(out.find("no server info from localhost:9 after 1 attempts"), std::string::npos) << out;
+  EXPECT_NE(out.find("--natnet-version"), std::string::npos) << out;
+  EXPECT_EQ(out.find("set natnet_version"), std::string::npos) << out;
 }
 
 }  // namespace
