@@ -10,11 +10,13 @@
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <spdlog/spdlog.h>
 
 #include "core/common/units.hpp"
+#include "core/fbpf/field_map.hpp"
 #include "core/fbpf/potential_field.hpp"
+#include "core/vision/tracker.hpp"
+#include "daemon/common/camera_calibration.hpp"
 #include "daemon/common/config.hpp"
 #include "daemon/fbpf/commands.hpp"
 #include "daemon/fbpf/demo_frame.hpp"
@@ -38,9 +40,9 @@ struct FieldOptions {
   std::string config;
   std::string output;
   bool json = false;
-  int max_features = 100;
-  double quality = 0.01;
-  double min_distance_px = 10.0;
+  // The detector's knobs: absent, the configuration's [vision] (the flight tracker's).
+  std::optional<int> max_features;
+  std::optional<double> quality;
   int map_step_px = 30;
 };
 
@@ -89,13 +91,32 @@ Expected<std::vector<Feature>> read_features_csv(const std::string& path) {
   return features;
 }
 
-std::vector<Feature> detect_features(const cv::Mat& grey, const FieldOptions& o) {
-  std::vector<cv::Point2f> corners;
-  cv::goodFeaturesToTrack(grey, corners, o.max_features, o.quality, o.min_distance_px);
+// The features the vehicle would use: the flight tracker itself (its Shi-Tomasi with the
+// absolute strength floor, its selection and spacing: core/vision/tracker.hpp) on this one
+// frame, configured by [vision] and the camera model of the configuration (a pinhole of the
+// image's size without one). Raw image pixels, as the figure draws the frame.
+Expected<std::vector<Feature>> detect_features(const cv::Mat& grey, const FieldOptions& o,
+                                               const config::Config& cfg) {
+  core::vision::TrackerConfig tracker_config = cfg.vision.tracker;
+  if (o.max_features) tracker_config.max_features = *o.max_features;
+  if (o.quality) tracker_config.quality_level = *o.quality;
+  auto camera = config::camera_model_from(cfg.vision, grey.cols, grey.rows);
+  if (!camera) {
+    return Unexpected(camera.error());
+  }
+  auto tracker = core::vision::Tracker::create(tracker_config, *camera);
+  if (!tracker) {
+    return Unexpected(tracker.error());
+  }
+  const core::vision::TrackResult& r = tracker->process(grey, 0);
+  if (r.status != core::vision::FrameStatus::kOk) {
+    return make_error("the image (" + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
+                      ") is not the size of the configuration's camera model");
+  }
   std::vector<Feature> features;
-  features.reserve(corners.size());
-  for (const auto& c : corners) {
-    features.push_back({Vec2(c.x, c.y), true});
+  features.reserve(r.features.size());
+  for (const core::vision::TrackedFeature& f : r.features) {
+    features.push_back({Vec2(f.raw_px.x, f.raw_px.y), true});
   }
   return features;
 }
@@ -157,7 +178,12 @@ int run_field(const FieldOptions& o) {
     }
     features = std::move(*read);
   } else {
-    features = detect_features(frame, o);
+    auto detected = detect_features(frame, o, cfg);
+    if (!detected) {
+      std::cerr << "fbpf field: " << detected.error().message << '\n';
+      return 1;
+    }
+    features = std::move(*detected);
   }
 
   // Without a calibration the optical centre is taken as the image centre.
@@ -185,6 +211,22 @@ int run_field(const FieldOptions& o) {
     out["force"] = to_json(r.force);
     out["v_f"] = r.v_f ? to_json(*r.v_f) : nlohmann::json(nullptr);
     out["v"] = to_json(r.v);
+    // Panel (c): the field over the grid of p_c, row-major, as the figure draws it.
+    core::pf::FieldMap map;
+    core::pf::compute_field_map(
+        *field, features, goal,
+        {.width_px = frame.cols, .height_px = frame.rows, .step_px = o.map_step_px}, map);
+    nlohmann::json cells = nlohmann::json::array();
+    for (const core::pf::FieldMapCell& cell : map.cells) {
+      cells.push_back({{"pc", to_json(cell.pc_px)},
+                       {"force", to_json(cell.force)},
+                       {"v", to_json(cell.v)},
+                       {"goal_friendly", cell.goal_friendly}});
+    }
+    out["field_map"] = {{"step_px", o.map_step_px},
+                        {"columns", map.columns},
+                        {"rows", map.rows},
+                        {"cells", std::move(cells)}};
     std::cout << out.dump() << '\n';
   }
   if (!o.output.empty()) {
@@ -225,7 +267,9 @@ void add_field_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--goal-deg", o->goal_deg,
                   "Goal direction in the image, degrees: 0 = right (+u), 90 = up (-v)")
       ->required();
-  cmd->add_option("--config", o->config, "Configuration file; its [fbpf] table sets the defaults")
+  cmd->add_option("--config", o->config,
+                  "Configuration file; its [fbpf] table sets the field's defaults, [vision] and "
+                  "the camera model the detector's")
       ->check(CLI::ExistingFile);
   cmd->add_option("--lambda", o->lambda, "Blend weight of the goal, [0, 1] (default 0.45)");
   cmd->add_option("--theta-cs-deg", o->theta_cs_deg,
@@ -236,17 +280,20 @@ void add_field_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--repulsive", o->repulsive_weight,
                   "Charge outliers repulsively with weight W in (0, 1] (default 0: off)");
   cmd->add_option("--features", o->features_csv,
-                  "Features from a CSV file, one u,v[,inlier] per line, instead of Shi-Tomasi")
+                  "Features from a CSV file, one u,v[,inlier] per line, instead of the flight "
+                  "tracker's detector (Shi-Tomasi above [vision]'s relative and absolute floors)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--max-features", o->max_features,
-                  "Shi-Tomasi: strongest N corners (default 100)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--quality", o->quality, "Shi-Tomasi relative quality level (default 0.01)")
+                  "Detector: strongest N corners (default: [vision] max_features, 100)")
+      ->check(CLI::Range(1, 2000));
+  cmd->add_option("--quality", o->quality,
+                  "Detector: relative quality level (default: [vision] quality_level, 0.01)")
       ->check(CLI::Range(1e-6, 1.0));
   cmd->add_option("--map-step", o->map_step_px,
                   "Grid spacing of the field map, pixels (default 30)")
       ->check(CLI::Range(4, 200));
-  cmd->add_flag("--json", o->json, "Print the field at p_c as one JSON object");
+  cmd->add_flag("--json", o->json,
+                "Print the field at p_c and the field map of panel (c) as one JSON object");
   cmd->add_option("-o,--output", o->output, "Write the figure to this PNG");
   cmd->callback([o, &exit_code] {
     if (o->image.empty() == !o->synthetic) {

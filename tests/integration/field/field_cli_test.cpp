@@ -265,4 +265,54 @@ TEST(FieldCli, ConfigFileSetsDefaultsAndFlagsOverrideIt) {
       << last_stderr();
 }
 
+// Panel (c)'s data (issue 19, point 6): --json carries the field map, one cell per grid point,
+// each the field evaluated with p_c there (as --pc gives it).
+TEST(FieldCli, JsonHasTheFieldMapOfPanelC) {
+  const fs::path csv = scratch("map.csv");
+  std::ofstream(csv) << "460,240,1\n100,400,1\n600,60,0\n";
+  const std::string base =
+      "field --synthetic --json --goal-deg 30 --map-step 40 --features " + csv.string();
+  const CliRun r = run(base);
+  ASSERT_EQ(r.status, 0) << last_stderr();
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& map = j["field_map"];
+  EXPECT_EQ(map["step_px"], 40);
+  EXPECT_EQ(map["columns"], 18);  // 720 / 40
+  EXPECT_EQ(map["rows"], 12);     // 480 / 40
+  ASSERT_EQ(map["cells"].size(), 18U * 12U);
+  int goal_friendly = 0;
+  for (const auto& cell : map["cells"]) {
+    goal_friendly += cell["goal_friendly"].get<bool>() ? 1 : 0;
+  }
+  EXPECT_GT(goal_friendly, 0);
+  EXPECT_LT(goal_friendly, 18 * 12) << "the features win somewhere";
+  for (const std::size_t index : {std::size_t{0}, std::size_t{100}, std::size_t{215}}) {
+    const auto& cell = map["cells"][index];
+    const double u = cell["pc"][0].get<double>();
+    const double v = cell["pc"][1].get<double>();
+    const auto at = nlohmann::json::parse(
+        run(base + " --pc " + std::to_string(u) + "," + std::to_string(v)).out);
+    EXPECT_NEAR(cell["v"][0].get<double>(), at["v"][0].get<double>(), kTol) << index;
+    EXPECT_NEAR(cell["v"][1].get<double>(), at["v"][1].get<double>(), kTol) << index;
+    EXPECT_NEAR(cell["force"][0].get<double>(), at["force"][0].get<double>(), 1e-6) << index;
+  }
+}
+
+// The features are the flight tracker's (issue 19, point 6): its [vision] count and its absolute
+// strength floor apply, which OpenCV's goodFeaturesToTrack alone has not.
+TEST(FieldCli, DetectsWithTheFlightTrackersDetectorAndFloor) {
+  const fs::path cfg = scratch("vision.toml");
+  const auto charges = [&](const std::string& vision) {
+    std::ofstream(cfg) << "[vision]\n" << vision;
+    const CliRun r = run("field --synthetic --json --goal-deg 0 --config " + cfg.string());
+    EXPECT_EQ(r.status, 0) << last_stderr();
+    return r.status == 0 ? nlohmann::json::parse(r.out)["charges"].size() : 0U;
+  };
+  const std::size_t plenty = charges("max_features = 100\n");
+  EXPECT_GT(plenty, 20U);
+  EXPECT_EQ(charges("max_features = 7\npersistent_min_tracks = 7\n"), 7U);
+  EXPECT_EQ(charges("min_eigen_floor = 1e6\n"), 0U) << "nothing above the absolute floor";
+  EXPECT_LT(charges("min_distance_px = 150\n"), plenty);
+}
+
 }  // namespace
