@@ -5,8 +5,9 @@ fbpf_library(NAME app_config
          fbpf::drivers_mocap_natnet fbpf::drivers_radio fbpf::drivers_camera
   PRIVATE fbpf::platform)
 
-# The tools' man pages and bash completion, generated from their CLI11 definitions; the version.
+# The tools' man pages and bash completion, generated from their CLI11 definitions; the version;
+# one parse with one set of exit codes (cli_parse.hpp).
 fbpf_library(NAME cli_reference
-  SOURCES cli_reference.cpp
+  SOURCES cli_reference.cpp cli_parse.cpp
   PUBLIC CLI11::CLI11)
 target_compile_definitions(fbpf_cli_reference PUBLIC FBPF_VERSION="${PROJECT_VERSION}")

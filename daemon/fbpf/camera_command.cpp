@@ -169,6 +169,14 @@ int run_probe(const CameraOptions& o) {
   if (uri->scheme == "v4l2") {
     auto p = cam::probe_v4l2(uri->path);
     if (!p) {
+      // Without the card a probe's finding is that there is none: said on stdout as well.
+      if (!std::filesystem::exists(uri->path)) {
+        if (o.json) {
+          std::cout << nlohmann::json{{"device", nullptr}, {"path", uri->path}}.dump() << '\n';
+        } else {
+          std::cout << "no " << uri->path << '\n';
+        }
+      }
       std::cerr << "fbpf camera probe: " << p.error().message << '\n';
       return 1;
     }
@@ -294,7 +302,7 @@ void add_camera_command(CLI::App& app, int& exit_code) {
   CLI::App* record = cmd->add_subcommand(
       "record",
       "Record frames: DIR/frame_NNNNNN.png (the luma) and DIR/frames.csv (index, "
-      "sequence, t_ns, received_t_ns, field, size, file); prints a JSON summary");
+      "sequence, t_ns, received_t_ns, field, width_px, height_px, file); prints a JSON summary");
   record->add_option("URI", o->uri, "Camera URI")->required();
   record->add_option("--frames", o->frames, "Frames to record (default 100)")
       ->check(CLI::PositiveNumber);

@@ -9,8 +9,10 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
 #include <opencv2/core/utility.hpp>
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include "daemon/fbpf/commands.hpp"
 #include "daemon/fbpf/experiment.hpp"
@@ -32,6 +34,7 @@ struct ExperimentCli {
   int threads = 2;
   double timeout_s = 60.0;
   bool probe = false;
+  bool json = false;
 };
 
 std::vector<std::string> split(const std::string& text) {
@@ -44,9 +47,11 @@ std::vector<std::string> split(const std::string& text) {
   return out;
 }
 
+// Progress on a terminal only: a log or a pipe gets no carriage returns.
 void progress_bar(int done, int total) {
   static int shown = -1;
-  if (done == shown) {
+  static const bool terminal = ::isatty(STDERR_FILENO) == 1;
+  if (!terminal || done == shown) {
     return;
   }
   shown = done;
@@ -115,6 +120,41 @@ int run(const ExperimentCli& cli) {
     return 1;
   }
   const ExperimentCost cost = experiment_cost(*result);
+  if (cli.json) {
+    using json = nlohmann::ordered_json;
+    const std::filesystem::path out(cli.out);
+    json modes = json::array();
+    for (const ModeSummary& m : summarize(*result)) {
+      modes.push_back({{"mode", m.mode},
+                       {"trials", m.trials},
+                       {"reached", m.reached},
+                       {"localized", m.localized},
+                       {"reached_localized", m.reached_localized},
+                       {"median_min_inliers", m.median_min_inliers},
+                       {"mean_time_s", m.mean_time_s},
+                       {"mean_path_m", m.mean_path_m},
+                       {"mean_stall_s", m.mean_stall_s},
+                       {"mean_reversals", m.mean_reversals}});
+    }
+    json figure_paths = json::array();
+    for (const auto& f : *figures) {
+      figure_paths.push_back(f.string());
+    }
+    const json report = {{"arena", result->arena->arena.name},
+                         {"arena_file", options.arena.string()},
+                         {"seed", options.seed},
+                         {"modes", modes},
+                         {"trials", result->trials.size()},
+                         {"sim_s", cost.sim_s},
+                         {"wall_s", result->wall_s},
+                         {"threads", result->threads},
+                         {"results",
+                          {(out / "trials.csv").string(), (out / "samples.csv").string(),
+                           (out / "summary.md").string()}},
+                         {"figures", figure_paths}};
+    std::cout << report.dump() << '\n';
+    return 0;
+  }
   std::cout << "arena " << result->arena->arena.name << " (" << options.arena.string() << ")\n\n"
             << mode_table(summarize(*result)) << '\n'
             << result->trials.size() << " trials, " << std::fixed << std::setprecision(1)
@@ -123,6 +163,7 @@ int run(const ExperimentCli& cli) {
             << "x real time; one trial on one thread: " << cost.trial_real_time_factor() << "x)\n"
             << wire_sentence(wire_counts(*result)) << '\n'
             << "results: " << (std::filesystem::path(cli.out) / "trials.csv").string() << ", "
+            << (std::filesystem::path(cli.out) / "samples.csv").string() << ", "
             << (std::filesystem::path(cli.out) / "summary.md").string() << '\n'
             << "figures:";
   for (const auto& f : *figures) {
@@ -139,10 +180,13 @@ void add_experiment_command(CLI::App& app, int& exit_code) {
   CLI::App* sub = app.add_subcommand(
       "experiment",
       "Fly the paper's experiment in simulation: N trials per mode, metrics, figures");
-  sub->add_option("--arena", cli->arena, "Arena file (config/arenas/*.toml)")
+  sub->add_option("--arena", cli->arena,
+                  "Arena file (config/arenas/*.toml); a relative path not found here is read "
+                  "from the source tree, " FBPF_SOURCE_DIR)
       ->capture_default_str();
   sub->add_option("--calib", cli->calibration,
-                  "Camera calibration (OpenCV YAML/XML, ROS camera_info YAML or Kalibr camchain)")
+                  "Camera calibration (OpenCV YAML/XML, ROS camera_info YAML or Kalibr "
+                  "camchain); relative as --arena")
       ->capture_default_str();
   sub->add_option("--trials", cli->trials, "Trials per mode")
       ->capture_default_str()
@@ -158,6 +202,8 @@ void add_experiment_command(CLI::App& app, int& exit_code) {
   sub->add_option("--timeout", cli->timeout_s, "Navigation time limit per trial, s")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 600.0));
+  sub->add_flag("--json", cli->json,
+                "The summary as one JSON object: per mode, the cost, the files written");
   sub->add_flag("--probe", cli->probe,
                 "Only print the inliers along the straight line (checks an arena's premise)");
   sub->callback([cli, &exit_code] { exit_code = run(*cli); });

@@ -8,9 +8,11 @@
 #include <limits>
 #include <memory>
 #include <optional>
+#include <stop_token>
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
 #include "core/common/units.hpp"
@@ -19,6 +21,7 @@
 #include "core/proto/crtp/log.hpp"
 #include "core/proto/crtp/param.hpp"
 #include "core/proto/crtp/service.hpp"
+#include "daemon/common/cli_parse.hpp"
 #include "daemon/common/config.hpp"
 #include "daemon/common/stop_signals.hpp"
 #include "daemon/fbpf/commands.hpp"
@@ -106,6 +109,34 @@ radio::RequestOptions request_options(int timeout_ms) {
           }};
 }
 
+using json = nlohmann::ordered_json;
+
+// The link's counters as print_counters() words them: over UDP no acks, so no rate or quality.
+json counters_json(const radio::LinkCounters& c) {
+  if (!c.has_acks) {
+    return {{"kind", "udp"},
+            {"acks", false},
+            {"sent", c.sent},
+            {"received", c.downlink_packets},
+            {"errors", c.io_errors + c.bad_responses}};
+  }
+  return {{"kind", "radio"},
+          {"acks", true},
+          {"sent", c.sent},
+          {"acked", c.acked},
+          {"no_ack", c.no_ack},
+          {"timeouts", c.timeouts},
+          {"errors", c.io_errors + c.bad_responses},
+          {"ack_rate", c.ack_rate},
+          {"link_quality_pct", c.link_quality_pct},
+          {"safelink", c.safelink}};
+}
+
+void print_json(const json& j) {
+  std::printf("%s\n", j.dump().c_str());
+  std::fflush(stdout);
+}
+
 void print_counters(const radio::LinkCounters& c) {
   if (!c.has_acks) {
     // CRTP over UDP: nothing is acked, so there is no ack rate or quality to report; the echo
@@ -134,13 +165,14 @@ struct ScanOptions {
   std::string rate = "2M";
   std::string address = "E7E7E7E7E7";
   std::string udp_host = "127.0.0.1";
-  bool radio = true;
-  bool udp = true;
+  bool no_radio = false;
+  bool no_udp = false;
+  bool json = false;
 };
 
 int run_scan(const ScanOptions& o) {
   int found = 0;
-  if (o.radio) {
+  if (!o.no_radio) {
     auto address = radio::parse_link_uri("radio://0/0/2M/" + o.address);
     if (!address) {
       spdlog::error("--address: {}", address.error().message);
@@ -165,33 +197,59 @@ int run_scan(const ScanOptions& o) {
       spdlog::error("{}", dongles.error().message);
       return 1;
     }
-    if (dongles->empty()) {
-      spdlog::info("no Crazyradio (1915:7777) found");
+    if (dongles->empty() && !o.json) {
+      std::printf("no Crazyradio (1915:7777) found\n");
     }
     for (const radio::DongleScan& s : *dongles) {
       const radio::DongleInfo& d = s.info;
-      std::printf("dongle %d: %s serial=%s firmware=%d.%02d bcdDevice=0x%04x inline=%s%s%s\n",
-                  d.index, radio::to_string(d.version.kind), d.serial.c_str(), d.version.major,
-                  d.version.minor, d.bcd_device, d.version.inline_mode ? "yes" : "no",
-                  d.open_error.empty() ? "" : " error=", d.open_error.c_str());
+      char firmware[16];
+      std::snprintf(firmware, sizeof firmware, "%d.%02d", d.version.major, d.version.minor);
+      if (o.json) {
+        print_json({{"type", "dongle"},
+                    {"index", d.index},
+                    {"kind", radio::to_string(d.version.kind)},
+                    {"serial", d.serial},
+                    {"firmware", firmware},
+                    {"bcd_device", d.bcd_device},
+                    {"inline", d.version.inline_mode},
+                    {"error", d.open_error.empty() ? json(nullptr) : json(d.open_error)}});
+      } else {
+        std::printf("dongle %d: %s serial=%s firmware=%s bcdDevice=0x%04x inline=%s%s%s\n", d.index,
+                    radio::to_string(d.version.kind), d.serial.c_str(), firmware, d.bcd_device,
+                    d.version.inline_mode ? "yes" : "no",
+                    d.open_error.empty() ? "" : " error=", d.open_error.c_str());
+      }
       if (!s.open_error.empty()) {
         spdlog::warn("dongle {}: {}", d.index, s.open_error);
       }
       for (const radio::RadioUri& uri : s.found) {
-        std::printf("radio://%d/%d/%s/%s\n", d.index, uri.channel, radio::to_string(uri.datarate),
-                    o.address.c_str());
+        char text[64];
+        std::snprintf(text, sizeof text, "radio://%d/%d/%s/%s", d.index, uri.channel,
+                      radio::to_string(uri.datarate), o.address.c_str());
+        if (o.json) {
+          print_json({{"type", "crazyflie"}, {"uri", text}, {"dongle", d.index}});
+        } else {
+          std::printf("%s\n", text);
+        }
         ++found;
       }
     }
   }
-  if (o.udp) {
+  if (!o.no_udp) {
     for (std::uint16_t port :
          radio::scan_udp(o.udp_host, kUdpScanFirstPort, kUdpScanPorts, kUdpScanTimeoutMs)) {
-      std::printf("udp://%s:%u\n", o.udp_host.c_str(), port);
+      const std::string uri = "udp://" + o.udp_host + ":" + std::to_string(port);
+      if (o.json) {
+        print_json({{"type", "crazyflie"}, {"uri", uri}, {"dongle", nullptr}});
+      } else {
+        std::printf("%s\n", uri.c_str());
+      }
       ++found;
     }
   }
-  spdlog::info("{} Crazyflie link(s) found", found);
+  if (!o.json) {
+    std::printf("%d Crazyflie link(s) found\n", found);
+  }
   return 0;
 }
 
@@ -201,6 +259,7 @@ struct PingOptions {
   CommonOptions common;
   int count = 10;
   int timeout_ms = 1000;
+  bool json = false;
 };
 
 int run_ping(const PingOptions& o) {
@@ -212,9 +271,14 @@ int run_ping(const PingOptions& o) {
   for (int id = 0; id < o.count; ++id) {
     const auto rtt_ns = radio::echo_round_trip(*link, static_cast<std::uint32_t>(id),
                                                request_options(o.timeout_ms));
+    const double rtt_ms =
+        rtt_ns ? static_cast<double>(*rtt_ns) / static_cast<double>(kNsPerMs) : 0.0;
     if (rtt_ns) {
-      const double rtt_ms = static_cast<double>(*rtt_ns) / static_cast<double>(kNsPerMs);
       rtts_ms.push_back(rtt_ms);
+    }
+    if (o.json) {
+      print_json({{"type", "echo"}, {"id", id}, {"rtt_ms", rtt_ns ? json(rtt_ms) : json(nullptr)}});
+    } else if (rtt_ns) {
       std::printf("echo id=%d rtt_ms=%.3f\n", id, rtt_ms);
     } else {
       std::printf("echo id=%d timeout\n", id);
@@ -224,6 +288,21 @@ int run_ping(const PingOptions& o) {
   double sum = 0.0;
   for (double r : rtts_ms) {
     sum += r;
+  }
+  if (o.json) {
+    json out = {{"type", "ping"},
+                {"sent", o.count},
+                {"received", received},
+                {"loss_pct", 100.0 * (o.count - static_cast<double>(received)) / o.count},
+                {"rtt_ms", nullptr}};
+    if (received > 0) {
+      out["rtt_ms"] = {{"min", *std::min_element(rtts_ms.begin(), rtts_ms.end())},
+                       {"avg", sum / static_cast<double>(received)},
+                       {"max", *std::max_element(rtts_ms.begin(), rtts_ms.end())}};
+    }
+    out["link"] = counters_json(link->counters());
+    print_json(out);
+    return received == static_cast<std::size_t>(o.count) ? 0 : 1;
   }
   std::printf("ping: sent=%d received=%zu loss_pct=%.1f", o.count, received,
               o.count == 0 ? 0.0 : 100.0 * (o.count - static_cast<double>(received)) / o.count);
@@ -243,6 +322,7 @@ int run_ping(const PingOptions& o) {
 struct VersionOptions {
   CommonOptions common;
   int timeout_ms = 1000;
+  bool json = false;
 };
 
 int run_version(const VersionOptions& o) {
@@ -256,8 +336,23 @@ int run_version(const VersionOptions& o) {
   }
   if (!id.protocol_version) {
     spdlog::error("no protocol version reply within {} ms", o.timeout_ms);
-    print_counters(link->counters());
+    if (o.json) {
+      print_json({{"type", "version"},
+                  {"protocol_version", nullptr},
+                  {"link", counters_json(link->counters())}});
+    } else {
+      print_counters(link->counters());
+    }
     return 1;
+  }
+  if (o.json) {
+    print_json({{"type", "version"},
+                {"protocol_version", *id.protocol_version},
+                {"firmware", id.firmware ? json(*id.firmware) : json(nullptr)},
+                {"device_type", id.device_type ? json(*id.device_type) : json(nullptr)},
+                {"banner", id.crazyflie_banner},
+                {"link", counters_json(link->counters())}});
+    return 0;
   }
   std::printf("protocol_version=%d\n", *id.protocol_version);
   std::printf("firmware=%s\n", id.firmware.value_or("unknown").c_str());
@@ -276,9 +371,14 @@ struct SetpointOptions {
   int thrust = 0;
   double rate_hz = 100.0;
   double duration_s = 1.0;
+  bool json = false;
 };
 
 int run_setpoint(const SetpointOptions& o) {
+  // Ctrl-C ends the streaming early, never the stop at its end (before the radio thread starts,
+  // so that it inherits the blocked signals).
+  const common::StopSignals stop;
+  const std::stop_token interrupted = stop.token();
   config::DaemonConfig daemon;
   radio::RadioConfig config;
   auto link = open_from(o.common, config, &daemon);
@@ -307,27 +407,43 @@ int run_setpoint(const SetpointOptions& o) {
   std::int64_t next_ns = drivers::platform::now_ns();
   long published = 0;
   long unlock_sent = 0;
-  for (; published < max_unlock_ticks && (published < unlock_ticks || unlock_sent == 0);
+  for (; !interrupted.stop_requested() && published < max_unlock_ticks &&
+         (published < unlock_ticks || unlock_sent == 0);
        ++published) {
     worker.publish_setpoint(unlock, next_ns);
     next_ns += period_ns;
     drivers::platform::sleep_until_ns(next_ns);
     unlock_sent = static_cast<long>(worker.status().setpoints_sent);
   }
-  if (unlock_sent == 0) {
+  if (unlock_sent == 0 && !interrupted.stop_requested()) {
     spdlog::error("no unlock setpoint was delivered in {} s: not sending thrust", kUnlockMaxS);
   }
-  for (long tick = 0; unlock_sent > 0 && tick < ticks; ++tick, ++published) {
+  for (long tick = 0; !interrupted.stop_requested() && unlock_sent > 0 && tick < ticks;
+       ++tick, ++published) {
     worker.publish_setpoint(command, next_ns);
     next_ns += period_ns;
     drivers::platform::sleep_until_ns(next_ns);
   }
-  // End with an explicit stop rather than going silent (docs/crtp.md §3.6).
+  if (interrupted.stop_requested()) {
+    spdlog::info("interrupted: sending the stop");
+  }
+  // End with an explicit stop rather than going silent (docs/crtp.md §3.6), interrupted or not.
   worker.publish_setpoint(crtp::encode_stop_setpoint(), drivers::platform::now_ns());
   (void)worker.enqueue(crtp::encode_notify_setpoints_stop());
   drivers::platform::sleep_until_ns(drivers::platform::now_ns() + 20 * period_ns);
   worker.stop();
   const radio::LinkStatus s = worker.status();
+  if (o.json) {
+    print_json({{"type", "setpoint"},
+                {"interrupted", interrupted.stop_requested()},
+                {"published", published + 1},
+                {"sent", s.setpoints_sent},
+                {"overwritten", s.setpoints_overwritten},
+                {"superseded", s.setpoints_superseded},
+                {"dropped", s.setpoints_dropped},
+                {"link", counters_json(s.counters)}});
+    return unlock_sent > 0 && s.setpoints_sent > 0 ? 0 : 1;
+  }
   std::printf("setpoints: published=%ld sent=%llu overwritten=%llu superseded=%llu dropped=%llu\n",
               published + 1, static_cast<unsigned long long>(s.setpoints_sent),
               static_cast<unsigned long long>(s.setpoints_overwritten),
@@ -337,14 +453,37 @@ int run_setpoint(const SetpointOptions& o) {
   return unlock_sent > 0 && s.setpoints_sent > 0 ? 0 : 1;
 }
 
-void add_common(CLI::App* cmd, CommonOptions& o) {
-  cmd->add_option(
-         "URI", o.uri,
-         "radio://DONGLE/CHANNEL/RATE/ADDRESS[?safelink=0|1&autoping=0|1] (DONGLE an index, * "
-         "or a serial; docs/crtp.md §9) or udp://HOST:PORT")
-      ->required();
+constexpr const char* kUriHelp =
+    "radio://DONGLE/CHANNEL/RATE/ADDRESS[?safelink=0|1&autoping=0|1] (DONGLE an index, * or a "
+    "serial; docs/crtp.md §9) or udp://HOST:PORT; left off: --config's [radio] uri";
+
+// The link is named on the command line or by --config: false (after saying so) when neither.
+bool names_a_link(const CommonOptions& o) {
+  if (o.uri.empty() && o.config.empty()) {
+    spdlog::error("no link: give a URI, or --config FILE whose [radio] uri names it");
+    return false;
+  }
+  return true;
+}
+
+// The positionals of a command that takes an optional URI before others ("[URI] NAME VALUE"):
+// the first, when it is a URI (it holds "://"), goes to `o.uri`.
+std::vector<std::string> take_uri(std::vector<std::string> args, CommonOptions& o) {
+  if (!args.empty() && args.front().find("://") != std::string::npos) {
+    o.uri = args.front();
+    args.erase(args.begin());
+  }
+  return args;
+}
+
+void add_config(CLI::App* cmd, CommonOptions& o) {
   cmd->add_option("--config", o.config, "Configuration file; its [radio] table sets the radio")
       ->check(CLI::ExistingFile);
+}
+
+void add_common(CLI::App* cmd, CommonOptions& o) {
+  cmd->add_option("URI", o.uri, kUriHelp);
+  add_config(cmd, o);
 }
 
 // ---- log and param
@@ -518,7 +657,8 @@ int run_log(const LogOptions& o) {
 
 struct ParamOptions {
   TocOptions toc;
-  std::string action;  // list, get, set
+  std::vector<std::string> args;  // the positionals: [URI] then the action's
+  std::string action;             // list, get, set
   std::string name;
   std::string value;
 };
@@ -567,7 +707,7 @@ int run_param(const ParamOptions& o) {
 }
 
 void add_toc_options(CLI::App* cmd, TocOptions& o) {
-  add_common(cmd, o.common);
+  add_config(cmd, o.common);
   cmd->add_option("--timeout-ms", o.timeout_ms, "Wait per request, resent meanwhile (default 1000)")
       ->check(CLI::Range(1, 60000));
   cmd->add_option("--cache-dir", o.cache_dir,
@@ -580,7 +720,9 @@ void add_log_param_commands(CLI::App* radio_cmd, int& exit_code) {
   CLI::App* l = radio_cmd->add_subcommand(
       "log", "Stream log variables (group.name, at most 26 bytes in all) until Ctrl-C");
   add_toc_options(l, log->toc);
-  l->add_option("VARIABLE", log->variables, "Log variables, e.g. pm.vbat stateEstimate.z")
+  l->add_option("VARIABLE", log->variables,
+                "[URI] then log variables, e.g. pm.vbat stateEstimate.z (URI: " +
+                    std::string(kUriHelp) + ")")
       ->required();
   l->add_option("--period-ms", log->period_ms, "Period, 10-2550 ms in steps of 10 (default 100)")
       ->check(CLI::Range(10, 2550));
@@ -589,27 +731,53 @@ void add_log_param_commands(CLI::App* radio_cmd, int& exit_code) {
   l->add_option("--duration", log->duration_s, "Stop after S seconds (default: never)")
       ->check(CLI::Range(0.0, 86400.0));
   l->add_flag("--json", log->json, "One JSON object per packet");
-  l->callback([log, &exit_code] { exit_code = run_log(*log); });
+  l->callback([log, &exit_code] {
+    log->variables = take_uri(log->variables, log->toc.common);
+    if (!names_a_link(log->toc.common) || log->variables.empty()) {
+      if (log->variables.empty()) {
+        spdlog::error("no log variable given");
+      }
+      exit_code = common::kExitUsage;
+      return;
+    }
+    exit_code = run_log(*log);
+  });
 
   auto param = std::make_shared<ParamOptions>();
   CLI::App* p =
       radio_cmd->add_subcommand("param", "List, read or write the Crazyflie's parameters");
   p->require_subcommand(1);
-  // Each action a subcommand with the TOC options; get and set name a parameter, set a value.
-  const auto action = [&](const char* name, const char* help) {
+  // Each action a subcommand with the TOC options and its positionals after an optional URI:
+  // list none, get a parameter's name, set a name and a value.
+  const auto action = [&](const char* name, const char* help, std::size_t names,
+                          const char* positional_help) {
     CLI::App* sub = p->add_subcommand(name, help);
     add_toc_options(sub, param->toc);
-    sub->callback([param, &exit_code, name] {
+    sub->add_option("ARGS", param->args, positional_help);
+    sub->callback([param, &exit_code, name, names] {
       param->action = name;
+      const std::vector<std::string> rest = take_uri(param->args, param->toc.common);
+      if (!names_a_link(param->toc.common) || rest.size() != names) {
+        if (rest.size() != names) {
+          spdlog::error("expected {} after the URI, got {} argument(s)",
+                        names == 0   ? "nothing"
+                        : names == 1 ? "a parameter's name"
+                                     : "a parameter's name and a value",
+                        rest.size());
+        }
+        exit_code = common::kExitUsage;
+        return;
+      }
+      param->name = names > 0 ? rest[0] : "";
+      param->value = names > 1 ? rest[1] : "";
       exit_code = run_param(*param);
     });
     return sub;
   };
-  action("list", "Every parameter: name, type, ro when read-only");
-  action("get", "Read one parameter")->add_option("NAME", param->name, "group.name")->required();
-  CLI::App* set = action("set", "Write one parameter; its echo is checked");
-  set->add_option("NAME", param->name, "group.name")->required();
-  set->add_option("VALUE", param->value, "The value (a number)")->required();
+  action("list", "Every parameter: name, type, ro when read-only", 0, "[URI]");
+  action("get", "Read one parameter", 1, "[URI] NAME (group.name)");
+  action("set", "Write one parameter; its echo is checked", 2,
+         "[URI] NAME VALUE (group.name, a number)");
 }
 
 }  // namespace
@@ -629,8 +797,11 @@ void add_radio_command(CLI::App& app, int& exit_code) {
       ->check(CLI::IsMember({"250K", "1M", "2M", "all"}));
   s->add_option("--address", scan->address, "Radio address, 10 hex digits (default E7E7E7E7E7)");
   s->add_option("--udp-host", scan->udp_host, "Host for the UDP scan (default 127.0.0.1)");
-  s->add_flag("!--no-udp", scan->udp, "Skip the UDP scan");
-  s->add_flag("!--no-radio", scan->radio, "Skip the Crazyradio scan");
+  s->add_flag("--no-udp", scan->no_udp, "Skip the UDP scan");
+  s->add_flag("--no-radio", scan->no_radio, "Skip the Crazyradio scan");
+  s->add_flag("--json", scan->json,
+              "One JSON object per line: each dongle (type dongle), each Crazyflie (type "
+              "crazyflie, its URI)");
   s->callback([scan, &exit_code] { exit_code = run_scan(*scan); });
 
   auto ping = std::make_shared<PingOptions>();
@@ -642,7 +813,10 @@ void add_radio_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(1, 100000));
   p->add_option("--timeout-ms", ping->timeout_ms, "Wait per echo (default 1000)")
       ->check(CLI::Range(1, 60000));
-  p->callback([ping, &exit_code] { exit_code = run_ping(*ping); });
+  p->add_flag("--json", ping->json, "One JSON object per echo, then the summary (type ping)");
+  p->callback([ping, &exit_code] {
+    exit_code = names_a_link(ping->common) ? run_ping(*ping) : common::kExitUsage;
+  });
 
   auto version = std::make_shared<VersionOptions>();
   CLI::App* v =
@@ -650,13 +824,17 @@ void add_radio_command(CLI::App& app, int& exit_code) {
   add_common(v, version->common);
   v->add_option("--timeout-ms", version->timeout_ms, "Wait per reply (default 1000)")
       ->check(CLI::Range(1, 60000));
-  v->callback([version, &exit_code] { exit_code = run_version(*version); });
+  v->add_flag("--json", version->json, "One JSON object");
+  v->callback([version, &exit_code] {
+    exit_code = names_a_link(version->common) ? run_version(*version) : common::kExitUsage;
+  });
 
   auto setpoint = std::make_shared<SetpointOptions>();
   CLI::App* sp = radio_cmd->add_subcommand(
       "setpoint",
       "Stream legacy roll/pitch/yaw-rate/thrust setpoints: first the thrust-zero unlock, last a "
-      "stop. cflib's signs: +roll right side down, +pitch nose down, +yawrate clockwise.");
+      "stop (Ctrl-C ends the stream early, still with the stop). cflib's signs: +roll right side "
+      "down, +pitch nose down, +yawrate clockwise.");
   add_common(sp, setpoint->common);
   sp->add_option("--roll", setpoint->roll_deg, "Roll, degrees")->check(CLI::Range(-90.0, 90.0));
   sp->add_option("--pitch", setpoint->pitch_deg, "Pitch, degrees")->check(CLI::Range(-90.0, 90.0));
@@ -669,7 +847,10 @@ void add_radio_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(1.0, 1000.0));
   sp->add_option("--duration", setpoint->duration_s, "Seconds of streaming (default 1)")
       ->check(CLI::Range(0.0, 600.0));
-  sp->callback([setpoint, &exit_code] { exit_code = run_setpoint(*setpoint); });
+  sp->add_flag("--json", setpoint->json, "The counts as one JSON object");
+  sp->callback([setpoint, &exit_code] {
+    exit_code = names_a_link(setpoint->common) ? run_setpoint(*setpoint) : common::kExitUsage;
+  });
 
   add_log_param_commands(radio_cmd, exit_code);
 }

@@ -19,6 +19,7 @@
 
 #include "core/proto/command/command.hpp"
 #include "core/proto/command/line_assembler.hpp"
+#include "daemon/common/cli_parse.hpp"
 #include "daemon/common/cli_reference.hpp"
 #include "daemon/common/guarded_main.hpp"
 
@@ -29,7 +30,6 @@ using nlohmann::json;
 
 constexpr int kExitOk = 0;
 constexpr int kExitRefused = 1;
-constexpr int kExitUsage = 2;
 constexpr int kExitNoDaemon = 3;
 constexpr const char* kDefaultSocket = "/run/fbpf/fbpfd.sock";
 constexpr std::size_t kReadChunkBytes = 4096;
@@ -340,13 +340,8 @@ int run(int argc, char** argv) {
   if (fbpf::common::print_reference_if_asked(argc, argv, app, "fbpfctl", "fbpfd(1), fbpf(1)")) {
     return 0;
   }
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::Success& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    (void)app.exit(e);
-    return kExitUsage;
+  if (const auto done = fbpf::common::parse_command_line(app, argc, argv, "fbpfctl")) {
+    return *done;  // help or version (0), an option error (2, common::kExitUsage)
   }
   request.id = 1;
   return run(request, options);

@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "daemon/common/cli_parse.hpp"
 #include "daemon/common/cli_reference.hpp"
 #include "daemon/common/config.hpp"
 #include "daemon/common/guarded_main.hpp"
@@ -47,7 +48,9 @@ int run(int argc, char** argv) {
   if (fbpf::common::print_reference_if_asked(argc, argv, app, "fbpfd", "fbpfctl(1), fbpf(1)")) {
     return 0;
   }
-  CLI11_PARSE(app, argc, argv);
+  if (const auto done = fbpf::common::parse_command_line(app, argc, argv, "fbpfd")) {
+    return *done;  // help or version (0), an option error (2, as a bad configuration)
+  }
 
   // Under systemd straight to the journal with structured fields, else readable lines.
   fbpf::daemon::set_up_logging(verbosity >= 2   ? spdlog::level::trace

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -83,6 +84,35 @@ TEST(RadioTool, SetpointStreamsUnlockThenStops) {
   EXPECT_GT(cf.setpoints(), 0);
   EXPECT_EQ(cf.stops(), 1);
   // The zero-thrust unlock first, the commanded thrust, then the stop and its notification.
+  EXPECT_EQ(cf.commander_log(), "USXN");
+}
+
+// Ctrl-C while streaming: the tool still sends the stop and its notification (issue 19, point 5).
+TEST(RadioTool, SetpointInterruptedStillSendsTheStop) {
+  UdpCrazyflie cf;
+  const std::string uri = "udp://127.0.0.1:" + std::to_string(cf.port());
+  const std::string tool = fbpf_tool();
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::execl(tool.c_str(), tool.c_str(), "radio", "setpoint", uri.c_str(), "--thrust", "20000",
+            "--duration", "600", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  // Well into the commanded thrust (the unlock is 10 setpoints at 100 Hz), then Ctrl-C.
+  for (int i = 0; i < 20000 && cf.setpoints() < 30; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  EXPECT_GE(cf.setpoints(), 30);
+  ASSERT_EQ(::kill(pid, SIGINT), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << "ended by the signal, without the stop";
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  for (int i = 0; i < 5000 && cf.stops() == 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  EXPECT_EQ(cf.stops(), 1);
   EXPECT_EQ(cf.commander_log(), "USXN");
 }
 
