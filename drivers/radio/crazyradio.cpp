@@ -194,8 +194,10 @@ Expected<std::unique_ptr<Crazyradio>> Crazyradio::open(UsbContext& usb, const Ra
     }
     libusb_device_handle* handle = nullptr;
     if (const int rc = libusb_open(found[i].device, &handle); rc != 0) {
-      last_error = std::string("cannot open Crazyradio: ") + libusb_error_name(rc) +
-                   (rc == LIBUSB_ERROR_ACCESS ? " (install systemd/70-fbpf.rules; README, \"Device access\")" : "");
+      last_error =
+          std::string("cannot open Crazyradio: ") + libusb_error_name(rc) +
+          (rc == LIBUSB_ERROR_ACCESS ? " (install systemd/70-fbpf.rules; README, \"Device access\")"
+                                     : "");
       continue;
     }
     DongleInfo info = describe(found[i], static_cast<int>(i), handle);
@@ -226,7 +228,10 @@ Expected<std::unique_ptr<Crazyradio>> Crazyradio::open(UsbContext& usb, const Ra
     return make_error("no free Crazyradio among the " + std::to_string(found.size()) + " found (" +
                       last_error + ")");
   }
-  if (found.empty() || uri.dongle_index >= static_cast<int>(found.size())) {
+  if (found.empty()) {
+    return make_error("no Crazyradio (1915:7777) found");  // whichever dongle the URI named
+  }
+  if (uri.dongle_index >= static_cast<int>(found.size())) {
     return make_error("no Crazyradio number " + std::to_string(uri.dongle_index) + " (" +
                       std::to_string(found.size()) + " found)");
   }

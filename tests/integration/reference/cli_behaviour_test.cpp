@@ -105,6 +105,19 @@ TEST(CliBehaviour, ConfigFillsTheUriLeftOff) {
   std::remove(config.c_str());
 }
 
+// Without a dongle every radio:// form says there is none (not "number -1" for radio://*).
+TEST(CliBehaviour, WithoutADongleTheRadioCommandsSaySo) {
+  for (const char* uri :
+       {"radio://*/80/2M/E7E7E7E7E7", "radio://0", "radio://0/80/2m/e7e7e7e7e7"}) {
+    const Outcome o = run(tool("fbpf") + " radio version '" + uri + "'");
+    if (o.status == 0) {
+      continue;  // a Crazyradio is plugged in
+    }
+    EXPECT_EQ(o.status, 1) << uri << "\n" << o.out;
+    EXPECT_EQ(o.out, "fbpf radio: error: no Crazyradio (1915:7777) found\n") << uri;
+  }
+}
+
 // Without hardware a probe says on stdout what it found; a scan prints one JSON object per
 // device (none here) and its text summary otherwise.
 TEST(CliBehaviour, WithoutHardwareTheFindingIsOnStdout) {
