@@ -15,6 +15,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include "core/vision/tracker.hpp"
 #include "daemon/common/camera_calibration.hpp"
@@ -270,6 +271,8 @@ int run_track(const TrackOptions& o) {
   double inlier_sum = 0.0;
   int inlier_min = std::numeric_limits<int>::max();
   long frames = 0;
+  // The running count only on a terminal (a log or a pipe gets no carriage returns).
+  const bool progress = !o.json && ::isatty(STDERR_FILENO) == 1;
   long lost_frames = 0;
   double detect_ms = 0.0, track_ms = 0.0, model_ms = 0.0;
   for (; have && (o.max_frames < 0 || frames < o.max_frames);
@@ -295,17 +298,19 @@ int run_track(const TrackOptions& o) {
     track_ms += static_cast<double>(r.times.track_ns) * 1e-6;
     model_ms += static_cast<double>(r.times.model_ns) * 1e-6;
     ++frames;
-    if (!o.json && frames % 10 == 0) {
+    if (progress && frames % 10 == 0) {
       std::cerr << "\rframe " << frames << "  inliers " << r.inlier_count << "  " << std::flush;
     }
   }
   if (!read_error.empty()) {
-    std::cerr << "\nfbpf track: " << read_error << '\n';
+    std::cerr << (progress ? "\n" : "") << "fbpf track: " << read_error << '\n';
     return 2;
   }
   const long tested = std::max<long>(1, static_cast<long>(total_ms.size()) - 1);
-  if (!o.json) {
+  if (progress) {
     std::cerr << '\n';
+  }
+  if (!o.json) {
     const double n = static_cast<double>(std::max<std::size_t>(1, total_ms.size()));
     std::printf("frames %ld (rejected %llu)\n", frames,
                 static_cast<unsigned long long>(tracker->frames_rejected()));

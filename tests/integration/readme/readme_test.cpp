@@ -334,6 +334,7 @@ TEST(Readme, EveryToolCommandLineRunsAsTheReadmeSays) {
     }
     const Outcome r = run_in(scratch.dir(), command);
     check->second(r, scratch.dir());
+    EXPECT_EQ(r.out.find('\r'), std::string::npos) << "progress drawn on a pipe:\n" << r.out;
     if (!line.expected.empty()) {
       EXPECT_NE(r.out.find(line.expected), std::string::npos)
           << "the README says it prints \"" << line.expected << "\"; it printed:\n"

@@ -1,6 +1,6 @@
 fbpf_test(NAME test_closed_loop
   SOURCES closed_loop_test.cpp
-  LIBS fbpf::world fbpf::platform
+  LIBS fbpf::world fbpf::platform nlohmann_json::nlohmann_json
   LABELS integration
   TIMEOUT 300
   DEPENDS fbpf)

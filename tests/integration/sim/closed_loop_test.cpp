@@ -10,10 +10,12 @@
 #include <utility>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "daemon/world/modes.hpp"
 #include "daemon/world/paper_setup.hpp"
 #include "drivers/platform/read_file.hpp"
+#include "tests/support/run_command.hpp"
 
 namespace fbpf::world {
 namespace {
@@ -151,7 +153,21 @@ TEST(ClosedLoop, ExperimentToolIsDeterministicPerSeed) {
                            (kSource / "tests/integration/sim/short.toml").string() +
                            " --trials 2 --modes straight,fbpf --seed 5 --timeout 20 --out ";
   ASSERT_EQ(std::system((base + (out / "a").string() + " > /dev/null 2>&1").c_str()), 0);
-  ASSERT_EQ(std::system((base + (out / "b").string() + " > /dev/null 2>&1").c_str()), 0);
+  // The second run prints its summary as JSON (issue 19, point 5), and only that, on stdout.
+  int status = -1;
+  const std::string printed =
+      test::run_command(base + (out / "b").string() + " --json", status, /*with_stderr=*/true);
+  ASSERT_EQ(status, 0) << printed;
+  ASSERT_GT(printed.size(), 1U);
+  const std::string body = printed.substr(0, printed.size() - 1);
+  const auto report = nlohmann::json::parse(body.substr(body.rfind('\n') + 1));
+  EXPECT_EQ(report["trials"], 4);
+  EXPECT_EQ(report["seed"], 5);
+  ASSERT_EQ(report["modes"].size(), 2U);
+  EXPECT_EQ(report["modes"][0]["mode"], "straight");
+  EXPECT_EQ(report["modes"][1]["trials"], 2);
+  EXPECT_EQ(report["results"][1], (out / "b" / "samples.csv").string());
+  EXPECT_EQ(printed.find('\r'), std::string::npos) << "a progress bar on a pipe";
   const std::string a = slurp(out / "a" / "trials.csv");
   EXPECT_EQ(a.rfind("mode,trial,seed,reached,localized,min_inliers,time_s,path_m", 0), 0U);
   EXPECT_EQ(a, slurp(out / "b" / "trials.csv"));
