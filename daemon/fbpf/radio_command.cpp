@@ -659,6 +659,7 @@ struct ParamOptions {
   TocOptions toc;
   std::vector<std::string> args;  // the positionals: [URI] then the action's
   std::string action;             // list, get, set
+  bool json = false;
   std::string name;
   std::string value;
 };
@@ -673,9 +674,14 @@ int run_param(const ParamOptions& o) {
   if (o.action == "list") {
     for (const crtp::TocEntry& e : toc->entries()) {
       const auto type = crtp::decode_param_type(e.type);
-      std::printf("%s %s%s\n", e.full_name().c_str(),
-                  type ? crtp::to_string(type->type) : "unknown",
-                  type && type->read_only ? " ro" : "");
+      const char* type_name = type ? crtp::to_string(type->type) : "unknown";
+      if (o.json) {
+        print_json(
+            {{"name", e.full_name()}, {"type", type_name}, {"read_only", type && type->read_only}});
+      } else {
+        std::printf("%s %s%s\n", e.full_name().c_str(), type_name,
+                    type && type->read_only ? " ro" : "");
+      }
     }
     return 0;
   }
@@ -700,6 +706,10 @@ int run_param(const ParamOptions& o) {
   if (!result) {
     spdlog::error("{}", result.error().message);
     return 1;
+  }
+  if (o.json) {
+    print_json({{"name", o.name}, {"value", crtp::param_value_as_double(*result)}});
+    return 0;
   }
   std::printf("%s=%s\n", o.name.c_str(),
               format_value(crtp::param_value_as_double(*result)).c_str());
@@ -754,6 +764,8 @@ void add_log_param_commands(CLI::App* radio_cmd, int& exit_code) {
     CLI::App* sub = p->add_subcommand(name, help);
     add_toc_options(sub, param->toc);
     sub->add_option("ARGS", param->args, positional_help);
+    sub->add_flag("--json", param->json,
+                  "One JSON object per line: per parameter (list), the value (get, set)");
     sub->callback([param, &exit_code, name, names] {
       param->action = name;
       const std::vector<std::string> rest = take_uri(param->args, param->toc.common);

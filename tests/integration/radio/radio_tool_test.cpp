@@ -133,6 +133,18 @@ TEST(RadioTool, ScanFindsTheFakeDongleAndItsCrazyflie) {
   EXPECT_NE(out.find("dongle 0: Crazyradio 2.0 serial=FBPF0007 firmware=5.04"), std::string::npos)
       << out;
   EXPECT_NE(out.find("radio://0/80/2M/E7E7E7E7E7"), std::string::npos) << out;
+  // --json: one object per device, the dongle then the Crazyflie it hears (issue 19, point 5).
+  const std::string json = run(fbpf_tool() + " radio scan --no-udp --json", status);
+  EXPECT_EQ(status, 0) << json;
+  EXPECT_EQ(json.rfind("{\"type\":\"dongle\",\"index\":0,\"kind\":\"Crazyradio 2.0\",\"serial\":"
+                       "\"FBPF0007\",\"firmware\":\"5.04\"",
+                       0),
+            0U)
+      << json;
+  EXPECT_NE(
+      json.find("\n{\"type\":\"crazyflie\",\"uri\":\"radio://0/80/2M/E7E7E7E7E7\",\"dongle\":0}\n"),
+      std::string::npos)
+      << json;
   const std::string version =
       run(fbpf_tool() + " radio version radio://0/80/2M/E7E7E7E7E7", status);
   EXPECT_EQ(status, 0) << version;
@@ -274,6 +286,15 @@ TEST(RadioTool, ParamListGetAndSetOverUdp) {
             "stabilizer.estimator=2\n");
   EXPECT_EQ(status, 0);
   EXPECT_EQ(cf.param("stabilizer.estimator"), 2.0);
+  // --json (issue 19, point 5): one object per parameter, the value read or written.
+  const std::string listed = run(tool + "list" + uri + cache_arg + " --json", status);
+  EXPECT_EQ(status, 0);
+  EXPECT_NE(
+      listed.find("{\"name\":\"firmware.revision0\",\"type\":\"uint32_t\",\"read_only\":true}\n"),
+      std::string::npos)
+      << listed;
+  EXPECT_EQ(run(tool + "get" + uri + " stabilizer.estimator --json" + cache_arg, status),
+            "{\"name\":\"stabilizer.estimator\",\"value\":2.0}\n");
   EXPECT_EQ(run(tool + "set" + uri + " locSrv.extPosStdDev 0.005" + cache_arg, status),
             "locSrv.extPosStdDev=0.00499999989\n");  // the float it became
   EXPECT_EQ(status, 0);
