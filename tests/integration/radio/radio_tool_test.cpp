@@ -295,6 +295,18 @@ TEST(RadioTool, ParamListGetAndSetOverUdp) {
       << listed;
   EXPECT_EQ(run(tool + "get" + uri + " stabilizer.estimator --json" + cache_arg, status),
             "{\"name\":\"stabilizer.estimator\",\"value\":2.0}\n");
+  // The URI left off: --config's [radio] uri names the link (issue 19, point 5).
+  std::filesystem::create_directories(cache.path());
+  const std::string config = cache.path() + "/radio.toml";
+  std::FILE* file = std::fopen(config.c_str(), "w");
+  ASSERT_NE(file, nullptr);
+  std::fprintf(file, "[radio]\nuri = \"%s\"\n", uri.substr(1).c_str());
+  std::fclose(file);
+  EXPECT_EQ(run(tool + "get stabilizer.estimator --config " + config + cache_arg, status),
+            "stabilizer.estimator=2\n");
+  EXPECT_EQ(status, 0);
+  (void)run(tool + "get" + cache_arg, status);
+  EXPECT_EQ(status, 2) << "neither a URI nor --config: a usage error";
   EXPECT_EQ(run(tool + "set" + uri + " locSrv.extPosStdDev 0.005" + cache_arg, status),
             "locSrv.extPosStdDev=0.00499999989\n");  // the float it became
   EXPECT_EQ(status, 0);
