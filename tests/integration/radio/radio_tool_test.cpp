@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -86,6 +87,35 @@ TEST(RadioTool, SetpointStreamsUnlockThenStops) {
   EXPECT_EQ(cf.commander_log(), "USXN");
 }
 
+// Ctrl-C while streaming: the tool still sends the stop and its notification (issue 19, point 5).
+TEST(RadioTool, SetpointInterruptedStillSendsTheStop) {
+  UdpCrazyflie cf;
+  const std::string uri = "udp://127.0.0.1:" + std::to_string(cf.port());
+  const std::string tool = fbpf_tool();
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::execl(tool.c_str(), tool.c_str(), "radio", "setpoint", uri.c_str(), "--thrust", "20000",
+            "--duration", "600", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  // Well into the commanded thrust (the unlock is 10 setpoints at 100 Hz), then Ctrl-C.
+  for (int i = 0; i < 20000 && cf.setpoints() < 30; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  EXPECT_GE(cf.setpoints(), 30);
+  ASSERT_EQ(::kill(pid, SIGINT), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << "ended by the signal, without the stop";
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  for (int i = 0; i < 5000 && cf.stops() == 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  EXPECT_EQ(cf.stops(), 1);
+  EXPECT_EQ(cf.commander_log(), "USXN");
+}
+
 TEST(RadioTool, BadUriIsAnError) {
   int status = 0;
   (void)run(fbpf_tool() + " radio version radio://0/300", status);
@@ -103,6 +133,18 @@ TEST(RadioTool, ScanFindsTheFakeDongleAndItsCrazyflie) {
   EXPECT_NE(out.find("dongle 0: Crazyradio 2.0 serial=FBPF0007 firmware=5.04"), std::string::npos)
       << out;
   EXPECT_NE(out.find("radio://0/80/2M/E7E7E7E7E7"), std::string::npos) << out;
+  // --json: one object per device, the dongle then the Crazyflie it hears (issue 19, point 5).
+  const std::string json = run(fbpf_tool() + " radio scan --no-udp --json", status);
+  EXPECT_EQ(status, 0) << json;
+  EXPECT_EQ(json.rfind("{\"type\":\"dongle\",\"index\":0,\"kind\":\"Crazyradio 2.0\",\"serial\":"
+                       "\"FBPF0007\",\"firmware\":\"5.04\"",
+                       0),
+            0U)
+      << json;
+  EXPECT_NE(
+      json.find("\n{\"type\":\"crazyflie\",\"uri\":\"radio://0/80/2M/E7E7E7E7E7\",\"dongle\":0}\n"),
+      std::string::npos)
+      << json;
   const std::string version =
       run(fbpf_tool() + " radio version radio://0/80/2M/E7E7E7E7E7", status);
   EXPECT_EQ(status, 0) << version;
@@ -244,6 +286,27 @@ TEST(RadioTool, ParamListGetAndSetOverUdp) {
             "stabilizer.estimator=2\n");
   EXPECT_EQ(status, 0);
   EXPECT_EQ(cf.param("stabilizer.estimator"), 2.0);
+  // --json (issue 19, point 5): one object per parameter, the value read or written.
+  const std::string listed = run(tool + "list" + uri + cache_arg + " --json", status);
+  EXPECT_EQ(status, 0);
+  EXPECT_NE(
+      listed.find("{\"name\":\"firmware.revision0\",\"type\":\"uint32_t\",\"read_only\":true}\n"),
+      std::string::npos)
+      << listed;
+  EXPECT_EQ(run(tool + "get" + uri + " stabilizer.estimator --json" + cache_arg, status),
+            "{\"name\":\"stabilizer.estimator\",\"value\":2.0}\n");
+  // The URI left off: --config's [radio] uri names the link (issue 19, point 5).
+  std::filesystem::create_directories(cache.path());
+  const std::string config = cache.path() + "/radio.toml";
+  std::FILE* file = std::fopen(config.c_str(), "w");
+  ASSERT_NE(file, nullptr);
+  std::fprintf(file, "[radio]\nuri = \"%s\"\n", uri.substr(1).c_str());
+  std::fclose(file);
+  EXPECT_EQ(run(tool + "get stabilizer.estimator --config " + config + cache_arg, status),
+            "stabilizer.estimator=2\n");
+  EXPECT_EQ(status, 0);
+  (void)run(tool + "get" + cache_arg, status);
+  EXPECT_EQ(status, 2) << "neither a URI nor --config: a usage error";
   EXPECT_EQ(run(tool + "set" + uri + " locSrv.extPosStdDev 0.005" + cache_arg, status),
             "locSrv.extPosStdDev=0.00499999989\n");  // the float it became
   EXPECT_EQ(status, 0);
