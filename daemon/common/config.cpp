@@ -416,6 +416,10 @@ void read_daemon(TableReader& t, DaemonConfig& d) {
   if (d.reopen_max_ms < d.reopen_min_ms) {
     t.fail("reopen_max_ms", "must be >= reopen_min_ms");
   }
+  t.string("log_dir", d.log_dir);
+  if (d.log_dir.empty()) {
+    t.fail("log_dir", "must not be empty (\"off\" writes no flight log)");
+  }
   const std::pair<std::string_view, drivers::platform::ThreadOptions*> threads[] = {
       {"capture", &d.capture}, {"vision", &d.vision}, {"control", &d.control},
       {"radio", &d.radio},     {"mocap", &d.mocap},   {"command", &d.command},

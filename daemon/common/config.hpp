@@ -51,6 +51,9 @@ struct DaemonConfig {
   // the maximum.
   std::int64_t reopen_min_ms = 250;
   std::int64_t reopen_max_ms = 5'000;
+  // The flight log (docs/flight-log.md): one MCAP file a flight in this directory. "auto": the
+  // service's $LOGS_DIRECTORY (systemd's LogsDirectory=) when set, else none; "off": none.
+  std::string log_dir = "auto";
   drivers::platform::ThreadOptions capture{.name = "capture", .fifo_priority = 70, .cpu = 2};
   drivers::platform::ThreadOptions vision{.name = "vision", .fifo_priority = 60, .cpu = 3};
   drivers::platform::ThreadOptions control{.name = "control", .fifo_priority = 80, .cpu = 1};

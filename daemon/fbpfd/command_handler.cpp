@@ -43,6 +43,19 @@ control::CommandKind control_kind(CommandKind kind) {
   }
 }
 
+// To the flight log (flight_log.hpp), with the peer; newest dropped and counted when full.
+void log_command(DaemonCore& d, OperatorCommand& c, const Peer& peer) {
+  if (!d.flight_log_on) {
+    return;
+  }
+  c.t_ns = drivers::platform::now_ns();
+  c.uid = peer.uid;
+  c.pid = peer.pid;
+  if (!d.operator_commands.try_push(c)) {
+    d.operator_commands_dropped.add();
+  }
+}
+
 std::optional<std::string> flight_command(DaemonCore& d, const command::Request& r,
                                           const Peer& peer, ClientId client) {
   control::Command c;
@@ -69,6 +82,16 @@ std::optional<std::string> flight_command(DaemonCore& d, const command::Request&
                                  "the control thread's command queue is full; try again");
   }
   d.pending[c.id] = {client, r.id, r.kind, drivers::platform::now_ns()};
+  OperatorCommand logged;
+  logged.kind = r.kind;
+  logged.command_id = c.id;
+  logged.x_m = r.x_m;
+  logged.y_m = r.y_m;
+  logged.has_z = r.kind == CommandKind::kGoTo && r.z_m.has_value();
+  logged.z_m = logged.has_z ? *r.z_m : 0.0;
+  logged.has_height = r.kind == CommandKind::kTakeOff && r.height_m.has_value();
+  logged.height_m = logged.has_height ? *r.height_m : 0.0;
+  log_command(d, logged, peer);
   spdlog::info("command {} from uid {} (pid {})", command::command_name(r.kind), peer.uid,
                peer.pid);
   return std::nullopt;  // answered when the control thread has stepped it
@@ -105,6 +128,11 @@ std::optional<std::string> set(DaemonCore& d, const command::Request& r, const P
   }
   d.tuning = *next;
   const nlohmann::json value = tuning_object(d.tuning).at(r.key);
+  OperatorCommand logged;
+  logged.kind = r.kind;
+  r.key.copy(logged.key.data(), logged.key.size() - 1);
+  logged.value = value.get<double>();
+  log_command(d, logged, peer);
   spdlog::info("set {} = {} by uid {} (pid {})", r.key, value.dump(), peer.uid, peer.pid);
   return command::encode_ok(r.id, {{"key", r.key}, {"value", value}});
 }

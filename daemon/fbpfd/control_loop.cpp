@@ -101,8 +101,67 @@ void note_navigation(ControlLocal& c, const control::StepOutput& out,
   n.end_ns = t_ns;
 }
 
-void publish_snapshot(DaemonCore& d, const ControlLocal& c, const control::StepOutput& out,
-                      std::int64_t t_ns, std::int64_t step_ns) {
+// The step for the flight log (flight_log.hpp): newest dropped and counted when the ring is full.
+void push_flight_sample(DaemonCore& d, const ControlSnapshot& s, const control::StepOutput& out,
+                        const ControlLocal& c, bool new_pose, bool new_vision) {
+  FlightSample& f = d.flight_sample;
+  f.t_ns = s.t_ns;
+  f.state = s.state;
+  f.sub_state = s.sub_state;
+  f.failsafes = s.failsafes;
+  f.pose_valid = s.pose_valid;
+  std::copy_n(s.position_m, 3, f.position_m);
+  std::copy_n(s.velocity_mps, 3, f.velocity_mps);
+  f.yaw_rad = s.yaw_rad;
+  std::copy_n(s.position_sp_m, 3, f.position_sp_m);
+  std::copy_n(s.velocity_sp_mps, 3, f.velocity_sp_mps);
+  std::copy_n(s.goal_velocity_mps, 2, f.goal_velocity_mps);
+  copy2(out.telemetry.feature_action, f.feature_action);
+  f.feature_present = out.telemetry.feature_present;
+  std::copy_n(s.blended, 2, f.blended);
+  f.lambda = s.lambda;
+  f.goal_distance_m = s.goal_distance_m;
+  f.step_ns = s.step_ns;
+  f.setpoint_kind = s.setpoint_kind;
+  f.roll_rad = s.roll_rad;
+  f.pitch_rad = s.pitch_rad;
+  f.yaw_rate_rad_s = s.yaw_rate_rad_s;
+  f.thrust = s.thrust;
+  std::copy_n(s.velocity_cmd_mps, 3, f.velocity_cmd_mps);
+  f.new_pose = new_pose;
+  if (new_pose) {
+    f.pose = c.pose_raw;
+  }
+  f.new_vision = new_vision;
+  if (new_vision) {
+    const VisionResult& v = d.vision_local;
+    f.vision_stamp_ns = v.stamp_ns;
+    f.vision_published_ns = v.published_ns;
+    f.vision_process_ns = v.process_ns;
+    f.vision_frame_index = v.frame_index;
+    f.vision_sequence = v.sequence;
+    f.inliers = v.inliers;
+    f.tracked = v.tracked;
+    f.detected = v.detected;
+    f.vision_lost = v.lost;
+  }
+  f.event_count = 0;
+  f.events_dropped = 0;
+  for (const control::Event& e : out.events) {
+    if (f.event_count < f.events.size()) {
+      f.events[f.event_count++] = e;
+    } else {
+      ++f.events_dropped;
+    }
+  }
+  if (!d.flight_samples.try_push(f)) {
+    d.flight_samples_dropped.add();
+  }
+}
+
+ControlSnapshot publish_snapshot(DaemonCore& d, const ControlLocal& c,
+                                 const control::StepOutput& out, std::int64_t t_ns,
+                                 std::int64_t step_ns) {
   ControlSnapshot s;
   s.t_ns = t_ns;
   s.state = out.state;
@@ -142,6 +201,7 @@ void publish_snapshot(DaemonCore& d, const ControlLocal& c, const control::StepO
   s.step_events_dropped = c.step_events_dropped;
   s.step_ns = step_ns;
   d.snapshot.publish(s);
+  return s;
 }
 
 // The command this tick: motors off and the shutdown's landing win over the operator's.
@@ -225,7 +285,10 @@ void run_control(DaemonCore& d, const std::stop_token& stop) {
             core::proto::crtp::encode_external_pose(core::adapters::external_pose(c.pose)), t);
       }
     }
-    publish_snapshot(d, c, out, t, step_ns);
+    const ControlSnapshot snapshot = publish_snapshot(d, c, out, t, step_ns);
+    if (d.flight_log_on) {
+      push_flight_sample(d, snapshot, out, c, new_pose, new_vision);
+    }
     // The events after the snapshot: whoever answers a command from them reads a state at least
     // as new as the step that took it.
     for (const control::Event& e : out.events) {

@@ -1,6 +1,8 @@
 #include "daemon/fbpfd/daemon.hpp"
 
 #include <chrono>
+#include <fstream>
+#include <sstream>
 #include <thread>
 
 #include <spdlog/spdlog.h>
@@ -135,6 +137,24 @@ Expected<std::unique_ptr<Daemon>> Daemon::create(DaemonOptions options) {
   d.radio_slot = {.kind = platform::DeviceKind::kRadio, .uri = d.radio_uri};
   d.mocap_slot = {.kind = platform::DeviceKind::kMocap, .uri = d.mocap_uri};
   d.camera_slot = {.kind = platform::DeviceKind::kCamera, .uri = d.camera_uri};
+  if (!d.config_path.empty()) {
+    std::ifstream in(d.config_path);
+    std::ostringstream text;
+    text << in.rdbuf();
+    d.config_text = text.str();
+  }
+  auto log_dir = resolve_log_dir(d.config.daemon.log_dir);
+  if (!log_dir) {
+    return Unexpected(log_dir.error());
+  }
+  d.flight_log = make_flight_log(d, *log_dir);
+  d.flight_log_on = d.flight_log != nullptr;
+  if (d.flight_log_on) {
+    spdlog::info("flight log: one file a flight in {}", log_dir->string());
+  } else {
+    spdlog::info("flight log: off ([daemon] log_dir = \"{}\"{})", d.config.daemon.log_dir,
+                 d.config.daemon.log_dir == "auto" ? ", and no $LOGS_DIRECTORY" : "");
+  }
 
   const config::DaemonConfig& dc = d.config.daemon;
   CommandServerOptions server;

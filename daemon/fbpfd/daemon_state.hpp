@@ -39,6 +39,7 @@
 #include "core/vision/tracker.hpp"
 #include "daemon/common/config.hpp"
 #include "daemon/fbpfd/command_server.hpp"
+#include "daemon/fbpfd/flight_log.hpp"
 #include "daemon/fbpfd/notify.hpp"
 #include "drivers/camera/camera.hpp"
 #include "drivers/camera/capture_thread.hpp"
@@ -173,6 +174,7 @@ struct Rates {
 struct DaemonCore {
   config::Config config;
   std::filesystem::path config_path;
+  std::string config_text;  // the file as read at start-up (for the flight log's /config)
   core::vision::CameraModel camera_model = core::vision::CameraModel::ideal(2, 2);
   std::string radio_uri, mocap_uri, camera_uri;
   std::int64_t started_ns = 0;
@@ -185,6 +187,12 @@ struct DaemonCore {
   core::rt::SpscRing<Tuning> tunings{8};              // command → control
   core::rt::SpscRing<control::Event> events{256};     // control → command
   core::rt::Counter events_dropped;                   // written by control
+  // The flight log (flight_log.hpp), when [daemon] log_dir names a directory.
+  bool flight_log_on = false;                                 // set before the threads start
+  core::rt::SpscRing<FlightSample> flight_samples{1024};      // control → log (10 s)
+  core::rt::Counter flight_samples_dropped;                   // written by control
+  core::rt::SpscRing<OperatorCommand> operator_commands{64};  // command → log
+  core::rt::Counter operator_commands_dropped;                // written by command
 
   // ---- devices: created by the log thread, read by RT threads once published ----
   std::unique_ptr<drivers::radio::RadioWorker> radio;
@@ -200,6 +208,7 @@ struct DaemonCore {
   mutable std::mutex devices_mutex;  // log and command threads only
   DeviceSlot radio_slot, camera_slot, mocap_slot;
   Rates rates;                                                  // under devices_mutex
+  FlightLogStatus flight_log_status;                            // under devices_mutex
   std::vector<drivers::platform::ThreadReport> device_threads;  // under devices_mutex
 
   // ---- threads ----
@@ -214,6 +223,7 @@ struct DaemonCore {
   std::optional<control::FlightController> controller;
   drivers::platform::PeriodicLoop control_loop{{.period_ns = kControlPeriodNs}};
   VisionResult vision_local;                // the control thread's copy of the newest result
+  FlightSample flight_sample;               // filled each step for the flight log
   std::vector<core::pf::Feature> features;  // reserved to kMaxVisionFeatures
   core::rt::LatencyHistogram step_time;
   // Shutdown requests, from the main thread.
@@ -237,6 +247,7 @@ struct DaemonCore {
   std::uint64_t last_vision_frames = 0, last_camera_frames = 0, last_control_cycles = 0,
                 last_mocap_frames = 0, last_setpoints = 0, last_poses = 0;
   std::int64_t last_rates_ns = 0;
+  FlightLogPtr flight_log;   // null: no flight log
   ServiceNotifier notifier;  // update() here; ready() and stopping() from the main thread
 };
 
@@ -247,6 +258,7 @@ void run_log(DaemonCore& d, const std::stop_token& stop);
 void run_command(DaemonCore& d, const std::stop_token& stop);
 
 // Status and telemetry (status.cpp).
+[[nodiscard]] nlohmann::json flight_log_object(const FlightLogStatus& s);
 // `command_stats`: the command server's counters, which only the command thread may read (the
 // main and log threads pass false: systemd's STATUS= line needs none of them).
 [[nodiscard]] nlohmann::json status_object(const DaemonCore& d, bool command_stats = true);

@@ -1,6 +1,7 @@
 // fbpfd's log thread (daemon/fbpfd/daemon_state.hpp): opens each device when it appears, with
 // back-off, and hands it to its RT thread; logs driver events; measures the rates once a second;
-// keeps systemd's STATUS= current and feeds its watchdog while the control loop steps (notify.hpp).
+// keeps systemd's STATUS= current and feeds its watchdog while the control loop steps (notify.hpp);
+// writes the flight log (flight_log.hpp).
 // A normal thread: it may block (a NatNet connect waits for the server's answer), allocate and log.
 #include <algorithm>
 #include <cmath>
@@ -226,6 +227,7 @@ void run_log(DaemonCore& d, const std::stop_token& stop) {
     }
     log_mocap_events(d);
     measure_rates(d, platform::now_ns());
+    flight_log_turn(d, platform::now_ns());
     if (const std::int64_t t = platform::now_ns(); d.notifier.active()) {
       d.notifier.update(t, d.control_loop.stats().cycles,
                         d.notifier.status_due(t)
@@ -234,6 +236,7 @@ void run_log(DaemonCore& d, const std::stop_token& stop) {
     }
     nap(stop, kTurnNs);
   }
+  flight_log_stop(d);
 }
 
 }  // namespace fbpf::daemon

@@ -185,9 +185,11 @@ json status_object(const DaemonCore& d, bool command_stats) {
 
   json devices = json::array();
   Rates rates;
+  FlightLogStatus flight_log;
   {
     const std::scoped_lock lock(d.devices_mutex);
     rates = d.rates;
+    flight_log = d.flight_log_status;
     devices.push_back(device_object(
         d.radio_slot.opened ? drivers::radio::device_status(d.radio->status(), d.radio_uri)
                             : waiting(platform::DeviceKind::kRadio, d.radio_slot),
@@ -205,6 +207,7 @@ json status_object(const DaemonCore& d, bool command_stats) {
         d.camera_slot));
   }
   o["devices"] = devices;
+  o["flight_log"] = flight_log_object(flight_log);
   o["rates"] = {{"control_hz", r3(rates.control_hz)},     {"vision_hz", r3(rates.vision_hz)},
                 {"camera_hz", r3(rates.camera_hz)},       {"mocap_hz", r3(rates.mocap_hz)},
                 {"setpoints_hz", r3(rates.setpoints_hz)}, {"poses_hz", r3(rates.poses_hz)}};
@@ -257,6 +260,19 @@ json status_object(const DaemonCore& d, bool command_stats) {
                   {"closed_idle", c.closed_idle},
                   {"telemetry_dropped", c.telemetry_dropped}};
   return o;
+}
+
+// The flight log's counters (flight_log.hpp); "dir": null when it is off.
+json flight_log_object(const FlightLogStatus& s) {
+  return {{"dir", s.dir.empty() ? json(nullptr) : json(s.dir)},
+          {"recording", s.recording},
+          {"file", s.file.empty() ? json(nullptr) : json(s.file)},
+          {"flights", s.flights},
+          {"messages", s.messages},
+          {"bytes", s.bytes},
+          {"samples_dropped", s.samples_dropped},
+          {"commands_dropped", s.commands_dropped},
+          {"error", s.error.empty() ? json(nullptr) : json(s.error)}};
 }
 
 }  // namespace fbpf::daemon

@@ -33,3 +33,10 @@ fbpf_test(NAME test_fbpfd_journal SOURCES journal_test.cpp
   LIBS fbpf::daemon spdlog::spdlog
   LABELS integration
   DEPENDS fbpfd TIMEOUT 60)
+# The flight log, flown (docs/flight-log.md): a flight's MCAP file read by the project's reader
+# and the reference one (@mcap/core, installed by scripts/setup.sh; skipped without it), and
+# what a SIGKILL in the air leaves.
+fbpf_test(NAME test_fbpfd_flight_log SOURCES flight_log_test.cpp
+  LIBS fbpf::daemon fbpf::world_live fbpf::core_log
+  LABELS integration
+  DEPENDS fbpfd TIMEOUT 240)

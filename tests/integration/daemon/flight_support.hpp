@@ -2,12 +2,20 @@
 // on loopback, fbpfd's configuration for its URIs, and the requests a flight is made of.
 #pragma once
 
+#include <csignal>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
+#include <functional>
+#include <memory>
 #include <string>
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "daemon/world/live_world.hpp"
 #include "tests/integration/daemon/daemon_support.hpp"
@@ -75,5 +83,60 @@ inline void land(Client& c, const world::LiveWorld& w, int k = 0) {
       << w.truth(k).position_m.z();
   EXPECT_TRUE(wait_until([&] { return !w.truth(k).motors_on; }, 2.0));
 }
+
+inline const std::string kFbpfd = std::string(FBPF_BINARY_DIR) + "/daemon/fbpfd/fbpfd";
+
+// fbpfd as its executable, flying the live world in the air: the test sends it signals.
+struct DaemonProcess {
+  SocketDir dir;
+  std::unique_ptr<world::LiveWorld> world;
+  pid_t pid = -1;
+
+  // `edit` may change the configuration text (add a key).
+  void start_hovering(const std::function<std::string(std::string)>& edit = {}) {
+    auto started = world::LiveWorld::start(world_options(dir));
+    ASSERT_TRUE(started) << started.error().message;
+    world = std::move(*started);
+    const std::filesystem::path config = dir.path() / "fbpfd.toml";
+    const std::string text =
+        flight_config(world->radio_uri(), world->mocap_uri(), world->camera_uri(), dir);
+    std::ofstream(config) << (edit ? edit(text) : text);
+    const std::string log = (dir.path() / "fbpfd.log").string();
+    pid = ::fork();
+    if (pid == 0) {
+      const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      ::dup2(fd, STDOUT_FILENO);
+      ::dup2(fd, STDERR_FILENO);
+      ::execl(kFbpfd.c_str(), kFbpfd.c_str(), "--config", config.c_str(), nullptr);
+      ::_exit(127);
+    }
+    ASSERT_GT(pid, 0);
+    const std::filesystem::path socket = dir.path() / "fbpfd.sock";
+    ASSERT_TRUE(wait_until([&] { return Client(socket).connected(); }, 15.0));
+    Client client(socket);
+    ASSERT_TRUE(
+        wait_until([&] { return status(client)["flight"].value("pose_valid", false); }, 20.0));
+    take_off(client, *world);
+    ASSERT_GT(world->truth().position_m.z(), 0.2);
+  }
+  // The exit status, or -1 when it did not exit in time (then it is killed).
+  int wait_exit(double timeout_s) {
+    int wstatus = 0;
+    if (!wait_until([&] { return ::waitpid(pid, &wstatus, WNOHANG) == pid; }, timeout_s)) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &wstatus, 0);
+      pid = -1;
+      return -1;
+    }
+    pid = -1;
+    return WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : -1;
+  }
+  ~DaemonProcess() {
+    if (pid > 0) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, nullptr, 0);
+    }
+  }
+};
 
 }  // namespace fbpf::test

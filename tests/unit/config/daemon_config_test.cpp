@@ -37,6 +37,19 @@ TEST(DaemonConfig, DefaultsSuitAFourCoreLaptopAndMatchTheShippedFile) {
   }
 }
 
+TEST(DaemonConfig, TheFlightLogDirectoryIsAutoByDefaultAndNeverEmpty) {
+  EXPECT_EQ(DaemonConfig{}.log_dir, "auto");
+  const auto shipped = load_config(std::filesystem::path(FBPF_SOURCE_DIR) / "config" / "fbpf.toml");
+  ASSERT_TRUE(shipped) << shipped.error().message;
+  EXPECT_EQ(shipped->daemon.log_dir, "auto");
+  const auto set = parse_config("[daemon]\nlog_dir = \"/var/tmp/flights\"\n", "t.toml");
+  ASSERT_TRUE(set) << set.error().message;
+  EXPECT_EQ(set->daemon.log_dir, "/var/tmp/flights");
+  const auto empty = parse_config("[daemon]\nlog_dir = \"\"\n", "t.toml");
+  ASSERT_FALSE(empty);
+  EXPECT_NE(empty.error().message.find("log_dir"), std::string::npos) << empty.error().message;
+}
+
 TEST(DaemonConfig, ReadsEveryThreadsPriorityAndCpu) {
   const auto c = parse_config(R"([daemon.control]
 priority = 90
