@@ -12,8 +12,9 @@ fbpf_executable(NAME fbpf
   track_command.cpp
   experiment_command.cpp
   sim_command.cpp
+  log_command.cpp
   LIBS fbpf::experiment fbpf::world_live fbpf::core_fbpf fbpf::app_config fbpf::opencv spdlog::spdlog
-       nlohmann_json::nlohmann_json CLI11::CLI11 fbpf::cli_reference
+       nlohmann_json::nlohmann_json CLI11::CLI11 fbpf::cli_reference fbpf::core_log
        fbpf::drivers_mocap_natnet
        fbpf::drivers_radio
        fbpf::drivers_camera

@@ -27,5 +27,6 @@ void add_camera_command(CLI::App& app, int& exit_code);
 void add_track_command(CLI::App& app, int& exit_code);
 void add_experiment_command(CLI::App& app, int& exit_code);
 void add_sim_command(CLI::App& app, int& exit_code);
+void add_log_command(CLI::App& app, int& exit_code);
 
 }  // namespace fbpf::tool

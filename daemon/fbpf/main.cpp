@@ -30,6 +30,7 @@ int run(int argc, char** argv) {
   fbpf::tool::add_track_command(app, exit_code);
   fbpf::tool::add_experiment_command(app, exit_code);
   fbpf::tool::add_sim_command(app, exit_code);
+  fbpf::tool::add_log_command(app, exit_code);
   app.parse_complete_callback([&] {
     spdlog::set_level(verbosity >= 2   ? spdlog::level::trace
                       : verbosity == 1 ? spdlog::level::debug

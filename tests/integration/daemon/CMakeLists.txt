@@ -39,4 +39,4 @@ fbpf_test(NAME test_fbpfd_journal SOURCES journal_test.cpp
 fbpf_test(NAME test_fbpfd_flight_log SOURCES flight_log_test.cpp
   LIBS fbpf::daemon fbpf::world_live fbpf::core_log
   LABELS integration
-  DEPENDS fbpfd TIMEOUT 240)
+  DEPENDS fbpfd fbpf TIMEOUT 240)
