@@ -275,7 +275,7 @@ int run(int argc, char** argv) {
   auto simple = [&](const char* name, const char* help, cmd::CommandKind kind) {
     app.add_subcommand(name, help)->callback([&request, kind] { request.kind = kind; });
   };
-  simple("status", "Flight state, failsafes, threads, devices, rates, link quality",
+  simple("status", "Flight state, failsafes, threads, devices, rates, link quality, flight log",
          cmd::CommandKind::kStatus);
   simple("hold", "Hold the current position", cmd::CommandKind::kHold);
   simple("land", "Land where the vehicle is, then stop the motors", cmd::CommandKind::kLand);
