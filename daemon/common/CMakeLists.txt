@@ -10,3 +10,8 @@ fbpf_library(NAME cli_reference
   SOURCES cli_reference.cpp
   PUBLIC CLI11::CLI11)
 target_compile_definitions(fbpf_cli_reference PUBLIC FBPF_VERSION="${PROJECT_VERSION}")
+
+# The flight log's topics and schemas (docs/flight-log.md §3): fbpfd's and the experiment's.
+fbpf_library(NAME flight_log_topics
+  SOURCES flight_log_topics.cpp
+  PUBLIC fbpf::core_log nlohmann_json::nlohmann_json)

@@ -2,7 +2,8 @@
 fbpf_library(NAME experiment
   SOURCES experiment.cpp experiment_report.cpp
   PUBLIC fbpf::world
-  PRIVATE fbpf::platform)
+  PRIVATE fbpf::platform fbpf::flight_log_topics)
+target_compile_definitions(fbpf_experiment PRIVATE FBPF_VERSION="${PROJECT_VERSION}")
 
 fbpf_executable(NAME fbpf
   SOURCES main.cpp field_command.cpp field_figure.cpp demo_frame.cpp

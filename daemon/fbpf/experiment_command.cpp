@@ -32,6 +32,7 @@ struct ExperimentCli {
   int threads = 2;
   double timeout_s = 60.0;
   bool probe = false;
+  bool flight_logs = false;
 };
 
 std::vector<std::string> split(const std::string& text) {
@@ -114,6 +115,15 @@ int run(const ExperimentCli& cli) {
     std::cerr << "fbpf experiment: " << figures.error().message << '\n';
     return 1;
   }
+  if (cli.flight_logs) {
+    auto logs = write_trial_logs(*result, std::filesystem::path(cli.out) / "logs");
+    if (!logs) {
+      std::cerr << "fbpf experiment: " << logs.error().message << '\n';
+      return 1;
+    }
+    std::cout << logs->size() << " flight logs (docs/flight-log.md; `fbpf log info`) in "
+              << (std::filesystem::path(cli.out) / "logs").string() << '\n';
+  }
   const ExperimentCost cost = experiment_cost(*result);
   std::cout << "arena " << result->arena->arena.name << " (" << options.arena.string() << ")\n\n"
             << mode_table(summarize(*result)) << '\n'
@@ -158,6 +168,9 @@ void add_experiment_command(CLI::App& app, int& exit_code) {
   sub->add_option("--timeout", cli->timeout_s, "Navigation time limit per trial, s")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 600.0));
+  sub->add_flag("--flight-logs", cli->flight_logs,
+                "Also write each trial as a flight log, OUT/logs/MODE-TRIAL.mcap, the format of "
+                "fbpfd's (docs/flight-log.md), read by `fbpf log`");
   sub->add_flag("--probe", cli->probe,
                 "Only print the inliers along the straight line (checks an arena's premise)");
   sub->callback([cli, &exit_code] { exit_code = run(*cli); });

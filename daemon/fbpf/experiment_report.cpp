@@ -7,10 +7,12 @@
 #include <numeric>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "core/vision/corners.hpp"
+#include "daemon/common/flight_log_topics.hpp"
 #include "daemon/world/modes.hpp"
 
 namespace fbpf::tool {
@@ -558,6 +560,62 @@ cv::Mat side_by_side(const cv::Mat& left, const cv::Mat& right) {
   cv::Mat out;
   cv::hconcat(std::vector<cv::Mat>{fit(left), gap, fit(right)}, out);
   return out;
+}
+
+Expected<std::vector<std::filesystem::path>> write_trial_logs(const ExperimentResult& result,
+                                                              const std::filesystem::path& dir) {
+  using nlohmann::json;
+  namespace topics = flightlog;
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) {
+    return make_error(dir.string() + ": " + ec.message());
+  }
+  std::vector<std::filesystem::path> paths;
+  for (const TrialRecord& r : result.trials) {
+    core::log::McapWriter w({.profile = "", .library = "fbpf experiment"});
+    const auto channels = topics::add_flight_channels(w);
+    const auto put = [&](topics::FlightTopic topic, double t_s, const json& message) {
+      const auto t = static_cast<std::uint64_t>(std::llround(std::max(0.0, t_s) * 1e9));
+      w.add_message(channels[topic], t, t, message.dump());
+    };
+    put(topics::kConfig, 0.0,
+        {{"version", FBPF_VERSION},
+         {"config_file", result.arena->arena.name + " (fbpf experiment, mode " + r.mode +
+                             ", trial " + std::to_string(r.trial) + ", seed " +
+                             std::to_string(r.seed) + ")"}});
+    const auto& m = r.result.metrics;
+    double last_s = 0.0;
+    for (const core::sim::TrialSample& s : r.result.samples) {
+      const auto t_ns = static_cast<std::int64_t>(std::llround(s.t_s * 1e9));
+      put(topics::kControl, s.t_s,
+          {{"t_ns", t_ns},
+           {"state", "navigating"},
+           {"position_m", {s.position_m.x(), s.position_m.y(), s.position_m.z()}},
+           {"lambda", s.lambda}});
+      put(topics::kVision, s.t_s, {{"t_ns", t_ns}, {"inliers", s.inliers}});
+      last_s = s.t_s;
+    }
+    put(topics::kFlight, last_s,
+        {{"t_ns", static_cast<std::int64_t>(std::llround(last_s * 1e9))},
+         {"outcome", m.reached ? "goal" : "not reached"},
+         {"reason", m.end},
+         {"duration_s", m.time_s},
+         {"navigations", 1},
+         {"goals_reached", m.reached ? 1 : 0},
+         {"failsafes_raised", m.localized ? json::array() : json::array({"vision_lost"})}});
+    w.finish();
+    const std::filesystem::path path = dir / (r.mode + "-" + std::to_string(r.trial) + ".mcap");
+    std::ofstream out(path, std::ios::binary);
+    const auto bytes = w.pending();
+    out.write(reinterpret_cast<const char*>(bytes.data()),
+              static_cast<std::streamsize>(bytes.size()));
+    if (!out) {
+      return make_error(path.string() + ": cannot write it");
+    }
+    paths.push_back(path);
+  }
+  return paths;
 }
 
 }  // namespace fbpf::tool

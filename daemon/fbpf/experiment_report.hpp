@@ -81,6 +81,12 @@ struct ExperimentCost {
     const ExperimentResult& result, const core::sim::FloorMap& floor,
     const std::filesystem::path& dir);
 
+// Each trial as a flight log (docs/flight-log.md), DIR/MODE-TRIAL.mcap: /config (the arena, the
+// mode, the seed), /control and /vision a sample (true position, λ; inliers), /flight (the
+// trial's end). Times: nanoseconds from the goal command. Returns the paths.
+[[nodiscard]] Expected<std::vector<std::filesystem::path>> write_trial_logs(
+    const ExperimentResult& result, const std::filesystem::path& dir);
+
 // The arena from above as the experiment's top views draw it, with one flown path (world x, y,
 // metres) and a band with `title` and `line` on top (`fbpf sim`'s live flight).
 [[nodiscard]] cv::Mat path_top_view(const core::sim::Arena& arena, const core::sim::FloorMap& floor,

@@ -10,7 +10,8 @@ fbpf_library(NAME daemon
   SOURCES daemon.cpp control_loop.cpp devices.cpp command_handler.cpp status.cpp notify.cpp
           journal_sink.cpp flight_log.cpp
   PUBLIC fbpf::app_config fbpf::command_server
-  PRIVATE fbpf::core_adapters fbpf::core_log fbpf::platform spdlog::spdlog PkgConfig::SYSTEMD)
+  PRIVATE fbpf::core_adapters fbpf::core_log fbpf::flight_log_topics fbpf::platform spdlog::spdlog
+          PkgConfig::SYSTEMD)
 target_compile_definitions(fbpf_daemon PRIVATE FBPF_VERSION="${PROJECT_VERSION}")
 
 fbpf_executable(NAME fbpfd

@@ -19,8 +19,8 @@
 #include <unistd.h>
 
 #include "core/common/units.hpp"
-#include "core/log/mcap_format.hpp"
 #include "core/log/mcap_writer.hpp"
+#include "daemon/common/flight_log_topics.hpp"
 #include "daemon/fbpfd/daemon_state.hpp"
 #include "drivers/platform/clock.hpp"
 
@@ -31,6 +31,7 @@ namespace {
 namespace control = core::control;
 namespace log = core::log;
 using nlohmann::json;
+using namespace flightlog;  // NOLINT(google-build-using-namespace): the topic names
 
 constexpr std::int64_t kLinkPeriodNs = core::kNsPerS;
 constexpr std::size_t kJsonReserveBytes = 4096;
@@ -135,164 +136,6 @@ class JsonOut {
   bool first_ = true;
 };
 
-// A topic's JSON Schema from its fields: name and JSON type ("number", "integer", "boolean",
-// "string", "vec2", "vec3", "strings", "object").
-json schema(std::string_view title, std::string_view description,
-            std::initializer_list<std::pair<const char*, const char*>> fields) {
-  json properties = json::object();
-  for (const auto& [name, type] : fields) {
-    const std::string_view t = type;
-    if (t == "vec2" || t == "vec3") {
-      const int n = t == "vec2" ? 2 : 3;
-      properties[name] = {{"type", "array"},
-                          {"items", {{"type", {"number", "null"}}}},
-                          {"minItems", n},
-                          {"maxItems", n}};
-    } else if (t == "strings") {
-      properties[name] = {{"type", "array"}, {"items", {{"type", "string"}}}};
-    } else if (t == "number") {
-      properties[name] = {{"type", {"number", "null"}}};
-    } else {
-      properties[name] = {{"type", type}};
-    }
-  }
-  return {{"$schema", "https://json-schema.org/draft/2020-12/schema"},
-          {"title", title},
-          {"description", description},
-          {"type", "object"},
-          {"properties", properties}};
-}
-
-// The topics (docs/flight-log.md §3). "/latency" is reserved for the profiling mode's per-frame
-// stages (issue 17, point 1).
-enum Topic : std::size_t {
-  kConfig,
-  kControl,
-  kSetpoint,
-  kPose,
-  kVision,
-  kEvent,
-  kCommand,
-  kLink,
-  kFlight,
-  kTopicCount
-};
-
-struct TopicSpec {
-  const char* topic;
-  json schema;
-};
-
-std::array<TopicSpec, kTopicCount> topic_specs() {
-  return {{
-      {"/config", schema("fbpf.Config", "the configuration in force when the flight started",
-                         {{"version", "string"},
-                          {"config_file", "string"},
-                          {"config_toml", "string"},
-                          {"radio_uri", "string"},
-                          {"mocap_uri", "string"},
-                          {"camera_uri", "string"},
-                          {"tuning", "object"},
-                          {"wall_offset_ns", "integer"}})},
-      {"/control",
-       schema("fbpf.Control", "one 100 Hz control step: state and the controller's telemetry",
-              {{"t_ns", "integer"},
-               {"state", "string"},
-               {"sub_state", "string"},
-               {"failsafes", "strings"},
-               {"pose_valid", "boolean"},
-               {"position_m", "vec3"},
-               {"velocity_mps", "vec3"},
-               {"yaw_rad", "number"},
-               {"position_sp_m", "vec3"},
-               {"velocity_sp_mps", "vec3"},
-               {"v_g_mps", "vec2"},
-               {"v_f", "vec2"},
-               {"v_f_present", "boolean"},
-               {"v_bar", "vec2"},
-               {"lambda", "number"},
-               {"goal_distance_m", "number"},
-               {"step_ns", "integer"}})},
-      {"/setpoint", schema("fbpf.Setpoint", "the setpoint sent to the vehicle this step",
-                           {{"t_ns", "integer"},
-                            {"kind", "string"},
-                            {"roll_rad", "number"},
-                            {"pitch_rad", "number"},
-                            {"yaw_rate_rad_s", "number"},
-                            {"thrust", "integer"},
-                            {"velocity_mps", "vec3"}})},
-      {"/pose",
-       schema("fbpf.Pose", "a motion-capture pose of the vehicle, as the control thread took it",
-              {{"t_ns", "integer"},
-               {"frame", "integer"},
-               {"tracking_valid", "boolean"},
-               {"position_m", "vec3"},
-               {"orientation_xyzw", "array"},
-               {"t_receive_ns", "integer"},
-               {"mean_error_m", "number"}})},
-      {"/vision", schema("fbpf.Vision", "a tracker result, as the control thread took it",
-                         {{"t_ns", "integer"},
-                          {"stamp_ns", "integer"},
-                          {"frame_index", "integer"},
-                          {"sequence", "integer"},
-                          {"inliers", "integer"},
-                          {"tracked", "integer"},
-                          {"detected", "integer"},
-                          {"lost", "boolean"},
-                          {"process_ns", "integer"},
-                          {"age_ns", "integer"}})},
-      {"/event",
-       schema("fbpf.Event",
-              "a flight controller event: state changes, commands accepted or rejected, failsafes",
-              {{"t_ns", "integer"},
-               {"kind", "string"},
-               {"from", "string"},
-               {"to", "string"},
-               {"reason", "string"},
-               {"command", "string"},
-               {"command_id", "integer"},
-               {"failsafe", "string"}})},
-      {"/command",
-       schema("fbpf.Command", "an operator's command or setting, with the peer that sent it",
-              {{"t_ns", "integer"},
-               {"command", "string"},
-               {"uid", "integer"},
-               {"pid", "integer"},
-               {"command_id", "integer"},
-               {"x_m", "number"},
-               {"y_m", "number"},
-               {"z_m", "number"},
-               {"height_m", "number"},
-               {"key", "string"},
-               {"value", "number"}})},
-      {"/link",
-       schema("fbpf.Link", "the radio link's counters and the daemon's rates, once a second",
-              {{"t_ns", "integer"},
-               {"connected", "boolean"},
-               {"setpoints_sent", "integer"},
-               {"setpoints_dropped", "integer"},
-               {"poses_sent", "integer"},
-               {"packets_sent", "integer"},
-               {"packets_dropped", "integer"},
-               {"setpoint_age_ns", "integer"},
-               {"control_hz", "number"},
-               {"vision_hz", "number"},
-               {"camera_hz", "number"},
-               {"mocap_hz", "number"},
-               {"setpoints_hz", "number"}})},
-      {"/flight", schema("fbpf.Flight", "the flight's outcome, written when its file is closed",
-                         {{"t_ns", "integer"},
-                          {"outcome", "string"},
-                          {"reason", "string"},
-                          {"duration_s", "number"},
-                          {"navigations", "integer"},
-                          {"goals_reached", "integer"},
-                          {"failsafes_raised", "strings"},
-                          {"samples_dropped", "integer"},
-                          {"commands_dropped", "integer"}})},
-  }};
-}
-
 std::string file_name_now() {
   const std::time_t t = std::time(nullptr);
   std::tm tm{};
@@ -314,9 +157,7 @@ std::int64_t wall_offset_ns() {
 class FlightLog {
  public:
   FlightLog(std::filesystem::path dir, json config)
-      : dir_(std::move(dir)), config_(std::move(config)) {
-    specs_ = topic_specs();
-  }
+      : dir_(std::move(dir)), config_(std::move(config)) {}
 
   [[nodiscard]] const std::filesystem::path& dir() const { return dir_; }
   [[nodiscard]] bool open() const { return writer_ != nullptr; }
@@ -463,12 +304,7 @@ class FlightLog {
     fd_ = fd;
     writer_ = std::make_unique<log::McapWriter>(
         log::McapWriterOptions{.profile = "", .library = "fbpfd " FBPF_VERSION});
-    for (std::size_t i = 0; i < kTopicCount; ++i) {
-      const std::uint16_t schema_id =
-          writer_->add_schema(specs_[i].schema.at("title").get<std::string>(),
-                              log::kJsonSchemaEncoding, specs_[i].schema.dump());
-      channels_[i] = writer_->add_channel(schema_id, specs_[i].topic, log::kJsonMessageEncoding);
-    }
+    channels_ = add_flight_channels(*writer_);
     status_.file = path.string();
     status_.recording = true;
     status_.messages = 0;
@@ -602,9 +438,9 @@ class FlightLog {
     put(kEvent, e.t_ns != 0 ? e.t_ns : start_ns_);
   }
 
-  void put(Topic topic, std::int64_t t_ns) { put_text(topic, t_ns, json_.end()); }
+  void put(FlightTopic topic, std::int64_t t_ns) { put_text(topic, t_ns, json_.end()); }
 
-  void put_text(Topic topic, std::int64_t t_ns, std::string_view text) {
+  void put_text(FlightTopic topic, std::int64_t t_ns, std::string_view text) {
     if (!writer_->chunk_open()) {
       chunk_opened_ns_ = drivers::platform::now_ns();
     }
@@ -639,7 +475,6 @@ class FlightLog {
 
   std::filesystem::path dir_;
   json config_;
-  std::array<TopicSpec, kTopicCount> specs_;
   std::array<std::uint16_t, kTopicCount> channels_{};
   std::unique_ptr<log::McapWriter> writer_;
   int fd_ = -1;
