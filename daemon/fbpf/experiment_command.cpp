@@ -35,6 +35,7 @@ struct ExperimentCli {
   double timeout_s = 60.0;
   bool probe = false;
   bool json = false;
+  bool flight_logs = false;
 };
 
 std::vector<std::string> split(const std::string& text) {
@@ -119,6 +120,16 @@ int run(const ExperimentCli& cli) {
     std::cerr << "fbpf experiment: " << figures.error().message << '\n';
     return 1;
   }
+  std::size_t flight_logs = 0;
+  const std::filesystem::path logs_dir = std::filesystem::path(cli.out) / "logs";
+  if (cli.flight_logs) {
+    auto logs = write_trial_logs(*result, logs_dir);
+    if (!logs) {
+      std::cerr << "fbpf experiment: " << logs.error().message << '\n';
+      return 1;
+    }
+    flight_logs = logs->size();
+  }
   const ExperimentCost cost = experiment_cost(*result);
   if (cli.json) {
     using json = nlohmann::ordered_json;
@@ -151,7 +162,9 @@ int run(const ExperimentCli& cli) {
                          {"results",
                           {(out / "trials.csv").string(), (out / "samples.csv").string(),
                            (out / "summary.md").string()}},
-                         {"figures", figure_paths}};
+                         {"figures", figure_paths},
+                         {"flight_logs", cli.flight_logs ? json(logs_dir.string()) : json(nullptr)},
+                         {"flight_log_count", flight_logs}};
     std::cout << report.dump() << '\n';
     return 0;
   }
@@ -170,6 +183,10 @@ int run(const ExperimentCli& cli) {
     std::cout << ' ' << f.string();
   }
   std::cout << '\n';
+  if (cli.flight_logs) {
+    std::cout << flight_logs << " flight logs (docs/flight-log.md; `fbpf log info`) in "
+              << logs_dir.string() << '\n';
+  }
   return 0;
 }
 
@@ -204,6 +221,9 @@ void add_experiment_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(1.0, 600.0));
   sub->add_flag("--json", cli->json,
                 "The summary as one JSON object: per mode, the cost, the files written");
+  sub->add_flag("--flight-logs", cli->flight_logs,
+                "Also write each trial as a flight log, OUT/logs/MODE-TRIAL.mcap, the format of "
+                "fbpfd's (docs/flight-log.md), read by `fbpf log`");
   sub->add_flag("--probe", cli->probe,
                 "Only print the inliers along the straight line (checks an arena's premise)");
   sub->callback([cli, &exit_code] { exit_code = run(*cli); });

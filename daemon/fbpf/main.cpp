@@ -66,6 +66,7 @@ int run(int argc, char** argv) {
   fbpf::tool::add_track_command(app, exit_code);
   fbpf::tool::add_experiment_command(app, exit_code);
   fbpf::tool::add_sim_command(app, exit_code);
+  fbpf::tool::add_log_command(app, exit_code);
   // Before the subcommand's callback runs: its logs carry its name.
   app.parse_complete_callback([&] {
     const std::vector<CLI::App*> chosen = app.get_subcommands();

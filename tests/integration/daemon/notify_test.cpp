@@ -29,7 +29,6 @@ namespace fbpf::test {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-const std::string kFbpfd = std::string(FBPF_BINARY_DIR) + "/daemon/fbpfd/fbpfd";
 constexpr int kWatchdogUsec = 1'000'000;
 
 // The datagram socket systemd would listen on.
