@@ -7,39 +7,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-out/demo}
-bin=build/release/daemon
-fbpf=$bin/fbpf/fbpf
-fbpfd=$bin/fbpfd/fbpfd
-fbpfctl=$bin/fbpfctl/fbpfctl
 arena=config/arenas/paper.toml
 live=$out/live
 mkdir -p "$live"
-run=$(mktemp -d /tmp/fbpf-demo-XXXXXX)
-socket=$run/fbpfd.sock
-sim_pid=""
-daemon_pid=""
+who=demo run_prefix=fbpf-demo
+source scripts/sim-session.sh
 
-# Whatever happens, the processes this script started are stopped, by their PIDs.
-cleanup() {
-  [[ -n "$daemon_pid" ]] && kill -TERM "$daemon_pid" 2>/dev/null && wait "$daemon_pid" 2>/dev/null
-  [[ -n "$sim_pid" ]] && kill -INT "$sim_pid" 2>/dev/null && wait "$sim_pid" 2>/dev/null
-  rm -rf "$run"
-}
-trap cleanup EXIT
-
-ctl() { "$fbpfctl" --socket "$socket" "$@"; }
-# Polls `fbpfctl status` until its text output matches the pattern, or gives up after $2 s.
-wait_status() {
-  local pattern=$1 limit=$2 start=$SECONDS
-  until ctl status 2>/dev/null | grep -Eq "$pattern"; do
-    if ((SECONDS - start > limit)); then
-      echo "demo: timed out after ${limit} s waiting for /$pattern/; the daemon's status:" >&2
-      ctl status >&2 || true
-      return 1
-    fi
-    sleep 0.2
-  done
-}
 field() { ctl status | sed -n "s/^$1: //p"; }
 
 echo "demo: live flight: fbpf sim on $arena, fbpfd with config/sim.toml (logs in $live/)"

@@ -97,9 +97,12 @@ TraceBuffer::TraceBuffer(std::size_t capacity)
     : capacity_(capacity < 1 ? 1 : capacity),
       slots_(std::make_unique<Seqlock<TraceEvent>[]>(capacity_)) {}
 
-std::vector<TraceEvent> TraceBuffer::snapshot() const {
+std::vector<TraceEvent> TraceBuffer::snapshot(std::uint64_t from_index) const {
   const std::uint64_t head = recorded();
-  const std::uint64_t first = head > capacity_ ? head - capacity_ : 0;
+  const std::uint64_t first = std::max(head > capacity_ ? head - capacity_ : 0, from_index);
+  if (first >= head) {
+    return {};
+  }
   std::vector<TraceEvent> events;
   events.reserve(static_cast<std::size_t>(head - first));
   for (std::uint64_t i = first; i < head; ++i) {
@@ -128,13 +131,18 @@ TraceExportStats write_chrome_trace(std::ostream& out, std::span<const TraceTrac
     w.begin_event();
     out << R"({"ph":"M","name":"thread_name",)" << where << R"(,"args":{"name":)"
         << json_string(track.thread_name.c_str()) << "}}";
-    if (track.buffer == nullptr) {
+    if (track.buffer == nullptr && track.events == nullptr) {
       continue;
     }
-    stats.overwritten += track.buffer->overwritten();
+    std::vector<TraceEvent> held;
+    if (track.buffer != nullptr) {
+      stats.overwritten += track.buffer->overwritten();
+      held = track.buffer->snapshot();
+    }
+    const std::vector<TraceEvent>& events = track.buffer != nullptr ? held : *track.events;
     std::vector<TraceEvent> slices;
     std::vector<TraceEvent> others;
-    for (const TraceEvent& e : track.buffer->snapshot()) {
+    for (const TraceEvent& e : events) {
       (e.kind == TraceKind::kSlice ? slices : others).push_back(e);
     }
     for (const TraceEvent& e : nested_slices(std::move(slices), stats.unnested_dropped)) {

@@ -75,7 +75,10 @@ class TraceBuffer {
   [[nodiscard]] bool enabled() const noexcept { return enabled_.load(std::memory_order_relaxed); }
 
   // Any thread: the events held now, oldest first. Allocates.
-  [[nodiscard]] std::vector<TraceEvent> snapshot() const;
+  [[nodiscard]] std::vector<TraceEvent> snapshot() const { return snapshot(0); }
+  // Any thread: the events held now whose index is >= from_index (a drain that already took the
+  // ones before), oldest first. Allocates.
+  [[nodiscard]] std::vector<TraceEvent> snapshot(std::uint64_t from_index) const;
   // Any thread: events recorded so far, and how many of them were overwritten.
   [[nodiscard]] std::uint64_t recorded() const noexcept {
     return head_.load(std::memory_order_acquire);
@@ -110,6 +113,9 @@ struct TraceTrack {
   std::string thread_name;
   int tid = 0;
   const TraceBuffer* buffer = nullptr;
+  // Instead of `buffer`'s snapshot (when buffer is null): events drained from a buffer earlier
+  // (a long session that outlives the ring), oldest first.
+  const std::vector<TraceEvent>* events = nullptr;
 };
 
 struct TraceExportStats {

@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <functional>
 #include <initializer_list>
 #include <limits>
@@ -10,6 +11,8 @@
 #include <utility>
 #include <vector>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <sched.h>
 
 #include "core/common/units.hpp"
@@ -427,6 +430,28 @@ void read_daemon(TableReader& t, DaemonConfig& d) {
   }
 }
 
+void read_telemetry(TableReader& t, TelemetryConfig& c) {
+  t.string("udp", c.udp);
+  t.number("rate_hz", c.rate_hz, {.min = 0.0, .max = 100.0, .min_open = true});
+  if (c.udp.empty()) {
+    return;
+  }
+  // An explicit IPv4 address and port: the datagrams go exactly there, never to a name.
+  const std::size_t colon = c.udp.rfind(':');
+  in_addr address{};
+  const std::string host = colon == std::string::npos ? c.udp : c.udp.substr(0, colon);
+  const std::string port = colon == std::string::npos ? "" : c.udp.substr(colon + 1);
+  char* end = nullptr;
+  const long number = port.empty() ? 0 : std::strtol(port.c_str(), &end, 10);
+  if (::inet_pton(AF_INET, host.c_str(), &address) != 1 || port.empty() || *end != '\0' ||
+      number < 1 || number > 65535) {
+    t.fail("udp", "\"" + c.udp + "\" is not IPV4:PORT (e.g. \"127.0.0.1:9870\")");
+    return;
+  }
+  c.host = host;
+  c.port = static_cast<std::uint16_t>(number);
+}
+
 // The component tables, each read by its own function. A component adds its line here.
 struct Component {
   std::string_view table;
@@ -444,6 +469,7 @@ const std::vector<Component>& components() {
       {"camera_model", [](TableReader& t, Config& c) { read_camera_model(t, c.vision); }},
       {"control", [](TableReader& t, Config& c) { read_control(t, c.control); }},
       {"daemon", [](TableReader& t, Config& c) { read_daemon(t, c.daemon); }},
+      {"telemetry", [](TableReader& t, Config& c) { read_telemetry(t, c.telemetry); }},
   };
   return list;
 }

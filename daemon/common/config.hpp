@@ -60,6 +60,15 @@ struct DaemonConfig {
   drivers::platform::ThreadOptions log{.name = "log", .fifo_priority = 0, .cpu = -1};
 };
 
+// [telemetry]: live JSON datagrams for PlotJuggler's UDP source (docs/profiling.md). Off unless
+// `udp` names the destination.
+struct TelemetryConfig {
+  std::string udp;   // "IPv4:port" as written; "" = off
+  std::string host;  // its address and port, checked at load
+  std::uint16_t port = 0;
+  double rate_hz = 50.0;  // (0, 100]: at most the control loop's rate
+};
+
 struct Config {
   // [localization]: set once here; vision.tracker.localization and
   // control.failsafe.localization are copies of it.
@@ -72,6 +81,7 @@ struct Config {
   VisionConfig vision;                                           // [vision], [camera_model]
   core::control::ControlParams control;                          // [control] and its sub-tables
   DaemonConfig daemon;                                           // [daemon] and its sub-tables
+  TelemetryConfig telemetry;                                     // [telemetry]
 };
 
 // Parses TOML text; `source` names it in errors (a path, or "<command line>").

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -163,6 +164,29 @@ class Connection {
   std::string buffer_;
 };
 
+// A profile reply (stop, report) for people: the table, one row a stage, then the files.
+void print_profile(const json& body, std::ostream& out) {
+  if (!body.contains("stages")) {
+    print_text(body, "", out);
+    return;
+  }
+  char line[256];
+  std::snprintf(line, sizeof line, "%-26s %-8s %9s %10s %10s %10s %10s %10s\n", "stage", "thread",
+                "count", "p50_us", "p90_us", "p99_us", "p99.9_us", "max_us");
+  out << line;
+  for (const json& r : body.at("stages")) {
+    std::snprintf(line, sizeof line, "%-26s %-8s %9llu %10.2f %10.2f %10.2f %10.2f %10.2f\n",
+                  r.value("stage", "?").c_str(), r.value("thread", "?").c_str(),
+                  static_cast<unsigned long long>(r.value("count", std::uint64_t{0})),
+                  r.value("p50_us", 0.0), r.value("p90_us", 0.0), r.value("p99_us", 0.0),
+                  r.value("p999_us", 0.0), r.value("max_us", 0.0));
+    out << line;
+  }
+  json rest = body;
+  rest.erase("stages");
+  print_text(rest, "", out);
+}
+
 int report_failure(const cmd::Request& request, const cmd::Reply& reply, const Options& options,
                    const std::string& raw) {
   if (options.json) {
@@ -202,7 +226,11 @@ int run(const cmd::Request& request, const Options& options) {
     if (options.json) {
       std::cout << *line << '\n';
     } else {
-      print_text(reply->body, "", std::cout);
+      if (request.kind == cmd::CommandKind::kProfile) {
+        print_profile(reply->body, std::cout);
+      } else {
+        print_text(reply->body, "", std::cout);
+      }
     }
     return kExitOk;
   }
@@ -326,11 +354,24 @@ int run(int argc, char** argv) {
   });
 
   std::string action;
-  auto* profile = app.add_subcommand("profile", "Latency profiling: start, stop or report");
+  std::string profile_dir;
+  auto* profile = app.add_subcommand(
+      "profile",
+      "Latency profiling (docs/profiling.md): start [DIR] a session, report its table so far (and "
+      "write its files), stop it (writing latency.json, latency.png and trace.json into DIR)");
   profile->add_option("ACTION", action, "start, stop or report")
       ->required()
       ->check(CLI::IsMember({"start", "stop", "report"}));
+  profile->add_option("DIR", profile_dir,
+                      "start only: where the daemon writes the files (default: fbpfd --profile's "
+                      "DIR, else $TMPDIR/fbpf-profile-PID of the daemon)");
   profile->callback([&] {
+    if (!profile_dir.empty() && action != "start") {
+      throw CLI::ValidationError("DIR", "only profile start takes a directory");
+    }
+    if (!profile_dir.empty()) {
+      request.profile_dir = std::filesystem::absolute(profile_dir).string();
+    }
     request.kind = cmd::CommandKind::kProfile;
     request.profile = action == "start"  ? cmd::ProfileAction::kStart
                       : action == "stop" ? cmd::ProfileAction::kStop

@@ -8,9 +8,9 @@ fbpf_library(NAME command_server
 
 fbpf_library(NAME daemon
   SOURCES daemon.cpp control_loop.cpp devices.cpp command_handler.cpp status.cpp notify.cpp
-          journal_sink.cpp
+          journal_sink.cpp profiler.cpp telemetry_sender.cpp
   PUBLIC fbpf::app_config fbpf::command_server
-  PRIVATE fbpf::core_adapters fbpf::platform spdlog::spdlog PkgConfig::SYSTEMD)
+  PRIVATE fbpf::core_adapters fbpf::platform fbpf::opencv spdlog::spdlog PkgConfig::SYSTEMD)
 target_compile_definitions(fbpf_daemon PRIVATE FBPF_VERSION="${PROJECT_VERSION}")
 
 fbpf_executable(NAME fbpfd

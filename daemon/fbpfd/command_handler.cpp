@@ -4,9 +4,11 @@
 // tuning (`get`, `set`). A normal thread: it allocates and logs; it never waits on the control
 // thread (the rings and the snapshot cell are lock-free).
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include "core/common/units.hpp"
 #include "core/proto/command/command.hpp"
@@ -109,6 +111,43 @@ std::optional<std::string> set(DaemonCore& d, const command::Request& r, const P
   return command::encode_ok(r.id, {{"key", r.key}, {"value", value}});
 }
 
+// `profile start|stop|report` (docs/profiling.md). The files are written here, off the RT
+// threads; a long session's trace takes a moment, during which other clients wait.
+std::optional<std::string> profile(DaemonCore& d, const command::Request& r, const Peer& peer) {
+  const std::uint64_t overruns = d.control_loop.stats().overruns;
+  const std::int64_t now = drivers::platform::now_ns();
+  Expected<nlohmann::json> result = make_error("unhandled profile action");
+  switch (r.profile) {
+    case command::ProfileAction::kStart: {
+      std::filesystem::path dir = r.profile_dir;
+      if (dir.empty()) {
+        dir = !d.profile_dir.empty() ? d.profile_dir
+                                     : std::filesystem::temp_directory_path() /
+                                           ("fbpf-profile-" + std::to_string(::getpid()));
+      }
+      result = d.profiler.start(dir, overruns, now);
+      if (result) {
+        spdlog::info("profile started by uid {} (pid {}): {}", peer.uid, peer.pid, dir.string());
+      }
+      break;
+    }
+    case command::ProfileAction::kStop:
+      result = d.profiler.stop(overruns, now);
+      if (result) {
+        spdlog::info("profile stopped by uid {} (pid {}): {}", peer.uid, peer.pid,
+                     (*result)["files"]["table"].get<std::string>());
+      }
+      break;
+    case command::ProfileAction::kReport:
+      result = d.profiler.report(overruns, now);
+      break;
+  }
+  if (!result) {
+    return command::encode_error(r.id, ErrorCode::kUnavailable, result.error().message);
+  }
+  return command::encode_ok(r.id, *result);
+}
+
 std::optional<std::string> handle(DaemonCore& d, const command::Request& r, const Peer& peer,
                                   ClientId client) {
   switch (r.kind) {
@@ -122,9 +161,7 @@ std::optional<std::string> handle(DaemonCore& d, const command::Request& r, cons
     case CommandKind::kSet:
       return set(d, r, peer);
     case CommandKind::kProfile:
-      return command::encode_error(r.id, ErrorCode::kUnavailable,
-                                   "this fbpfd has no latency profiling mode; `status` carries "
-                                   "the always-on rates and counters");
+      return profile(d, r, peer);
     case CommandKind::kTakeOff:
     case CommandKind::kGoTo:
     case CommandKind::kHold:
@@ -244,6 +281,14 @@ void run_command(DaemonCore& d, const std::stop_token& stop) {
       ControlSnapshot s;
       if (d.snapshot.read(s) != 0) {
         d.server->publish(telemetry_object(s), now);
+      }
+    }
+    if (d.telemetry && d.telemetry->due(now)) {
+      ControlSnapshot s;
+      if (d.snapshot.read(s) != 0) {
+        nlohmann::json t = telemetry_object(s);
+        t["state_id"] = static_cast<int>(s.state);  // a number PlotJuggler can plot
+        d.telemetry->maybe_send(t, s.t_ns, now);
       }
     }
   }

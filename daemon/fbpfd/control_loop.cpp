@@ -144,6 +144,26 @@ void publish_snapshot(DaemonCore& d, const ControlLocal& c, const control::StepO
   d.snapshot.publish(s);
 }
 
+// The mocap stages of a pose the control tick takes (Motive's own latencies are reported in
+// the frame, NatNet SDK's sFrameOfMocapData timestamps; docs/natnet.md).
+void note_pose(Profiler& p, const core::MocapPose& pose, std::int64_t t_ns) {
+  if (pose.has_system_latency) {
+    p.at(Stage::kMocapSystem).record(static_cast<std::int64_t>(pose.system_latency_s * 1e9F));
+  }
+  if (pose.has_software_latency) {
+    p.at(Stage::kMocapSoftware).record(static_cast<std::int64_t>(pose.software_latency_s * 1e9F));
+  }
+  p.at(Stage::kMocapArrival).record(t_ns - pose.t_receive_ns);
+  if (p.tracing()) {
+    // Arrival → taken: mocap frames come faster than their latency, so a slice from the
+    // mid-exposure would overlap the next frame's; the mid-exposure is an instant instead.
+    p.mocap_trace.slice("mocap frame", pose.t_receive_ns, t_ns, pose.frame_number);
+    if (pose.has_mid_exposure) {
+      p.mocap_trace.instant("mid-exposure", pose.t_mid_exposure_ns, pose.frame_number);
+    }
+  }
+}
+
 // The command this tick: motors off and the shutdown's landing win over the operator's.
 control::Command next_command(DaemonCore& d, ControlLocal& c, control::FlightState state) {
   control::Command command;
@@ -164,6 +184,38 @@ control::Command next_command(DaemonCore& d, ControlLocal& c, control::FlightSta
   return command;
 }
 
+// The capture stages of a frame the vision thread took at taken_ns.
+void note_capture(Profiler& p, const drivers::camera::FrameView& view, std::int64_t taken_ns) {
+  const std::int64_t received_ns = view.received_t_ns != 0 ? view.received_t_ns : view.t_ns;
+  p.at(Stage::kCaptureKernel).record(received_ns - view.t_ns);
+  p.at(Stage::kCaptureQueue).record(taken_ns - received_ns);
+  if (p.tracing()) {
+    p.capture_trace.slice("frame", view.t_ns, received_ns,
+                          static_cast<std::int64_t>(view.sequence));
+    p.capture_trace.flow_begin("frame", view.sequence + 1, view.t_ns);
+  }
+}
+
+// The vision stages of a result published at published_ns (the tracker's stages back to back
+// from taken_ns, in the order process() runs them: track, model, detect).
+void note_vision(Profiler& p, const core::vision::TrackResult& r, std::uint64_t sequence,
+                 std::int64_t taken_ns, std::int64_t published_ns) {
+  p.at(Stage::kVision).record(published_ns - taken_ns);
+  p.at(Stage::kVisionTrack).record(r.times.track_ns);
+  p.at(Stage::kVisionModel).record(r.times.model_ns);
+  p.at(Stage::kVisionDetect).record(r.times.detect_ns);
+  if (p.tracing()) {
+    core::rt::TraceBuffer& t = p.vision_trace;
+    t.slice("vision", taken_ns, published_ns, r.inlier_count);
+    const std::int64_t track_end = taken_ns + r.times.track_ns;
+    const std::int64_t model_end = track_end + r.times.model_ns;
+    t.slice("track", taken_ns, track_end, r.tracked_count);
+    t.slice("model", track_end, model_end, r.inlier_count);
+    t.slice("detect", model_end, model_end + r.times.detect_ns, r.detected_count);
+    t.flow_step("frame", sequence + 1, taken_ns);
+  }
+}
+
 }  // namespace
 
 void run_control(DaemonCore& d, const std::stop_token& stop) {
@@ -179,6 +231,7 @@ void run_control(DaemonCore& d, const std::stop_token& stop) {
       c.pose_generation = g;
       c.pose = core::adapters::pose_input(c.pose_raw);
       new_pose = true;
+      note_pose(d.profiler, c.pose_raw, t);
     }
     bool new_vision = false;
     if (const std::uint64_t g = d.vision_cell.read(d.vision_local);
@@ -195,6 +248,9 @@ void run_control(DaemonCore& d, const std::stop_token& stop) {
       c.vision.stamp_ns = d.vision_local.stamp_ns;
       c.vision.features = d.features;
       c.vision.inlier_count = static_cast<std::size_t>(std::max(0, d.vision_local.inliers));
+      if (d.profiler.tracing()) {
+        d.profiler.control_trace.flow_step("frame", d.vision_local.sequence + 1, t);
+      }
     }
     Tuning tuning;
     while (d.tunings.try_pop(tuning)) {
@@ -218,7 +274,18 @@ void run_control(DaemonCore& d, const std::stop_token& stop) {
     if (drivers::radio::RadioWorker* radio = d.radio_ptr.load(std::memory_order_acquire)) {
       const core::adapters::TickPackets packets =
           core::adapters::setpoint_packets(out.setpoint, protocol);
-      radio->publish_setpoint(packets.packets[0], t);
+      // The first setpoint computed from a new frame or pose carries its stamp (the profile's
+      // end-to-end stages, docs/profiling.md).
+      drivers::radio::SetpointOrigin origin;
+      if (new_vision) {
+        origin.frame_ns = d.vision_local.stamp_ns;
+        origin.frame_flow = d.profiler.tracing() ? d.vision_local.sequence + 1 : 0;
+        d.profiler.at(Stage::kFrameToSetpoint).record(platform::now_ns() - origin.frame_ns);
+      }
+      if (new_pose && c.pose_raw.has_mid_exposure) {
+        origin.mocap_ns = c.pose_raw.t_mid_exposure_ns;
+      }
+      radio->publish_setpoint(packets.packets[0], t, origin);
       // The mocap pose to the onboard estimator, each new one once (newest-only as well).
       if (new_pose && c.pose.valid) {
         radio->publish_pose(
@@ -226,6 +293,10 @@ void run_control(DaemonCore& d, const std::stop_token& stop) {
       }
     }
     publish_snapshot(d, c, out, t, step_ns);
+    const std::int64_t done_ns = platform::now_ns();
+    d.profiler.at(Stage::kControlWake).record(tick.latency_ns());
+    d.profiler.at(Stage::kControlStep).record(done_ns - t);
+    d.profiler.control_trace.slice("control step", t, done_ns, new_vision ? 1 : 0);
     // The events after the snapshot: whoever answers a command from them reads a state at least
     // as new as the step that took it.
     for (const control::Event& e : out.events) {
@@ -259,6 +330,7 @@ void run_vision(DaemonCore& d, const std::stop_token& stop) {
     const std::int64_t t0 = platform::now_ns();
     const core::vision::TrackResult& r = source->tracker->process(luma, view.t_ns);
     handle.reset();
+    note_capture(d.profiler, view, t0);
     if (r.status != core::vision::FrameStatus::kOk) {
       d.vision_rejected.add();
       continue;
@@ -284,6 +356,7 @@ void run_vision(DaemonCore& d, const std::stop_token& stop) {
     d.vision_process.record(t1 - t0);
     d.vision_frames.add();
     d.vision_cell.publish(result);
+    note_vision(d.profiler, r, view.sequence, t0, platform::now_ns());
   }
 }
 

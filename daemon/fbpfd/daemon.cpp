@@ -113,6 +113,7 @@ Expected<std::unique_ptr<Daemon>> Daemon::create(DaemonOptions options) {
   DaemonCore& d = impl->d;
   d.config = with_localization(std::move(options.config));
   d.config_path = std::move(options.config_path);
+  d.profile_dir = std::move(options.profile_dir);
   auto model = camera_model(d.config);
   if (!model) {
     return Unexpected(model.error());
@@ -142,6 +143,11 @@ Expected<std::unique_ptr<Daemon>> Daemon::create(DaemonOptions options) {
   server.group = dc.group;
   server.max_clients = static_cast<std::size_t>(dc.max_clients);
   server.idle_timeout_ns = dc.idle_timeout_ms * core::kNsPerMs;
+  auto telemetry = TelemetrySender::open(d.config.telemetry);
+  if (!telemetry) {
+    return Unexpected(telemetry.error());
+  }
+  d.telemetry = std::move(*telemetry);
   auto opened = CommandServer::open(server, command_handler(d));
   if (!opened) {
     return Unexpected(opened.error());
@@ -175,6 +181,14 @@ Expected<void> Daemon::start() {
     } else {
       spdlog::warn("memory: {}", d.memory.describe());
     }
+  }
+  if (!d.profile_dir.empty()) {
+    auto profile =
+        d.profiler.start(d.profile_dir, d.control_loop.stats().overruns, platform::now_ns());
+    if (!profile) {
+      return make_error("--profile: " + profile.error().message);
+    }
+    spdlog::info("profiling into {} until fbpfd stops", d.profile_dir.string());
   }
   const config::DaemonConfig& dc = d.config.daemon;
   struct Start {
@@ -283,6 +297,15 @@ void Daemon::Impl::stop_all() {
   }
   if (d.radio) {
     d.radio->stop();
+  }
+  // Every writer has stopped: the session's files are complete.
+  if (d.profiler.active()) {
+    auto written = d.profiler.stop(d.control_loop.stats().overruns, platform::now_ns());
+    if (written) {
+      spdlog::info("profile written: {}", (*written)["files"]["table"].get<std::string>());
+    } else {
+      spdlog::error("profile: {}", written.error().message);
+    }
   }
 }
 

@@ -36,6 +36,9 @@ namespace fbpf::daemon {
 struct DaemonOptions {
   config::Config config;
   std::filesystem::path config_path;  // shown in status; "" when built in code
+  // A latency profile of the whole run into this directory (docs/profiling.md): started with the
+  // threads, its files written when the daemon stops. Empty: none (fbpfctl profile may start one).
+  std::filesystem::path profile_dir;
 };
 
 class Daemon {

@@ -5,6 +5,7 @@
 //   devices.cpp         the log thread: opening devices with back-off, driver events, rates
 //   command_handler.cpp the command thread: requests, deferred replies, tuning
 //   status.cpp          the status and telemetry objects
+//   profiler.cpp        the latency profile's stages, trace and files
 //   notify.cpp          systemd's notify protocol (READY, STATUS, WATCHDOG, STOPPING)
 //
 // Ownership. RT threads touch only their own members, the cells and the rings. The log and
@@ -40,6 +41,8 @@
 #include "daemon/common/config.hpp"
 #include "daemon/fbpfd/command_server.hpp"
 #include "daemon/fbpfd/notify.hpp"
+#include "daemon/fbpfd/profiler.hpp"
+#include "daemon/fbpfd/telemetry_sender.hpp"
 #include "drivers/camera/camera.hpp"
 #include "drivers/camera/capture_thread.hpp"
 #include "drivers/mocap/natnet/natnet_receiver.hpp"
@@ -186,6 +189,11 @@ struct DaemonCore {
   core::rt::SpscRing<control::Event> events{256};     // control → command
   core::rt::Counter events_dropped;                   // written by control
 
+  // The latency profile: stage histograms and trace rings the RT threads write, sessions the
+  // command thread starts and stops, the log thread drains (profiler.hpp).
+  Profiler profiler;
+  std::filesystem::path profile_dir;  // `fbpfd --profile DIR`: a session for the whole run
+
   // ---- devices: created by the log thread, read by RT threads once published ----
   std::unique_ptr<drivers::radio::RadioWorker> radio;
   std::atomic<drivers::radio::RadioWorker*> radio_ptr{nullptr};
@@ -232,6 +240,7 @@ struct DaemonCore {
   std::unordered_map<std::uint32_t, PendingCommand> pending;
   std::uint32_t next_command_id = 0;
   Tuning tuning;  // the tuning in force (the command thread is its only writer)
+  std::unique_ptr<TelemetrySender> telemetry;  // [telemetry] udp, or null (off)
 
   // ---- log thread (owned) ----
   std::uint64_t last_vision_frames = 0, last_camera_frames = 0, last_control_cycles = 0,

@@ -74,6 +74,7 @@ void open_radio(DaemonCore& d, std::int64_t now) {
   }
   drivers::radio::WorkerOptions options = drivers::radio::worker_options(d.config.radio);
   options.thread = d.config.daemon.radio;
+  options.profile = &d.profiler.radio;
   auto worker = std::make_unique<drivers::radio::RadioWorker>(std::move(*link), options);
   auto report = worker->start();
   if (!report) {
@@ -226,6 +227,7 @@ void run_log(DaemonCore& d, const std::stop_token& stop) {
     }
     log_mocap_events(d);
     measure_rates(d, platform::now_ns());
+    d.profiler.drain();
     if (const std::int64_t t = platform::now_ns(); d.notifier.active()) {
       d.notifier.update(t, d.control_loop.stats().cycles,
                         d.notifier.status_due(t)

@@ -1,5 +1,5 @@
 // fbpfd — the flight-control daemon (daemon/fbpfd/daemon.hpp; docs/design.md §1).
-//   fbpfd [--config FILE] [--check-config] [--socket PATH] [-v]
+//   fbpfd [--config FILE] [--check-config] [--socket PATH] [--profile DIR] [-v]
 // Exit codes: 0 stopped cleanly (or the configuration is valid), 1 a start-up failure (the socket
 // cannot be bound, a thread cannot be created), 2 the configuration is invalid (the message names
 // the file, the line and the key).
@@ -42,6 +42,11 @@ int run(int argc, char** argv) {
                "Validate the whole configuration (keys, ranges, URIs, the camera model) without "
                "opening a device, then exit 0 (valid) or 2 (invalid)");
   app.add_option("--socket", socket, "Command socket path (overrides [daemon] socket)");
+  std::string profile_dir;
+  app.add_option("--profile", profile_dir,
+                 "Profile the latencies of the whole run into DIR (created if missing): per-stage "
+                 "table latency.json, distributions latency.png, Perfetto trace trace.json, "
+                 "written when fbpfd stops (docs/profiling.md)");
   app.add_flag("-v,--verbose", verbosity, "More log output (-vv: trace)");
   app.set_version_flag("--version", std::string("fbpfd ") + FBPF_VERSION);
   if (fbpf::common::print_reference_if_asked(argc, argv, app, "fbpfd", "fbpfctl(1), fbpf(1)")) {
@@ -73,7 +78,10 @@ int run(int argc, char** argv) {
   // Before any thread starts, so that every thread inherits the blocked SIGINT and SIGTERM.
   fbpf::common::StopSignals signals;
   auto daemon = fbpf::daemon::Daemon::create(
-      {.config = std::move(*config), .config_path = std::filesystem::path(config_path)});
+      {.config = std::move(*config),
+       .config_path = std::filesystem::path(config_path),
+       .profile_dir =
+           profile_dir.empty() ? std::filesystem::path() : std::filesystem::absolute(profile_dir)});
   if (!daemon) {
     std::cerr << "fbpfd: " << daemon.error().message << '\n';
     return daemon.error().field.empty() ? kExitFailure : kExitBadConfig;

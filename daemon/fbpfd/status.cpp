@@ -236,6 +236,12 @@ json status_object(const DaemonCore& d, bool command_stats) {
                   {"step", histogram_object(d.step_time)},
                   {"commands", s.commands},
                   {"events_dropped", s.events_dropped + s.step_events_dropped}};
+  if (command_stats) {  // the command thread's own counters
+    o["telemetry"] = d.telemetry ? json{{"udp", d.telemetry->destination()},
+                                        {"sent", d.telemetry->sent()},
+                                        {"errors", d.telemetry->errors()}}
+                                 : json(nullptr);
+  }
   o["vision"] = {{"frames", d.vision_frames.load()},
                  {"rejected", d.vision_rejected.load()},
                  {"inliers", s.inliers},

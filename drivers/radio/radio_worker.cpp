@@ -85,8 +85,9 @@ void RadioWorker::wait_for_work(std::int64_t timeout_ns) noexcept {
   }
 }
 
-void RadioWorker::publish_setpoint(const crtp::Packet& packet, std::int64_t t_ns) {
-  setpoint_.publish({packet, t_ns});
+void RadioWorker::publish_setpoint(const crtp::Packet& packet, std::int64_t t_ns,
+                                   const SetpointOrigin& origin) {
+  setpoint_.publish({packet, t_ns, origin});
   wake();
 }
 
@@ -116,6 +117,9 @@ LinkStatus RadioWorker::status() const {
 
 void RadioWorker::send(const TimedPacket& packet, Kind kind, std::int64_t now_ns) {
   const Exchange e = link_->exchange(packet.packet, now_ns);
+  if (kind == Kind::kSetpoint && options_.profile != nullptr) {
+    note_setpoint(packet, now_ns, e.error == LinkError::kNone);
+  }
   last_send_ns_ = now_ns;
   local_.last_error = e.error;
   const bool counted = kind != Kind::kQueued || !packet.packet.is_null();
@@ -168,6 +172,28 @@ void RadioWorker::expire_retry(bool newer_setpoint, bool newer_pose, std::int64_
     ++*given_up;
     retry_pending_ = false;
     resends_ = 0;
+  }
+}
+
+void RadioWorker::note_setpoint(const TimedPacket& packet, std::int64_t start_ns, bool sent) {
+  RadioProfile& p = *options_.profile;
+  const std::int64_t done_ns = platform::now_ns();
+  p.exchange.record(done_ns - start_ns);
+  if (!sent) {
+    return;
+  }
+  p.publish_to_sent.record(done_ns - packet.t_ns);
+  if (packet.origin.frame_ns != 0) {
+    p.frame_to_sent.record(done_ns - packet.origin.frame_ns);
+  }
+  if (packet.origin.mocap_ns != 0) {
+    p.mocap_to_sent.record(done_ns - packet.origin.mocap_ns);
+  }
+  if (p.trace != nullptr) {
+    p.trace->slice("setpoint sent", start_ns, done_ns);
+    if (packet.origin.frame_flow != 0) {
+      p.trace->flow_end("frame", packet.origin.frame_flow, done_ns);
+    }
   }
 }
 

@@ -29,12 +29,33 @@
 #include "core/rt/counter.hpp"
 #include "core/rt/latency_histogram.hpp"
 #include "core/rt/latest_cell.hpp"
+#include "core/rt/session_histogram.hpp"
 #include "core/rt/spsc_ring.hpp"
+#include "core/rt/trace_buffer.hpp"
 #include "drivers/platform/device_status.hpp"
 #include "drivers/platform/rt_thread.hpp"
 #include "drivers/radio/link.hpp"
 
 namespace fbpf::drivers::radio {
+
+// What a setpoint was computed from, for the end-to-end latencies of a profile
+// (docs/profiling.md); zeros when unknown or not the first setpoint from that input.
+struct SetpointOrigin {
+  std::int64_t frame_ns = 0;     // the camera frame's capture stamp (CLOCK_MONOTONIC)
+  std::uint64_t frame_flow = 0;  // the frame's trace flow id (0: none)
+  std::int64_t mocap_ns = 0;     // the mocap frame's mid-exposure (CLOCK_MONOTONIC)
+};
+
+// The radio thread's latency stages for a profile (docs/profiling.md). Owned by the caller, who
+// binds the histograms to its session counter before start() and keeps it alive as long as the
+// worker; written by the radio thread only (cheap: a few histogram records per setpoint sent).
+struct RadioProfile {
+  core::rt::SessionHistogram publish_to_sent;  // a setpoint's publish → its exchange done
+  core::rt::SessionHistogram exchange;         // one setpoint exchange: bulk OUT and ack, or send
+  core::rt::SessionHistogram frame_to_sent;    // SetpointOrigin::frame_ns → that setpoint sent
+  core::rt::SessionHistogram mocap_to_sent;    // SetpointOrigin::mocap_ns → that setpoint sent
+  core::rt::TraceBuffer* trace = nullptr;      // the radio thread's track, or none
+};
 
 struct WorkerOptions {
   std::int64_t poll_period_ns = 10'000'000;  // null packets when idle (radio only)
@@ -47,12 +68,14 @@ struct WorkerOptions {
   std::size_t uplink_capacity = 64;
   std::size_t downlink_capacity = 256;
   platform::ThreadOptions thread{.name = "radio"};  // priority and CPU: [daemon.radio]
+  RadioProfile* profile = nullptr;                  // stamps for a latency profile, or none
 };
 
 // A setpoint or an external pose with the time it was produced.
 struct TimedPacket {
   crtp::Packet packet;
   std::int64_t t_ns = 0;
+  SetpointOrigin origin;  // setpoints only
 };
 
 // Every setpoint published ends in exactly one of: sent, overwritten, superseded, dropped (or is
@@ -106,7 +129,9 @@ class RadioWorker {
 
   // Control thread (the single producer): the newest setpoint; replaces any not yet sent, and
   // wakes the radio thread.
-  void publish_setpoint(const crtp::Packet& packet, std::int64_t t_ns);
+  // `origin` says what it was computed from (for WorkerOptions::profile).
+  void publish_setpoint(const crtp::Packet& packet, std::int64_t t_ns,
+                        const SetpointOrigin& origin = {});
   // The single producer of poses (the control thread; it may be another thread than the
   // setpoints' producer, each cell has one writer): the newest external pose (core/adapters'
   // external_pose, encoded), stamped t_ns (LinkStatus::pose_age_ns counts from it); replaces any
@@ -134,6 +159,8 @@ class RadioWorker {
   // Radio thread: sends a setpoint or pose read from its cell unless it is already too old.
   void send_latest(const TimedPacket& latest, Kind kind);
   void send(const TimedPacket& packet, Kind kind, std::int64_t now_ns);
+  // Radio thread: a setpoint's exchange into options_.profile (start_ns: its exchange began).
+  void note_setpoint(const TimedPacket& packet, std::int64_t start_ns, bool sent);
   // Producer side: one write to the eventfd.
   void wake() noexcept;
   // Radio thread: waits up to timeout_ns for wake() or a readable link, unless a publish came

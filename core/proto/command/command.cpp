@@ -59,7 +59,7 @@ constexpr std::array<Fields, kCommandKindCount> kFields = {{
     {{"key"}, 1},
     {{"key", "value"}, 2},
     {},
-    {{"action"}, 1},
+    {{"action", "dir"}, 2},
 }};
 Fields fields_of(CommandKind kind) {
   return kFields.at(static_cast<std::size_t>(kind));
@@ -189,6 +189,20 @@ Expected<void, RequestError> read_arguments(const json& object, Request& request
       }
       if (auto profile = enum_from_name<ProfileAction>(kProfileActions, **action)) {
         request.profile = *profile;
+        auto dir = string_field(object, "dir", id);
+        if (!dir) {
+          return Unexpected<RequestError>(dir.error());
+        }
+        if (dir->has_value()) {
+          if (request.profile != ProfileAction::kStart) {
+            return fail(id, ErrorCode::kBadArgument, "\"dir\" is for profile start only");
+          }
+          if ((*dir)->empty() || (**dir)[0] != '/' || (*dir)->find('\0') != std::string::npos) {
+            return fail(id, ErrorCode::kBadArgument,
+                        "\"dir\" must be an absolute path, not \"" + **dir + "\"");
+          }
+          request.profile_dir = **dir;
+        }
         return {};
       }
       return fail(id, ErrorCode::kBadArgument,
@@ -353,6 +367,9 @@ std::string encode_request(const Request& request) {
       break;
     case CommandKind::kProfile:
       out["action"] = std::string(kProfileActions.at(static_cast<std::size_t>(request.profile)));
+      if (!request.profile_dir.empty()) {
+        out["dir"] = request.profile_dir;
+      }
       break;
     case CommandKind::kStatus:
     case CommandKind::kHold:

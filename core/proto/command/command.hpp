@@ -90,6 +90,7 @@ struct Request {
   std::string key;                                 // get: "key" (empty = every key); set: "key"
   ParamValue value = 0.0;                          // set: "value"
   ProfileAction profile = ProfileAction::kReport;  // profile: "action"
+  std::string profile_dir;  // profile start: "dir", absolute (empty: the daemon's default)
 
   bool operator==(const Request&) const = default;
 };

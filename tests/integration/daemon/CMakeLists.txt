@@ -9,6 +9,12 @@ fbpf_test(NAME test_fbpfd_flight SOURCES flight_test.cpp
   LIBS fbpf::daemon fbpf::world_live
   LABELS integration threads
   DEPENDS fbpfd TIMEOUT 600)
+# The latency profile (profile start|report|stop, --profile DIR on SIGTERM) and the PlotJuggler
+# telemetry datagrams, on a daemon flying the live world (docs/profiling.md).
+fbpf_test(NAME test_fbpfd_profile SOURCES profile_test.cpp
+  LIBS fbpf::daemon fbpf::world_live
+  LABELS integration
+  DEPENDS fbpfd TIMEOUT 300)
 # Two fbpfd, one per vehicle, in one live world of two vehicles (fbpfd@.service): each flies its
 # own, both on the one NatNet multicast stream.
 fbpf_test(NAME test_fbpfd_multi SOURCES multi_flight_test.cpp

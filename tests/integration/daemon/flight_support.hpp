@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -75,5 +76,40 @@ inline void land(Client& c, const world::LiveWorld& w, int k = 0) {
       << w.truth(k).position_m.z();
   EXPECT_TRUE(wait_until([&] { return !w.truth(k).motors_on; }, 2.0));
 }
+
+// The flight fixtures' base: a live world and an in-process fbpfd flying it, its client
+// connected and every device streaming (the link, the pose, the camera) once start() returns;
+// `extra` is appended to the daemon's configuration.
+struct LiveDaemon : ::testing::Test {
+  SocketDir dir;
+  std::unique_ptr<world::LiveWorld> world;
+  std::unique_ptr<InProcessDaemon> daemon;
+  std::unique_ptr<Client> client;
+
+  void start(const std::string& extra = "") {
+    auto started = world::LiveWorld::start(world_options(dir));
+    ASSERT_TRUE(started) << started.error().message;
+    world = std::move(*started);
+    daemon = std::make_unique<InProcessDaemon>(
+        flight_config(world->radio_uri(), world->mocap_uri(), world->camera_uri(), dir) + extra);
+    ASSERT_TRUE(daemon->daemon);
+    client = std::make_unique<Client>(daemon->daemon->socket_path());
+    ASSERT_TRUE(client->connected());
+    ASSERT_TRUE(wait_until(
+        [&] {
+          const nlohmann::json s = status(*client);
+          return s["flight"].value("pose_valid", false) &&
+                 device(s, "camera").value("state", "") == "streaming" &&
+                 s["vision"].value("frames", 0) > 5;
+        },
+        30.0))
+        << status(*client).dump(2);
+  }
+  void TearDown() override {
+    client.reset();
+    daemon.reset();
+    world.reset();
+  }
+};
 
 }  // namespace fbpf::test

@@ -56,37 +56,8 @@ Mission fly_to_goal(Client& c, const world::LiveWorld& w, double timeout_s) {
   return m;
 }
 
-struct LiveFlight : ::testing::Test {
-  SocketDir dir;
-  std::unique_ptr<world::LiveWorld> world;
-  std::unique_ptr<InProcessDaemon> daemon;
-  std::unique_ptr<Client> client;
-
-  void SetUp() override {
-    auto started = world::LiveWorld::start(world_options(dir));
-    ASSERT_TRUE(started) << started.error().message;
-    world = std::move(*started);
-    daemon = std::make_unique<InProcessDaemon>(
-        flight_config(world->radio_uri(), world->mocap_uri(), world->camera_uri(), dir));
-    ASSERT_TRUE(daemon->daemon);
-    client = std::make_unique<Client>(daemon->daemon->socket_path());
-    ASSERT_TRUE(client->connected());
-    // Every device streams before the flight: the link, the pose, the camera.
-    ASSERT_TRUE(wait_until(
-        [&] {
-          const json s = status(*client);
-          return s["flight"].value("pose_valid", false) &&
-                 device(s, "camera").value("state", "") == "streaming" &&
-                 s["vision"].value("frames", 0) > 5;
-        },
-        30.0))
-        << status(*client).dump(2);
-  }
-  void TearDown() override {
-    client.reset();
-    daemon.reset();
-    world.reset();
-  }
+struct LiveFlight : LiveDaemon {
+  void SetUp() override { start(); }
 };
 
 // The experiment's criterion, flown live: the goal reached, localization kept. Under TSan the

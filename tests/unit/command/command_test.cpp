@@ -51,6 +51,8 @@ TEST(CommandProtocol, ParsesEveryCommand) {
             cmd::ParamValue(std::string("grid")));
   EXPECT_EQ(parse_ok(R"({"id":8,"cmd":"profile","action":"start"})").profile,
             cmd::ProfileAction::kStart);
+  EXPECT_EQ(parse_ok(R"({"id":8,"cmd":"profile","action":"start","dir":"/var/tmp/p"})").profile_dir,
+            "/var/tmp/p");
   for (const char* simple : {"hold", "land", "stop", "version"}) {
     const std::string line = std::string(R"({"id":9,"cmd":")") + simple + "\"}";
     EXPECT_EQ(cmd::command_name(parse_ok(line).kind), simple);
@@ -95,6 +97,12 @@ TEST(CommandProtocol, RefusesWithTheRightCodeAndKeepsTheId) {
       {R"({"id":1,"cmd":"get","key":3})", cmd::ErrorCode::kBadArgument, true},
       {R"({"id":1,"cmd":"profile"})", cmd::ErrorCode::kBadArgument, true},
       {R"({"id":1,"cmd":"profile","action":"pause"})", cmd::ErrorCode::kBadArgument, true},
+      {R"({"id":1,"cmd":"profile","action":"start","dir":"rel/dir"})", cmd::ErrorCode::kBadArgument,
+       true},
+      {R"({"id":1,"cmd":"profile","action":"start","dir":""})", cmd::ErrorCode::kBadArgument, true},
+      {R"({"id":1,"cmd":"profile","action":"start","dir":7})", cmd::ErrorCode::kBadArgument, true},
+      {R"({"id":1,"cmd":"profile","action":"stop","dir":"/tmp/p"})", cmd::ErrorCode::kBadArgument,
+       true},
   };
   for (const Case& c : cases) {
     const cmd::RequestError error = parse_fail(c.line);
@@ -136,7 +144,8 @@ TEST(CommandProtocol, RequestsRoundTrip) {
   requests[3].kind = cmd::CommandKind::kWatch;
   requests[3].rate_hz = 25.0;
   requests[4].kind = cmd::CommandKind::kProfile;
-  requests[4].profile = cmd::ProfileAction::kStop;
+  requests[4].profile = cmd::ProfileAction::kStart;
+  requests[4].profile_dir = "/tmp/fbpf profile";
   requests[5].kind = cmd::CommandKind::kGet;
   requests[5].id = cmd::kMaxId;
   for (const cmd::Request& request : requests) {

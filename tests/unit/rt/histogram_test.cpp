@@ -1,5 +1,6 @@
 // LatencyHistogram: bucket arithmetic, percentiles against exact ones, merge.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -8,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "core/rt/latency_histogram.hpp"
+#include "core/rt/session_histogram.hpp"
 
 namespace {
 
@@ -109,6 +111,31 @@ TEST(LatencyHistogram, MergeEqualsRecordingEverythingInOne) {
   EXPECT_DOUBLE_EQ(m.mean_ns, e.mean_ns);
   merged.reset();
   EXPECT_EQ(merged.count(), 0U);
+}
+
+TEST(SessionHistogram, ANewSessionStartsEmptyAndOnlyOnceTheOwnerRecords) {
+  std::atomic<std::uint64_t> session{0};
+  fbpf::core::rt::SessionHistogram h;
+  h.bind(&session);
+  h.record(1000);
+  h.record(2000);
+  ASSERT_NE(h.of_session(0), nullptr);
+  EXPECT_EQ(h.of_session(0)->count(), 2U);
+  session.store(1);
+  EXPECT_EQ(h.of_session(1), nullptr);  // the owner has not seen session 1 yet
+  h.record(5000);
+  ASSERT_NE(h.of_session(1), nullptr);
+  EXPECT_EQ(h.of_session(1)->count(), 1U);
+  EXPECT_EQ(h.of_session(1)->summary().max_ns, 5000);
+  EXPECT_EQ(h.of_session(0), nullptr);
+}
+
+TEST(SessionHistogram, UnboundIsOneSessionForEver) {
+  fbpf::core::rt::SessionHistogram h;
+  h.record(10);
+  h.record(20);
+  ASSERT_NE(h.of_session(0), nullptr);
+  EXPECT_EQ(h.of_session(0)->count(), 2U);
 }
 
 }  // namespace

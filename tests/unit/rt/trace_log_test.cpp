@@ -175,6 +175,26 @@ TEST(ChromeTrace, EscapesNamesAndWritesEmptyTracks) {
   EXPECT_TRUE(found);
 }
 
+TEST(ChromeTrace, WritesDrainedEventsOfATrackWithoutABuffer) {
+  TraceBuffer trace(8);
+  trace.slice("step", 1000, 5000, 7);
+  trace.flow_end("frame", 3, 2000);
+  const std::vector<fbpf::core::rt::TraceEvent> drained = trace.snapshot();
+  EXPECT_EQ(trace.snapshot(1).size(), 1U);  // a drain that took the first event already
+  EXPECT_TRUE(trace.snapshot(2).empty());
+  TraceTrack track{"control", 4, nullptr};
+  track.events = &drained;
+  std::ostringstream out;
+  const auto stats = write_chrome_trace(out, std::span<const TraceTrack>(&track, 1));
+  EXPECT_EQ(stats.events, 2U);
+  const json doc = json::parse(out.str());
+  std::set<std::string> phases;
+  for (const auto& e : doc["traceEvents"]) {
+    phases.insert(e["ph"].get<std::string>());
+  }
+  EXPECT_EQ(phases, (std::set<std::string>{"M", "X", "f"}));
+}
+
 TEST(ChromeTrace, ScopesNestByConstruction) {
   TraceBuffer trace(256);
   for (int i = 0; i < 20; ++i) {
