@@ -59,9 +59,11 @@ fly() {
   while ((SECONDS < end - 8)); do
     # A failsafe may have landed it (a loaded machine): take off again, then go on.
     if ctl status 2>/dev/null | grep -Eq '^state: (idle|landing)'; then
-      wait_status '^state: idle' 30 || true
-      ctl takeoff "$height" >/dev/null 2>&1 || true
-      wait_status '^state: hovering' 30 || true
+      wait_status '^state: (idle|hovering)' 30 || true
+      if ctl status 2>/dev/null | grep -Eq '^state: idle'; then
+        ctl takeoff "$height" >/dev/null 2>&1 || true
+        wait_status '^state: hovering' 30 || true
+      fi
     fi
     if ((leg % 2 == 0)); then ctl goto "$gx" "$gy" "$height" >/dev/null 2>&1 || sleep 0.5
     else ctl goto "$sx" "$sy" "$height" >/dev/null 2>&1 || sleep 0.5; fi
