@@ -148,27 +148,32 @@ Profiler::Profiler(std::size_t trace_capacity)
                {&mocap_trace, "mocap"},
                {&radio_trace, "radio"}}};
   for (Drained& t : drained_) {
-    const_cast<core::rt::TraceBuffer*>(t.buffer)->set_enabled(false);
+    t.buffer->set_enabled(false);
   }
 }
 
-const core::rt::SessionHistogram& Profiler::at(Stage stage) const {
-  return const_cast<Profiler*>(this)->at(stage);
+template <class Self>
+auto& Profiler::stage_of(Self& self, Stage stage) {
+  switch (stage) {
+    case Stage::kRadioPublish:
+      return self.radio.publish_to_sent;
+    case Stage::kRadioExchange:
+      return self.radio.exchange;
+    case Stage::kE2eFrame:
+      return self.radio.frame_to_sent;
+    case Stage::kE2eMocap:
+      return self.radio.mocap_to_sent;
+    default:
+      return self.stages_.at(static_cast<std::size_t>(stage));
+  }
 }
 
 core::rt::SessionHistogram& Profiler::at(Stage stage) {
-  switch (stage) {
-    case Stage::kRadioPublish:
-      return radio.publish_to_sent;
-    case Stage::kRadioExchange:
-      return radio.exchange;
-    case Stage::kE2eFrame:
-      return radio.frame_to_sent;
-    case Stage::kE2eMocap:
-      return radio.mocap_to_sent;
-    default:
-      return stages_.at(static_cast<std::size_t>(stage));
-  }
+  return stage_of(*this, stage);
+}
+
+const core::rt::SessionHistogram& Profiler::at(Stage stage) const {
+  return stage_of(*this, stage);
 }
 
 bool Profiler::active() const {
@@ -203,7 +208,7 @@ Expected<json> Profiler::start(const std::filesystem::path& dir, std::uint64_t o
   // Release: an owner that sees the new session also sees nothing older needs keeping.
   session_.fetch_add(1, std::memory_order_acq_rel);
   for (Drained& t : drained_) {
-    const_cast<core::rt::TraceBuffer*>(t.buffer)->set_enabled(true);
+    t.buffer->set_enabled(true);
   }
   tracing_.store(true, std::memory_order_relaxed);
   return json{{"profiling", true}, {"dir", dir_.string()}};
@@ -326,7 +331,7 @@ Expected<json> Profiler::stop(std::uint64_t overruns_now, std::int64_t now_ns) {
   }
   tracing_.store(false, std::memory_order_relaxed);
   for (Drained& t : drained_) {
-    const_cast<core::rt::TraceBuffer*>(t.buffer)->set_enabled(false);
+    t.buffer->set_enabled(false);
   }
   active_ = false;
   end_ns_ = now_ns;

@@ -97,6 +97,9 @@ class Profiler {
   nlohmann::json table(std::uint64_t overruns_now, std::int64_t now_ns) const;
   Expected<nlohmann::json> write_files(std::uint64_t overruns_now, std::int64_t now_ns);
   void drain_locked();
+  // at()'s body for both constnesses.
+  template <class Self>
+  static auto& stage_of(Self& self, Stage stage);
 
   std::atomic<std::uint64_t> session_{0};
   std::atomic<bool> tracing_{false};
@@ -110,7 +113,7 @@ class Profiler {
   std::uint64_t overruns_start_ = 0;
   std::uint64_t overruns_end_ = 0;
   struct Drained {
-    const core::rt::TraceBuffer* buffer = nullptr;
+    core::rt::TraceBuffer* buffer = nullptr;
     const char* thread = "";
     std::uint64_t next_index = 0;  // the first event index not drained yet
     std::uint64_t lost = 0;        // overwritten before a drain took them

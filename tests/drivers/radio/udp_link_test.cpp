@@ -180,6 +180,50 @@ TEST(RadioWorker, StreamsSetpointsAndQueuedPacketsOverUdp) {
 // Latest-value and bounded-queue accounting and the order of one turn, deterministically: before
 // the radio thread starts, five setpoints replace each other in their cell, three poses in
 // theirs, and a two-packet ring refuses the third packet.
+// The profile's stamps (WorkerOptions::profile): every setpoint sent is timed from its publish
+// and its exchange; only those that carry an origin count end to end, and the trace gets a slice
+// per send and a flow end for a frame's flow id.
+TEST(RadioWorker, StampsEachSentSetpointForTheProfile) {
+  Peer peer;
+  auto link = UdpLink::open({"127.0.0.1", peer.port()});
+  ASSERT_TRUE(link);
+  fbpf::core::rt::TraceBuffer trace(64);
+  RadioProfile profile;
+  profile.trace = &trace;
+  WorkerOptions options;
+  options.profile = &profile;
+  RadioWorker worker(std::move(*link), options);
+  ASSERT_TRUE(worker.start());
+  for (std::uint16_t thrust = 1; thrust <= 6; ++thrust) {
+    const auto sp = crtp::encode_legacy_setpoint({.thrust = thrust});
+    const std::int64_t now = fbpf::drivers::platform::now_ns();
+    SetpointOrigin origin;
+    if (thrust % 2 == 0) {  // every other one computed from a new frame 5 ms old
+      origin = {.frame_ns = now - 5'000'000, .frame_flow = thrust, .mocap_ns = now - 7'000'000};
+    }
+    worker.publish_setpoint(sp, now, origin);
+    ASSERT_EQ(peer.receive(), frame(sp));
+  }
+  worker.stop();
+  const auto* sent = profile.publish_to_sent.of_session(0);
+  const auto* e2e = profile.frame_to_sent.of_session(0);
+  const auto* mocap = profile.mocap_to_sent.of_session(0);
+  ASSERT_TRUE(sent && e2e && mocap && profile.exchange.of_session(0));
+  EXPECT_EQ(sent->count(), 6U);
+  EXPECT_EQ(profile.exchange.of_session(0)->count(), 6U);
+  EXPECT_EQ(e2e->count(), 3U);
+  EXPECT_GE(e2e->summary().min_ns, 5'000'000);
+  EXPECT_GE(mocap->summary().min_ns, 7'000'000);
+  int slices = 0;
+  int flow_ends = 0;
+  for (const auto& e : trace.snapshot()) {
+    slices += e.kind == fbpf::core::rt::TraceKind::kSlice ? 1 : 0;
+    flow_ends += e.kind == fbpf::core::rt::TraceKind::kFlowEnd ? 1 : 0;
+  }
+  EXPECT_EQ(slices, 6);
+  EXPECT_EQ(flow_ends, 3);
+}
+
 TEST(RadioWorker, SendsTheNewestSetpointThenTheNewestPoseThenTheQueue) {
   Peer peer;
   auto link = UdpLink::open({"127.0.0.1", peer.port()});
