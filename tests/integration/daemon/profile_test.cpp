@@ -6,6 +6,7 @@
 #include <array>
 #include <csignal>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <set>
 #include <thread>
@@ -213,8 +214,12 @@ TEST(ProfileWholeRun, TheFilesAreWrittenOnSigterm) {
     ::kill(pid, SIGKILL);
     ::waitpid(pid, &wstatus, 0);
   }
-  ASSERT_TRUE(ready);
-  ASSERT_TRUE(exited);
+  const auto daemon_log = [&] {
+    std::ifstream in(log);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  ASSERT_TRUE(ready) << daemon_log();
+  ASSERT_TRUE(exited) << daemon_log();
   EXPECT_TRUE(WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 0);
   const json table = read_json(out / "latency.json");
   ASSERT_TRUE(table.is_object()) << "no table in " << out;
