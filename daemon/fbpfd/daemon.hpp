@@ -41,6 +41,9 @@ struct DaemonOptions {
   // every step, so that blocking in it stalls the control loop as a bug would. fbpfd's
   // executable never sets it.
   std::function<void()> before_control_step;
+  // A latency profile of the whole run into this directory (docs/profiling.md): started with the
+  // threads, its files written when the daemon stops. Empty: none (fbpfctl profile may start one).
+  std::filesystem::path profile_dir;
 };
 
 class Daemon {
