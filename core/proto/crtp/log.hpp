@@ -83,6 +83,7 @@ struct LogControlRequest {
   int period_ms = 0;                             // start and start v2
   std::span<const std::uint8_t> variable_bytes;  // create and append: 3 bytes per variable
 };
+// The request's variable_bytes view `p`'s payload: `p` must outlive the request.
 [[nodiscard]] Decoded<LogControlRequest> decode_log_control_request(const Packet& p);
 // The i-th variable of a create/append request (i < variable_bytes.size() / 3). The type
 // nibble is checked: kBadValue for one the firmware does not define.

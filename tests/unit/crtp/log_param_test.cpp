@@ -214,7 +214,9 @@ TEST(CrtpLog, TheCrazyfliesSideReadsRequests) {
   EXPECT_EQ(crtp::decode_log_control_request(packet(kLogControl, {0x03, 5})).error(),
             crtp::DecodeError::kTooShort);
   // A type nibble the firmware does not define (0).
-  auto bad_type = crtp::decode_log_control_request(packet(kLogControl, {0x06, 5, 0x00, 1, 0}));
+  // The request views the packet's bytes: the packet outlives it.
+  const crtp::Packet bad_packet = packet(kLogControl, {0x06, 5, 0x00, 1, 0});
+  auto bad_type = crtp::decode_log_control_request(bad_packet);
   ASSERT_TRUE(bad_type);
   EXPECT_EQ(crtp::log_request_variable(*bad_type, 0).error(), crtp::DecodeError::kBadValue);
   const auto reply = crtp::encode_log_control_reply({crtp::LogCommand::kStart, 5, 2});
