@@ -6,6 +6,10 @@ namespace fbpf::core::control {
 
 namespace {
 
+// A battery reading back at battery (a reading glitch, a new cell) or a link delivering again
+// clears its failsafe after this long; a landing either started goes on.
+constexpr std::int64_t kLinkRecoverNs = 200 * kNsPerMs;
+
 // A monitor's transition as its event: raised with `raised_reason`, cleared with
 // `cleared_reason`.
 inline void report(Transition t, Failsafe failsafe, Reason raised_reason, Reason cleared_reason,
@@ -40,6 +44,8 @@ FailsafeMonitors::FailsafeMonitors(const FailsafeParams& failsafe, const Geofenc
       pose_(0, failsafe.pose_recover_ns),
       vision_(0, failsafe.vision_recover_ns),
       fence_(0, 0),
+      battery_(0, kLinkRecoverNs),
+      link_(0, kLinkRecoverNs),
       low_run_(failsafe.localization) {}
 
 void FailsafeMonitors::update(std::int64_t t_ns, const MonitorInputs& in, EventList& events) {
@@ -65,6 +71,19 @@ void FailsafeMonitors::update(std::int64_t t_ns, const MonitorInputs& in, EventL
     report(fence_.update(t_ns, outside, well_inside), Failsafe::kGeofence, Reason::kGeofenceBreach,
            Reason::kNone, t_ns, events);
   }
+
+  // The firmware's own verdict (pm.state, debounced onboard), while the reading is recent.
+  const bool battery_recent = in.has_battery && t_ns - in.battery_stamp_ns <= f.battery_stale_ns;
+  const bool battery_low = f.battery_land && battery_recent &&
+                           (in.pm_state == kPmLowPower || in.pm_state == kPmShutDown);
+  report(battery_.update(t_ns, battery_low, battery_recent && !battery_low), Failsafe::kBatteryLow,
+         Reason::kBatteryLow, Reason::kNone, t_ns, events);
+
+  // Nothing delivered for link_lost while flying (a link that has delivered once).
+  const bool link_silent = f.link_lost_ns > 0 && in.has_link && in.link_alive_ns != 0 &&
+                           t_ns - in.link_alive_ns > f.link_lost_ns;
+  report(link_.update(t_ns, link_silent && in.airborne, !link_silent), Failsafe::kLinkLost,
+         Reason::kLinkLost, Reason::kLinkRecovered, t_ns, events);
 }
 
 }  // namespace fbpf::core::control

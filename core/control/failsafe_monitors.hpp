@@ -1,4 +1,5 @@
-// The flight controller's failsafe monitors: pose staleness, vision loss and the geofence, each
+// The flight controller's failsafe monitors: pose staleness, vision loss, the geofence, the
+// battery and the radio link, each
 // a Hysteresis that raises and clears with a reason, apart from the state machine that reacts
 // to them. The geofence's geometry (inside, nearest point inside) lives here too: the state
 // machine checks goals and picks the breach hover point with it.
@@ -38,7 +39,21 @@ struct MonitorInputs {
   std::int64_t vision_stamp_ns = 0;
   bool new_vision_frame = false;  // a result was accepted this step: the loss rule counts it
   std::size_t inlier_count = 0;
+  // The vehicle's own reports (VehicleInput, core/control/flight_controller.hpp).
+  bool has_battery = false;
+  std::int64_t battery_stamp_ns = 0;
+  std::int8_t pm_state = 0;  // the firmware's PMStates
+  bool has_link = false;
+  std::int64_t link_alive_ns = 0;
+  bool airborne = false;  // the link failsafe watches a flight only
 };
+
+// The firmware's PMStates (pm.h): pm.state's values.
+inline constexpr std::int8_t kPmBattery = 0;
+inline constexpr std::int8_t kPmCharging = 1;
+inline constexpr std::int8_t kPmCharged = 2;
+inline constexpr std::int8_t kPmLowPower = 3;
+inline constexpr std::int8_t kPmShutDown = 4;
 
 class FailsafeMonitors {
  public:
@@ -58,6 +73,10 @@ class FailsafeMonitors {
         return vision_.active();
       case Failsafe::kGeofence:
         return fence_.active();
+      case Failsafe::kBatteryLow:
+        return battery_.active();
+      case Failsafe::kLinkLost:
+        return link_.active();
     }
     return false;
   }
@@ -65,7 +84,9 @@ class FailsafeMonitors {
   [[nodiscard]] std::uint32_t bits() const {
     return (pose_.active() ? failsafe_bit(Failsafe::kPoseStale) : 0U) |
            (vision_.active() ? failsafe_bit(Failsafe::kVisionLost) : 0U) |
-           (fence_.active() ? failsafe_bit(Failsafe::kGeofence) : 0U);
+           (fence_.active() ? failsafe_bit(Failsafe::kGeofence) : 0U) |
+           (battery_.active() ? failsafe_bit(Failsafe::kBatteryLow) : 0U) |
+           (link_.active() ? failsafe_bit(Failsafe::kLinkLost) : 0U);
   }
 
  private:
@@ -74,6 +95,8 @@ class FailsafeMonitors {
   Hysteresis pose_;
   Hysteresis vision_;
   Hysteresis fence_;
+  Hysteresis battery_;
+  Hysteresis link_;
   vision::LowInlierRun low_run_;
   bool pose_fresh_ = false;
   bool vision_fresh_ = false;

@@ -145,7 +145,7 @@ struct FlightController::Impl {
   }
 
   void step(std::int64_t now_ns, const PoseInput& pose, const VisionInput& vision,
-            const Command& command) {
+            const Command& command, const VehicleInput& vehicle) {
     out.events.clear();
     out.setpoint = Setpoint{};
     out.telemetry = Telemetry{};
@@ -159,8 +159,18 @@ struct FlightController::Impl {
                      .has_vision = has_vision,
                      .vision_stamp_ns = vision_stamp_ns,
                      .new_vision_frame = new_vision_frame,
-                     .inlier_count = vision.inlier_count},
+                     .inlier_count = vision.inlier_count,
+                     .has_battery = vehicle.has_battery,
+                     .battery_stamp_ns = vehicle.battery_stamp_ns,
+                     .pm_state = vehicle.pm_state,
+                     .has_link = vehicle.has_link,
+                     .link_alive_ns = vehicle.link_alive_ns,
+                     .airborne = airborne(machine.state())},
                     out.events);
+    const FailsafeParams& f = params.failsafe;
+    const bool battery_below_takeoff = vehicle.has_battery && f.min_takeoff_voltage_v > 0.0 &&
+                                       t_ns - vehicle.battery_stamp_ns <= f.battery_stale_ns &&
+                                       !(vehicle.battery_v >= f.min_takeoff_voltage_v);
     const Situation now{.t_ns = t_ns,
                         .position_m = position_m,
                         .yaw_rad = yaw_rad,
@@ -168,6 +178,9 @@ struct FlightController::Impl {
                         .pose_lost = monitors.active(Failsafe::kPoseStale),
                         .vision_lost = monitors.active(Failsafe::kVisionLost),
                         .geofence_breach = monitors.active(Failsafe::kGeofence),
+                        .battery_low = monitors.active(Failsafe::kBatteryLow),
+                        .link_lost = monitors.active(Failsafe::kLinkLost),
+                        .battery_below_takeoff = battery_below_takeoff,
                         .thrust_low = thrust_low};
     machine.step(command, now, out.events);
     if (machine.take_loops_reset()) {
@@ -221,8 +234,9 @@ FlightController& FlightController::operator=(FlightController&&) noexcept = def
 FlightController::~FlightController() = default;
 
 StepOutput FlightController::step(std::int64_t t_ns, const PoseInput& pose,
-                                  const VisionInput& vision, const Command& command) {
-  impl_->step(t_ns, pose, vision, command);
+                                  const VisionInput& vision, const Command& command,
+                                  const VehicleInput& vehicle) {
+  impl_->step(t_ns, pose, vision, command, vehicle);
   return impl_->out;
 }
 

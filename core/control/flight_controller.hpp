@@ -51,6 +51,18 @@ struct VisionInput {
   std::size_t inlier_count = 0;
 };
 
+// What the vehicle itself reports (the daemon reads it over the CRTP log, docs/daemon.md), and
+// the radio link's liveness. The defaults (nothing known) disable the battery and link
+// failsafes.
+struct VehicleInput {
+  bool has_battery = false;           // a pm.vbat / pm.state reading arrived
+  std::int64_t battery_stamp_ns = 0;  // when it arrived (the controller's clock)
+  double battery_v = 0.0;             // pm.vbat
+  std::int8_t pm_state = 0;           // pm.state: the firmware's PMStates (failsafe_monitors.hpp)
+  bool has_link = false;              // a radio link exists
+  std::int64_t link_alive_ns = 0;     // its last delivery (an ack or a downlink packet); 0: none
+};
+
 struct Command {
   CommandKind kind = CommandKind::kNone;
   std::uint32_t id = 0;                                        // echoed in the accept/reject event
@@ -98,8 +110,9 @@ class FlightController {
   // One control step at time t_ns (monotonic; the first call starts the clock). `pose` and
   // `vision` are the latest values (possibly repeated or old: their stamps decide freshness),
   // `command` at most one operator command (kind kNone for none).
+  // `vehicle`: the battery and the link (VehicleInput; the default knows neither).
   [[nodiscard]] StepOutput step(std::int64_t t_ns, const PoseInput& pose, const VisionInput& vision,
-                                const Command& command);
+                                const Command& command, const VehicleInput& vehicle = {});
 
   // In-flight tuning: the goal law (cruise speed, slow-down radius, minimum speed; the goal
   // radius too) and the field's parameters, validated as create() validates them; on an error

@@ -12,20 +12,22 @@ namespace {
 constexpr std::array<const char*, 7> kFlightStateNames = {
     "idle", "armed", "taking_off", "hovering", "navigating", "landing", "emergency"};
 static_assert(kFlightStateNames.size() == static_cast<std::size_t>(FlightState::kEmergency) + 1);
-constexpr std::array<const char*, 6> kFlightSubStateNames = {
-    "none", "takeoff_pending", "blind_descent", "geofence_hold", "geofence_landing", "vision_hold"};
+constexpr std::array<const char*, 8> kFlightSubStateNames = {
+    "none",        "takeoff_pending", "blind_descent",    "geofence_hold", "geofence_landing",
+    "vision_hold", "battery_landing", "link_lost_landing"};
 static_assert(kFlightSubStateNames.size() ==
-              static_cast<std::size_t>(FlightSubState::kVisionHold) + 1);
+              static_cast<std::size_t>(FlightSubState::kLinkLostLanding) + 1);
 constexpr std::array<const char*, 9> kCommandKindNames = {
     "none", "arm", "disarm", "takeoff", "goto", "hold", "land", "stop", "reset"};
 static_assert(kCommandKindNames.size() == static_cast<std::size_t>(CommandKind::kReset) + 1);
-constexpr std::array<const char*, 3> kFailsafeNames = {"pose_stale", "vision_lost", "geofence"};
-static_assert(kFailsafeNames.size() == static_cast<std::size_t>(Failsafe::kGeofence) + 1);
+constexpr std::array<const char*, 5> kFailsafeNames = {"pose_stale", "vision_lost", "geofence",
+                                                       "battery_low", "link_lost"};
+static_assert(kFailsafeNames.size() == static_cast<std::size_t>(Failsafe::kLinkLost) + 1);
 constexpr std::array<const char*, 8> kEventKindNames = {
     "state_changed",    "command_accepted", "command_rejected", "failsafe_raised",
     "failsafe_cleared", "goal_reached",     "step_gap",         "input_rejected"};
 static_assert(kEventKindNames.size() == static_cast<std::size_t>(EventKind::kInputRejected) + 1);
-constexpr std::array<const char*, 25> kReasonNames = {
+constexpr std::array<const char*, 29> kReasonNames = {
     "none",
     "command",
     "command not allowed in this state",
@@ -50,8 +52,12 @@ constexpr std::array<const char*, 25> kReasonNames = {
     "geofence: landing after the hover",
     "non-finite input",
     "time went backwards",
-    "stamped in the future"};
-static_assert(kReasonNames.size() == static_cast<std::size_t>(Reason::kFromFuture) + 1);
+    "stamped in the future",
+    "battery low: land",
+    "battery below the take-off voltage",
+    "radio link lost: land",
+    "radio link back"};
+static_assert(kReasonNames.size() == static_cast<std::size_t>(Reason::kLinkRecovered) + 1);
 
 }  // namespace
 

@@ -31,8 +31,10 @@ enum class FlightSubState : std::uint8_t {
   kGeofenceHold,     // Hovering after a breach, inside the fence, until the landing starts
   kGeofenceLanding,  // Landing after the breach hover
   kVisionHold,       // Navigating, holding where vision was lost (VisionLossAction::kHold)
+  kBatteryLanding,   // Landing because the battery is low (Failsafe::kBatteryLow)
+  kLinkLostLanding,  // Landing because the radio link went silent (Failsafe::kLinkLost)
 };
-constexpr std::size_t kFlightSubStateCount = 6;
+constexpr std::size_t kFlightSubStateCount = 8;
 
 enum class CommandKind : std::uint8_t {
   kNone,     // no command this tick
@@ -52,8 +54,10 @@ enum class Failsafe : std::uint8_t {
   kPoseStale,   // no fresh pose: controlled descent when airborne, no take-off
   kVisionLost,  // vision stale or localization lost (the rule): goal-only or hold
   kGeofence,    // outside the fence: hover, then land
+  kBatteryLow,  // the firmware's pm.state says low power (or shutdown): land, no take-off
+  kLinkLost,    // the radio link delivered nothing for link_lost: land (on reconnect)
 };
-constexpr std::size_t kFailsafeCount = 3;
+constexpr std::size_t kFailsafeCount = 5;
 [[nodiscard]] constexpr std::uint32_t failsafe_bit(Failsafe f) {
   return 1U << static_cast<unsigned>(f);
 }
@@ -92,10 +96,14 @@ enum class Reason : std::uint8_t {
   kVisionInliersLow,   // the localization rule: too few inliers for too many frames
   kVisionHoldTimeout,  // held for vision too long: land
   kGeofenceBreach,
-  kGeofenceLand,  // the hover after a breach is over: land
-  kNonFinite,     // an input carried NaN or infinity
-  kTimeWentBack,  // an input's stamp (or t) went backwards
-  kFromFuture,    // a pose stamped more than 20 ms after the controller's time
+  kGeofenceLand,         // the hover after a breach is over: land
+  kNonFinite,            // an input carried NaN or infinity
+  kTimeWentBack,         // an input's stamp (or t) went backwards
+  kFromFuture,           // a pose stamped more than 20 ms after the controller's time
+  kBatteryLow,           // pm.state low power or shutdown: land; take-off refused
+  kBatteryBelowTakeoff,  // take-off refused: pm.vbat below min_takeoff_voltage
+  kLinkLost,             // nothing delivered over the radio link for link_lost: land
+  kLinkRecovered,        // the link delivers again (the landing goes on)
 };
 
 struct Event {

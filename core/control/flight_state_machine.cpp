@@ -37,7 +37,7 @@ FlightSubState FlightStateMachine::sub_state() const {
       if (blind_.active) {
         return FlightSubState::kBlindDescent;
       }
-      return geofence_.active ? FlightSubState::kGeofenceLanding : FlightSubState::kNone;
+      return geofence_.active ? FlightSubState::kGeofenceLanding : failsafe_landing_;
     default:
       return FlightSubState::kNone;
   }
@@ -108,6 +108,9 @@ void FlightStateMachine::start_takeoff() {
 }
 
 void FlightStateMachine::start_landing(Reason reason) {
+  failsafe_landing_ = reason == Reason::kBatteryLow ? FlightSubState::kBatteryLanding
+                      : reason == Reason::kLinkLost ? FlightSubState::kLinkLostLanding
+                                                    : FlightSubState::kNone;
   const Eigen::Vector3d& p = now_->position_m;
   hold_m_ = Eigen::Vector3d(p.x(), p.y(), ground_z_m_);
   if (state_ != FlightState::kLanding) {
@@ -220,6 +223,12 @@ void FlightStateMachine::handle_takeoff(const Command& c) {
   if (!now_->pose_fresh) {
     return reject(c, Reason::kPoseStale);
   }
+  if (now_->battery_low) {
+    return reject(c, Reason::kBatteryLow);
+  }
+  if (now_->battery_below_takeoff) {
+    return reject(c, Reason::kBatteryBelowTakeoff);
+  }
   const double height = std::isnan(c.height_m) ? params_.flight.takeoff_height_m : c.height_m;
   const double ground = state_ == FlightState::kIdle ? now_->position_m.z() : ground_z_m_;
   if (!height_ok(ground + height, ground)) {
@@ -306,6 +315,18 @@ void FlightStateMachine::conditions() {
     } else if (state_ == FlightState::kHovering && t_ns_ >= geofence_.land_ns) {
       start_landing(Reason::kGeofenceLand);
     }
+  }
+  // Battery low or link lost: land where the vehicle is (a landing under way goes on). A take-off
+  // still waiting for its unlock is dropped with it (Armed is not airborne: the start is refused).
+  if ((now_->battery_low || now_->link_lost) && airborne(state_) &&
+      state_ != FlightState::kLanding) {
+    geofence_.active = false;
+    vision_hold_.active = false;
+    start_landing(now_->battery_low ? Reason::kBatteryLow : Reason::kLinkLost);
+  }
+  if (now_->battery_low && state_ == FlightState::kArmed && takeoff_pending_) {
+    takeoff_pending_ = false;
+    change_state(FlightState::kIdle, Reason::kBatteryLow);
   }
 
   switch (state_) {

@@ -32,6 +32,10 @@ struct Situation {
   bool pose_lost = false;        // Failsafe::kPoseStale active
   bool vision_lost = false;      // Failsafe::kVisionLost active
   bool geofence_breach = false;  // Failsafe::kGeofence active
+  bool battery_low = false;      // Failsafe::kBatteryLow active
+  bool link_lost = false;        // Failsafe::kLinkLost active
+  // A recent battery reading below the take-off voltage ([control.failsafe]).
+  bool battery_below_takeoff = false;
   // The last commanded thrust was below half the hover thrust, or the thrust is not the host's
   // (velocity output mode): landing may have touched down on something.
   bool thrust_low = false;
@@ -135,6 +139,8 @@ class FlightStateMachine {
     double accel_s = 0.0;  // duration of the accelerating phase
     double total_s = 0.0;  // then motors off
   } blind_;
+  // Landing started by the battery or the link failsafe (kNone for any other landing).
+  FlightSubState failsafe_landing_ = FlightSubState::kNone;
   // Landing: since when the vehicle has rested at settle_z_m (touchdown above the ground).
   struct Settle {
     bool active = false;

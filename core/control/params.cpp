@@ -163,6 +163,10 @@ Expected<void> validate(const ControlParams& p) {
          "must be below g");
   c.in("failsafe.max_step_gap_ms", ms(s2.max_step_gap_ns), 1.0, ms(kFirmwareWatchdogNs) / 2.0,
        "in [1, 250] ms (well inside the 500 ms watchdog)");
+  c.in("failsafe.min_takeoff_voltage_v", s2.min_takeoff_voltage_v, 0.0, 4.35,
+       "in [0, 4.35] V (a 1S LiPo; 0 = no check)");
+  c.in("failsafe.battery_stale_ms", ms(s2.battery_stale_ns), 100.0, 60000.0, "in [100, 60000] ms");
+  c.in("failsafe.link_lost_ms", ms(s2.link_lost_ns), 0.0, 10000.0, "in [0, 10000] ms (0 = off)");
 
   const GeofenceParams& z = p.geofence;
   c.non_negative("geofence.margin_m", z.margin_m);

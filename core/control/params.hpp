@@ -182,6 +182,19 @@ struct FailsafeParams {
   // step() calls further apart than this raise a StepGap event; ≤ 250 ms (half the firmware's
   // 500 ms watchdog). dt used by the loops is clamped to it.
   std::int64_t max_step_gap_ns = 100 * kNsPerMs;
+  // The battery, as the firmware reports it over the CRTP log (VehicleInput; docs/daemon.md):
+  // airborne with pm.state low power (the firmware's own threshold: pm.vbat below
+  // pm.lowVoltage for 5 s) or shutdown → land; a take-off is refused while pm.state is low or
+  // pm.vbat is below min_takeoff_voltage_v (0: no voltage check). Battery readings older than
+  // battery_stale_ns are not judged (nor are absent ones: a firmware without the variables).
+  bool battery_land = true;
+  double min_takeoff_voltage_v = 3.6;
+  std::int64_t battery_stale_ns = 5 * kNsPerS;
+  // The radio link (VehicleInput::link_alive_ns): nothing delivered for this long while
+  // airborne → land, so that whatever the link carries when it comes back is a landing (the
+  // firmware itself levels out after 500 ms without a setpoint and stops the motors after 2 s).
+  // 0 = off.
+  std::int64_t link_lost_ns = 500 * kNsPerMs;
 };
 
 // Axis-aligned box in the world frame. Goals and heights outside the box less its margin are

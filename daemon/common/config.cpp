@@ -339,6 +339,10 @@ void read_control(TableReader& t, core::control::ControlParams& p) {
   failsafe.number("blind_descent_speed_mps", s.blind_descent_speed_mps);
   failsafe.number("blind_descent_accel_mps2", s.blind_descent_accel_mps2);
   read_ms(failsafe, "max_step_gap_ms", s.max_step_gap_ns);
+  failsafe.boolean("battery_land", s.battery_land);
+  failsafe.number("min_takeoff_voltage_v", s.min_takeoff_voltage_v);
+  read_ms(failsafe, "battery_stale_ms", s.battery_stale_ns);
+  read_ms(failsafe, "link_lost_ms", s.link_lost_ns);
 
   TableReader geofence = t.table("geofence");
   GeofenceParams& g = p.geofence;

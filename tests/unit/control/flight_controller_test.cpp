@@ -7,13 +7,16 @@
 
 #include <gtest/gtest.h>
 
+#include "core/control/failsafe_monitors.hpp"
 #include "tests/support/alloc_counter.hpp"
 #include "tests/unit/control/rig.hpp"
 
 namespace fbpf::core::control {
 namespace {
 
+using testing::kStepNs;
 using testing::Rig;
+using testing::test_params;
 using S = FlightState;
 constexpr std::int64_t kMs = kNsPerMs;
 
@@ -641,6 +644,129 @@ TEST(Realtime, StepDoesNotAllocate) {
   EXPECT_EQ(controller.state(), S::kNavigating);
   EXPECT_GT(max_events, 0U);
   EXPECT_EQ(test::new_count() - before, 0U);
+}
+
+// ---- the vehicle's reports: battery and radio link ------------------------------------------
+
+// A Crazyflie's battery as the daemon reads it over the CRTP log: live readings at `volts`.
+void battery(Rig& rig, double volts, std::int8_t pm_state) {
+  rig.vehicle.has_battery = true;
+  rig.battery_live = true;
+  rig.vehicle.battery_v = volts;
+  rig.vehicle.pm_state = pm_state;
+}
+
+TEST(Battery, LowPowerLandsAndTakeOffIsRefusedUntilItIsCharged) {
+  Rig rig;
+  battery(rig, 3.9, kPmBattery);
+  ASSERT_TRUE(rig.take_off());
+  rig.go_to(3.0, 1.5);
+  rig.run_for(0.5);
+  rig.events.clear();
+  // The firmware's verdict (pm.vbat below pm.lowVoltage for 5 s): low power.
+  battery(rig, 3.15, kPmLowPower);
+  const std::int64_t t_low = rig.t_ns;
+  rig.tick();
+  EXPECT_EQ(event_ms(rig, EventKind::kFailsafeRaised, Reason::kBatteryLow, t_low), 0);
+  EXPECT_EQ(rig.last.state, S::kLanding);
+  EXPECT_EQ(rig.last.sub_state, FlightSubState::kBatteryLanding);
+  EXPECT_NE(rig.last.failsafes & failsafe_bit(Failsafe::kBatteryLow), 0U);
+  EXPECT_NE(rig.find(EventKind::kStateChanged, Reason::kBatteryLow), nullptr);
+  // A new goal does not resume the flight.
+  rig.go_to(2.0, 1.5, 7);
+  EXPECT_EQ(rig.last.state, S::kLanding);
+  ASSERT_TRUE(rig.run_until_state(S::kIdle, 10.0));
+  EXPECT_LT(rig.plant.position_m.z(), 0.06);
+
+  // On the ground: no take-off while low, then none below the take-off voltage.
+  rig.events.clear();
+  rig.command(CommandKind::kTakeOff, 8);
+  ASSERT_NE(rig.find(EventKind::kCommandRejected), nullptr);
+  EXPECT_EQ(rig.find(EventKind::kCommandRejected)->reason, Reason::kBatteryLow);
+  battery(rig, 3.5, kPmBattery);  // the cell recovers at rest, still below 3.6 V
+  rig.run_for(0.3);
+  EXPECT_EQ(rig.last.failsafes & failsafe_bit(Failsafe::kBatteryLow), 0U);
+  rig.events.clear();
+  rig.command(CommandKind::kTakeOff, 9);
+  ASSERT_NE(rig.find(EventKind::kCommandRejected), nullptr);
+  EXPECT_EQ(rig.find(EventKind::kCommandRejected)->reason, Reason::kBatteryBelowTakeoff);
+  EXPECT_STREQ(to_string(Reason::kBatteryBelowTakeoff), "battery below the take-off voltage");
+  EXPECT_EQ(rig.last.state, S::kIdle);
+  battery(rig, 4.1, kPmBattery);  // a fresh cell
+  EXPECT_TRUE(rig.take_off());
+}
+
+TEST(Battery, StaleOrAbsentReadingsAreNotJudgedAndTheChecksCanBeTurnedOff) {
+  {
+    Rig rig;
+    battery(rig, 3.1, kPmLowPower);
+    rig.battery_live = false;  // one reading, long ago
+    rig.vehicle.battery_stamp_ns = rig.t_ns - 10 * kNsPerS;
+    EXPECT_TRUE(rig.take_off());
+    rig.run_for(0.5);
+    EXPECT_EQ(rig.last.state, S::kHovering);
+  }
+  {
+    ControlParams p = test_params();
+    p.failsafe.battery_land = false;
+    p.failsafe.min_takeoff_voltage_v = 0.0;
+    Rig rig(p);
+    battery(rig, 3.1, kPmLowPower);
+    EXPECT_TRUE(rig.take_off());
+    rig.run_for(0.5);
+    EXPECT_EQ(rig.last.state, S::kHovering);
+  }
+  ControlParams bad = test_params();
+  bad.failsafe.min_takeoff_voltage_v = 5.0;
+  const auto refused = validate(bad);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().field, "failsafe.min_takeoff_voltage_v");
+  bad = test_params();
+  bad.failsafe.link_lost_ns = -1;
+  ASSERT_FALSE(validate(bad));
+  EXPECT_EQ(validate(bad).error().field, "failsafe.link_lost_ms");
+}
+
+TEST(Link, SilentLinkLandsAndTheLandingGoesOnWhenItComesBack) {
+  Rig rig;
+  rig.vehicle.has_link = true;
+  rig.link_live = true;
+  // On the ground a silent link is no failsafe.
+  rig.link_live = false;
+  rig.vehicle.link_alive_ns = rig.t_ns;
+  rig.run_for(1.0);
+  EXPECT_EQ(rig.last.failsafes & failsafe_bit(Failsafe::kLinkLost), 0U);
+  rig.link_live = true;
+  ASSERT_TRUE(rig.take_off());
+  rig.go_to(3.0, 1.5);
+  rig.run_for(0.5);
+  rig.events.clear();
+  // The last delivery, then nothing.
+  rig.tick();
+  rig.link_live = false;
+  const std::int64_t t_last = rig.t_ns - kStepNs;
+  ASSERT_TRUE(rig.run_until_state(S::kLanding, 2.0));
+  // Raised on the first step more than 500 ms after the last delivery.
+  EXPECT_EQ(event_ms(rig, EventKind::kFailsafeRaised, Reason::kLinkLost, t_last), 510);
+  EXPECT_EQ(rig.last.sub_state, FlightSubState::kLinkLostLanding);
+  EXPECT_NE(rig.last.failsafes & failsafe_bit(Failsafe::kLinkLost), 0U);
+  // The link comes back: cleared after 200 ms, and the vehicle still lands.
+  rig.link_live = true;
+  rig.run_for(0.3);
+  EXPECT_NE(rig.find(EventKind::kFailsafeCleared, Reason::kLinkRecovered), nullptr);
+  EXPECT_EQ(rig.last.state, S::kLanding);
+  ASSERT_TRUE(rig.run_until_state(S::kIdle, 10.0));
+
+  // link_lost_ms = 0 turns it off.
+  ControlParams p = test_params();
+  p.failsafe.link_lost_ns = 0;
+  Rig off(p);
+  off.vehicle.has_link = true;
+  off.link_live = true;
+  ASSERT_TRUE(off.take_off());
+  off.link_live = false;
+  off.run_for(1.0);
+  EXPECT_EQ(off.last.state, S::kHovering);
 }
 
 }  // namespace

@@ -52,8 +52,14 @@ class Rig {
     if (vision_source) {
       vision = vision_source(*this);
     }
+    if (battery_live) {
+      vehicle.battery_stamp_ns = t_ns;  // a reading every step
+    }
+    if (link_live) {
+      vehicle.link_alive_ns = t_ns;  // the link delivers every step
+    }
     const FlightSubState before = last.sub_state;
-    last = controller.step(t_ns, pose, vision, command);
+    last = controller.step(t_ns, pose, vision, command, vehicle);
     for (const Event& e : last.events) {
       events.push_back(e);
     }
@@ -149,6 +155,9 @@ class Rig {
   PoseInput pose;
   VisionInput vision;
   std::function<VisionInput(const Rig&)> vision_source;
+  VehicleInput vehicle;           // the battery and the link (none by default)
+  bool battery_live = false;      // restamp vehicle's battery reading on every step
+  bool link_live = false;         // restamp vehicle's link delivery on every step
   std::vector<pf::Feature> seen;  // the features of the latest see() result
   StepOutput last;
   std::vector<Event> events;
