@@ -61,4 +61,15 @@ std::int8_t Battery::state(double low_voltage, double critical_voltage) const {
   return v < low_voltage ? kPmLowPower : kPmBattery;
 }
 
+std::int8_t Battery::judge_state(double low_voltage, double critical_voltage, double dt_s) {
+  const double v = voltage();
+  const double dt = std::max(0.0, dt_s);
+  below_low_s_ = v < low_voltage ? below_low_s_ + dt : 0.0;
+  below_critical_s_ = v < critical_voltage ? below_critical_s_ + dt : 0.0;
+  if (below_critical_s_ > kLowTimeoutS) {
+    return kPmShutDown;
+  }
+  return below_low_s_ > kLowTimeoutS ? kPmLowPower : kPmBattery;
+}
+
 }  // namespace fbpf::core::sim

@@ -34,13 +34,21 @@ class Battery {
   // The terminal voltage under the last step's load.
   [[nodiscard]] double voltage() const;
   [[nodiscard]] int level_pct() const;  // pm.batteryLevel
-  // pm.state for the firmware's thresholds (pm.lowVoltage, pm.criticalLowVoltage).
+  // pm.state for the firmware's thresholds (pm.lowVoltage, pm.criticalLowVoltage), judged on
+  // this instant's voltage alone.
   [[nodiscard]] std::int8_t state(double low_voltage, double critical_voltage) const;
+  // pm.state as pm_stm32f4.c reports it: low power (shutdown) once the voltage has stayed below
+  // low_voltage (critical_voltage) for kLowTimeoutS, so a take-off's sag does not count; back to
+  // battery as soon as it is above. `dt_s`: the time since the last call.
+  static constexpr double kLowTimeoutS = 5.0;  // PM_BAT_LOW_TIMEOUT
+  std::int8_t judge_state(double low_voltage, double critical_voltage, double dt_s);
 
  private:
   BatteryOptions options_;
   double charge_;
   double current_a_;
+  double below_low_s_ = 0.0;
+  double below_critical_s_ = 0.0;
 };
 
 }  // namespace fbpf::core::sim

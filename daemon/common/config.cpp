@@ -111,6 +111,13 @@ void read_radio(TableReader& t, drivers::radio::RadioConfig& r) {
   t.integer("poll_period_ms", r.poll_period_ms, 1, 1000);
   t.integer("idle_wait_us", r.idle_wait_us, 10, 100000);
   t.integer("max_resends", r.max_resends, 0, 100000);
+  t.integer("max_setpoint_age_ms", r.max_setpoint_age_ms, 1, 450);
+  t.boolean("telemetry", r.telemetry);
+  t.integer("log_period_ms", r.log_period_ms, 10, 2550);
+  t.string("toc_cache_dir", r.toc_cache_dir);
+  t.integer("estimator", r.estimator, -1, 3);
+  t.number("ext_pos_std_dev_m", r.ext_pos_std_dev_m, {.min = 0.0, .max = 1.0});
+  t.number("ext_quat_std_dev_rad", r.ext_quat_std_dev_rad, {.min = 0.0, .max = 1.0});
 }
 
 void read_camera(TableReader& t, drivers::camera::Options& o) {

@@ -54,6 +54,8 @@ struct SimCli {
   double duration_s = 0.0;
   int vehicles = 1;
   double vehicle_spacing_m = 0.3;
+  double battery_mah = 0.0;
+  double battery_charge = 1.0;
 };
 
 // Whether config/sim.toml names what this world serves; prints what differs.
@@ -259,6 +261,8 @@ int run(const SimCli& cli) {
   o.perturb_start = !cli.exact_start;
   o.vehicles = cli.vehicles;
   o.vehicle_spacing_m = cli.vehicle_spacing_m;
+  o.battery_capacity_mah = cli.battery_mah;
+  o.battery_charge = cli.battery_charge;
   std::vector<Recording> recordings(static_cast<std::size_t>(cli.vehicles));
   if (!cli.out.empty()) {
     std::error_code ec;
@@ -368,6 +372,16 @@ void add_sim_command(CLI::App& app, int& exit_code) {
                   "goal")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 10.0));
+  sub->add_option("--battery-mah", cli->battery_mah,
+                  "Capacity of each vehicle's simulated battery: it drains with the thrust "
+                  "(pm.vbat falls, pm.state turns low_power below pm.lowVoltage). 0: off, the "
+                  "battery sags under load but stays full")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 10000.0));
+  sub->add_option("--battery-charge", cli->battery_charge,
+                  "With --battery-mah: the state of charge at start, 0 to 1")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   sub->add_option("--seed", cli->seed,
                   "Seed of the noise and of the start offset and yaw (as the experiment's trial 0)")
       ->capture_default_str();

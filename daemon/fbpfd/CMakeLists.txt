@@ -8,7 +8,7 @@ fbpf_library(NAME command_server
 
 fbpf_library(NAME daemon
   SOURCES daemon.cpp control_loop.cpp devices.cpp command_handler.cpp status.cpp notify.cpp
-          journal_sink.cpp
+          journal_sink.cpp vehicle.cpp
   PUBLIC fbpf::app_config fbpf::command_server
   PRIVATE fbpf::core_adapters fbpf::platform spdlog::spdlog PkgConfig::SYSTEMD)
 target_compile_definitions(fbpf_daemon PRIVATE FBPF_VERSION="${PROJECT_VERSION}")

@@ -5,6 +5,7 @@
 // loop's clock_nanosleep.
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include <opencv2/core.hpp>
 
@@ -50,7 +51,27 @@ struct ControlLocal {
   bool land_sent = false;
   std::uint64_t commands = 0;
   std::uint64_t step_events_dropped = 0;
+  VehicleTelemetry vehicle;  // the newest the log thread decoded
+  control::VehicleInput vehicle_input;
 };
+
+double wrap_pi(double a_rad) {
+  const double r = std::remainder(a_rad, 2.0 * std::numbers::pi);
+  return r <= -std::numbers::pi ? r + 2.0 * std::numbers::pi : r;
+}
+
+// The vehicle's battery and the link's liveness for the controller (core/control VehicleInput).
+void vehicle_input(DaemonCore& d, ControlLocal& c) {
+  d.vehicle_cell.read(c.vehicle);  // keeps the last value when the writer is mid-store
+  control::VehicleInput& v = c.vehicle_input;
+  v.has_battery = c.vehicle.t_ns != 0 && c.vehicle.battery;
+  v.battery_stamp_ns = c.vehicle.t_ns;
+  v.battery_v = c.vehicle.vbat_v;
+  v.pm_state = c.vehicle.pm_state;
+  drivers::radio::RadioWorker* radio = d.radio_ptr.load(std::memory_order_acquire);
+  v.has_link = radio != nullptr;
+  v.link_alive_ns = radio != nullptr ? radio->status().alive_ns : 0;
+}
 
 void note_navigation(ControlLocal& c, const control::StepOutput& out,
                      const control::Command& command, std::int64_t t_ns, bool new_vision,
@@ -141,6 +162,19 @@ void publish_snapshot(DaemonCore& d, const ControlLocal& c, const control::StepO
   s.events_dropped = d.events_dropped.load();
   s.step_events_dropped = c.step_events_dropped;
   s.step_ns = step_ns;
+  const VehicleTelemetry& v = c.vehicle;
+  s.battery_valid = c.vehicle_input.has_battery;
+  s.battery_v = v.vbat_v;
+  s.pm_state = v.pm_state;
+  s.battery_age_ns = v.t_ns != 0 ? t_ns - v.t_ns : 0;
+  s.estimate_valid = v.t_ns != 0 && v.estimate && c.pose.valid;
+  if (s.estimate_valid) {
+    const Eigen::Vector3d onboard(v.estimate_m[0], v.estimate_m[1], v.estimate_m[2]);
+    s.estimate_error_m = (onboard - tm.position_m).norm();
+    s.estimate_yaw_error_rad = wrap_pi(v.estimate_yaw_rad - tm.yaw_rad);
+    s.estimate_age_ns = t_ns - v.t_ns;
+  }
+  s.link_silent_ns = c.vehicle_input.link_alive_ns != 0 ? t_ns - c.vehicle_input.link_alive_ns : -1;
   d.snapshot.publish(s);
 }
 
@@ -205,7 +239,8 @@ void run_control(DaemonCore& d, const std::stop_token& stop) {
     c.commands += command.kind != control::CommandKind::kNone ? 1 : 0;
 
     const std::int64_t s0 = platform::now_ns();
-    const control::StepOutput out = controller.step(t, c.pose, c.vision, command);
+    vehicle_input(d, c);
+    const control::StepOutput out = controller.step(t, c.pose, c.vision, command, c.vehicle_input);
     const std::int64_t step_ns = platform::now_ns() - s0;
     d.step_time.record(step_ns);
     c.step_events_dropped += out.events.dropped();

@@ -3,6 +3,7 @@
 //   daemon.cpp          create, start, run (the main thread), shutdown
 //   control_loop.cpp    the control thread and the vision thread (RT)
 //   devices.cpp         the log thread: opening devices with back-off, driver events, rates
+//   vehicle.cpp         the log thread: the vehicle's log and param on connect, its log packets
 //   command_handler.cpp the command thread: requests, deferred replies, tuning
 //   status.cpp          the status and telemetry objects
 //   notify.cpp          systemd's notify protocol (READY, STATUS, WATCHDOG, STOPPING)
@@ -46,6 +47,7 @@
 #include "drivers/platform/device_status.hpp"
 #include "drivers/platform/periodic_loop.hpp"
 #include "drivers/platform/rt_thread.hpp"
+#include "drivers/radio/log_param_client.hpp"
 #include "drivers/radio/radio_worker.hpp"
 
 namespace fbpf::daemon {
@@ -96,6 +98,46 @@ struct NavigationRecord {
   const char* end = "";  // static text: "goal", or the reason navigation ended
 };
 
+// The vehicle's own telemetry, the newest log packet of the block the daemon starts on connect
+// (vehicle.cpp; docs/daemon.md): log thread → control thread, status.
+struct VehicleTelemetry {
+  std::int64_t t_ns = 0;        // when the packet was read (CLOCK_MONOTONIC); 0: none yet
+  std::int64_t vehicle_ms = 0;  // the firmware's timestamp, unwrapped
+  bool battery = false;         // pm.vbat and pm.state are in the block
+  double vbat_v = 0.0;
+  std::int8_t pm_state = 0;  // PMStates (core/control/failsafe_monitors.hpp)
+  bool supervisor = false;   // supervisor.info is in the block
+  std::uint16_t supervisor_info = 0;
+  bool estimate = false;  // stateEstimate.x/y/z and yaw are in the block
+  double estimate_m[3] = {0.0, 0.0, 0.0};
+  double estimate_yaw_rad = 0.0;
+  std::uint64_t packets = 0;        // log packets of the block decoded
+  std::uint64_t bad_packets = 0;    // of the block's id but not decodable as its variables
+  std::uint64_t other_packets = 0;  // other downlink (console, replies): ignored
+};
+
+// What happened on connect (vehicle.cpp), for status; under devices_mutex.
+struct VehicleSetup {
+  std::string state = "waiting";  // waiting, off, ok, partial (warnings), failed
+  std::size_t log_toc = 0, param_toc = 0;
+  bool log_toc_cached = false, param_toc_cached = false;
+  std::string cache_dir;                // empty: no cache
+  std::vector<std::string> variables;   // in the log block
+  std::vector<std::string> params_set;  // "name=value", each confirmed by the echo
+  std::vector<std::string> warnings;    // a variable or parameter the firmware lacks
+  std::vector<std::string> errors;      // what failed (names the URI)
+};
+
+// The log thread's own decoding state for the vehicle's log block.
+struct VehicleLog {
+  bool running = false;
+  drivers::radio::LogBlock block;
+  // Each value's place in the block, or -1 when the firmware lacks it.
+  int vbat = -1, pm_state = -1, supervisor = -1, x = -1, y = -1, z = -1, yaw = -1;
+  core::proto::crtp::LogTimestampUnwrapper clock;
+  VehicleTelemetry last;  // the newest values and the counters, as published
+};
+
 // The control thread's view after each step, for status and telemetry.
 struct ControlSnapshot {
   std::int64_t t_ns = 0;
@@ -128,6 +170,16 @@ struct ControlSnapshot {
   std::uint64_t events_dropped = 0;
   std::uint64_t step_events_dropped = 0;  // the controller's own EventList overflowed
   std::int64_t step_ns = 0;               // the last step's time
+  // The vehicle's report as the step saw it (VehicleTelemetry), and the link's silence.
+  bool battery_valid = false;
+  double battery_v = 0.0;
+  std::int8_t pm_state = 0;
+  std::int64_t battery_age_ns = 0;
+  bool estimate_valid = false;          // an onboard estimate and a pose to compare it with
+  double estimate_error_m = 0.0;        // |onboard estimate − mocap position|
+  double estimate_yaw_error_rad = 0.0;  // onboard yaw − mocap yaw, wrapped to (−π, π]
+  std::int64_t estimate_age_ns = 0;
+  std::int64_t link_silent_ns = -1;  // since the link last delivered; -1: never delivered
 };
 
 // An in-flight tuning, validated by the command thread, applied by the control thread.
@@ -178,13 +230,14 @@ struct DaemonCore {
   std::int64_t started_ns = 0;
 
   // ---- cells and rings ----
-  core::rt::LatestCell<core::MocapPose> pose_cell;    // mocap → control
-  core::rt::LatestCell<VisionResult> vision_cell;     // vision → control
-  core::rt::LatestCell<ControlSnapshot> snapshot;     // control → command, log
-  core::rt::SpscRing<control::Command> commands{32};  // command → control
-  core::rt::SpscRing<Tuning> tunings{8};              // command → control
-  core::rt::SpscRing<control::Event> events{256};     // control → command
-  core::rt::Counter events_dropped;                   // written by control
+  core::rt::LatestCell<core::MocapPose> pose_cell;      // mocap → control
+  core::rt::LatestCell<VisionResult> vision_cell;       // vision → control
+  core::rt::LatestCell<ControlSnapshot> snapshot;       // control → command, log
+  core::rt::SpscRing<control::Command> commands{32};    // command → control
+  core::rt::SpscRing<Tuning> tunings{8};                // command → control
+  core::rt::SpscRing<control::Event> events{256};       // control → command
+  core::rt::Counter events_dropped;                     // written by control
+  core::rt::LatestCell<VehicleTelemetry> vehicle_cell;  // log → control, status
 
   // ---- devices: created by the log thread, read by RT threads once published ----
   std::unique_ptr<drivers::radio::RadioWorker> radio;
@@ -200,6 +253,7 @@ struct DaemonCore {
   mutable std::mutex devices_mutex;  // log and command threads only
   DeviceSlot radio_slot, camera_slot, mocap_slot;
   Rates rates;                                                  // under devices_mutex
+  VehicleSetup vehicle_setup;                                   // under devices_mutex
   std::vector<drivers::platform::ThreadReport> device_threads;  // under devices_mutex
 
   // ---- threads ----
@@ -237,6 +291,7 @@ struct DaemonCore {
   std::uint64_t last_vision_frames = 0, last_camera_frames = 0, last_control_cycles = 0,
                 last_mocap_frames = 0, last_setpoints = 0, last_poses = 0;
   std::int64_t last_rates_ns = 0;
+  VehicleLog vehicle_log;
   ServiceNotifier notifier;  // update() here; ready() and stopping() from the main thread
 };
 
@@ -245,6 +300,14 @@ void run_control(DaemonCore& d, const std::stop_token& stop);
 void run_vision(DaemonCore& d, const std::stop_token& stop);
 void run_log(DaemonCore& d, const std::stop_token& stop);
 void run_command(DaemonCore& d, const std::stop_token& stop);
+
+// The vehicle's log and param (vehicle.cpp), on the log thread. On connect, before the radio
+// worker owns the link: the TOCs, the parameters, the log block; failures are recorded in
+// vehicle_setup and logged, never fatal. Then each turn: the worker's downlink (the log thread
+// is its one consumer) decoded into vehicle_cell.
+void setup_vehicle(DaemonCore& d, drivers::radio::Link& link);
+void read_vehicle_downlink(DaemonCore& d, std::int64_t now_ns);
+[[nodiscard]] nlohmann::json vehicle_status(const DaemonCore& d);
 
 // Status and telemetry (status.cpp).
 // `command_stats`: the command server's counters, which only the command thread may read (the

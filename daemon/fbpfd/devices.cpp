@@ -72,6 +72,8 @@ void open_radio(DaemonCore& d, std::int64_t now) {
     failed(d, d.radio_slot, d.radio_uri + ": " + link.error().message, now);
     return;
   }
+  // The vehicle's log and param first, while this thread still owns the link (vehicle.cpp).
+  setup_vehicle(d, **link);
   drivers::radio::WorkerOptions options = drivers::radio::worker_options(d.config.radio);
   options.thread = d.config.daemon.radio;
   auto worker = std::make_unique<drivers::radio::RadioWorker>(std::move(*link), options);
@@ -225,6 +227,7 @@ void run_log(DaemonCore& d, const std::stop_token& stop) {
       open_mocap(d, platform::now_ns());
     }
     log_mocap_events(d);
+    read_vehicle_downlink(d, platform::now_ns());
     measure_rates(d, platform::now_ns());
     if (const std::int64_t t = platform::now_ns(); d.notifier.active()) {
       d.notifier.update(t, d.control_loop.stats().cycles,

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/common/units.hpp"
+#include "core/control/failsafe_monitors.hpp"
 #include "daemon/fbpfd/daemon_state.hpp"
 #include "drivers/platform/clock.hpp"
 
@@ -126,6 +127,24 @@ json failsafe_list(std::uint32_t bits) {
   return list;
 }
 
+// pm.state's names (the firmware's PMStates).
+const char* pm_state_name(std::int8_t state) {
+  switch (state) {
+    case control::kPmBattery:
+      return "battery";
+    case control::kPmCharging:
+      return "charging";
+    case control::kPmCharged:
+      return "charged";
+    case control::kPmLowPower:
+      return "low_power";
+    case control::kPmShutDown:
+      return "shutdown";
+    default:
+      return "unknown";
+  }
+}
+
 json telemetry_object(const ControlSnapshot& s) {
   json o = {{"t_s", r3(static_cast<double>(s.t_ns) / 1e9)},
             {"state", control::to_string(s.state)},
@@ -147,6 +166,16 @@ json telemetry_object(const ControlSnapshot& s) {
     o["roll_deg"] = r3(s.roll_rad * core::kRadToDeg);
     o["pitch_deg"] = r3(s.pitch_rad * core::kRadToDeg);
   }
+  // The vehicle's own report over the CRTP log (null until its first packet).
+  o["battery"] = s.battery_valid ? json{{"v", r3(s.battery_v)},
+                                        {"state", pm_state_name(s.pm_state)},
+                                        {"age_ms", r3(ms(s.battery_age_ns))}}
+                                 : json(nullptr);
+  o["estimate_error"] = s.estimate_valid
+                            ? json{{"position_m", r3(s.estimate_error_m)},
+                                   {"yaw_deg", r3(s.estimate_yaw_error_rad * core::kRadToDeg)},
+                                   {"age_ms", r3(ms(s.estimate_age_ns))}}
+                            : json(nullptr);
   return o;
 }
 
@@ -220,14 +249,17 @@ json status_object(const DaemonCore& d, bool command_stats) {
                  {"last_error", drivers::radio::to_string(l.last_error)},
                  {"setpoints_sent", l.setpoints_sent},
                  {"setpoints_overwritten", l.setpoints_overwritten},
+                 {"setpoints_superseded", l.setpoints_superseded},
                  {"setpoints_dropped", l.setpoints_dropped},
                  {"poses_sent", l.poses_sent},
                  {"poses_overwritten", l.poses_overwritten},
                  {"poses_dropped", l.poses_dropped},
-                 {"setpoint_age_ms", r3(ms(l.setpoint_age_ns))}};
+                 {"setpoint_age_ms", r3(ms(l.setpoint_age_ns))},
+                 {"silent_ms", l.alive_ns != 0 ? json(r3(ms(now - l.alive_ns))) : json(nullptr)}};
   } else {
     o["link"] = nullptr;
   }
+  o["vehicle"] = vehicle_status(d);
   const platform::LoopStats loop = d.control_loop.stats();
   o["control"] = {{"cycles", loop.cycles},
                   {"overruns", loop.overruns},

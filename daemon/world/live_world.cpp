@@ -379,6 +379,8 @@ Expected<std::unique_ptr<LiveWorld>> LiveWorld::start(const LiveWorldOptions& op
     auto v = std::make_unique<Vehicle>();
     v->body_name = vehicle_body_name(options.rigid_body_name, k);
     v->body_id = options.rigid_body_id + k;
+    v->battery = sim::Battery(
+        {.capacity_mah = options.battery_capacity_mah, .initial_charge = options.battery_charge});
     v->crtp_port = options.crtp_port == 0 ? 0 : static_cast<std::uint16_t>(options.crtp_port + k);
     const sim::TrialInput input =
         options.perturb_start

@@ -69,6 +69,12 @@ struct LiveWorldOptions {
   // towards the goal).
   int vehicles = 1;
   double vehicle_spacing_m = 0.3;
+  // Each vehicle's battery (core/sim/battery.hpp), as pm.vbat and pm.state report it. With a
+  // capacity of 0 it is off: it sags under thrust but never drains (a long run never meets the
+  // daemon's battery failsafe); a capacity in mAh makes it drain with the thrust from
+  // battery_charge (0..1 state of charge).
+  double battery_capacity_mah = 0.0;
+  double battery_charge = 1.0;
 };
 
 inline constexpr int kMaxVehicles = 8;

@@ -24,6 +24,21 @@ struct RadioConfig {
   std::int64_t poll_period_ms = 10;
   std::int64_t idle_wait_us = 1000;
   std::int64_t max_resends = 100;
+  // A setpoint older than this is not sent nor resent (dropped, counted): newest-only.
+  std::int64_t max_setpoint_age_ms = 100;
+  // On connect (docs/daemon.md §vehicle): the log and param TOCs, the parameters below, a log
+  // block of the battery, the supervisor and the onboard estimate at log_period_ms.
+  bool telemetry = true;
+  std::int64_t log_period_ms = 100;
+  // Where the TOCs are cached by CRC; empty: $CACHE_DIRECTORY/toc (systemd's CacheDirectory=),
+  // else $XDG_CACHE_HOME/fbpf/toc or ~/.cache/fbpf/toc.
+  std::string toc_cache_dir;
+  // stabilizer.estimator (the firmware's StateEstimatorType: 1 complementary, 2 Kalman, 3 UKF;
+  // -1 leaves it alone) and the external pose's standard deviations, locSrv.extPosStdDev (m) and
+  // locSrv.extQuatStdDev (rad; 0 leaves either alone).
+  std::int64_t estimator = 2;
+  double ext_pos_std_dev_m = 0.01;
+  double ext_quat_std_dev_rad = 4.5e-3;
 };
 
 [[nodiscard]] inline LinkOptions link_options(const RadioConfig& c) {
@@ -42,6 +57,7 @@ struct RadioConfig {
   o.poll_period_ns = c.poll_period_ms * core::kNsPerMs;
   o.idle_wait_ns = c.idle_wait_us * core::kNsPerUs;
   o.max_resends = static_cast<std::uint32_t>(c.max_resends);
+  o.max_setpoint_age_ns = c.max_setpoint_age_ms * core::kNsPerMs;
   return o;
 }
 

@@ -119,6 +119,9 @@ void RadioWorker::send(const TimedPacket& packet, Kind kind, std::int64_t now_ns
   last_send_ns_ = now_ns;
   local_.last_error = e.error;
   const bool counted = kind != Kind::kQueued || !packet.packet.is_null();
+  if (e.error == LinkError::kNone || e.has_downlink) {
+    local_.alive_ns = now_ns;
+  }
   if (e.error == LinkError::kNone) {
     retry_pending_ = false;
     resends_ = 0;
@@ -214,6 +217,7 @@ void RadioWorker::run(const std::stop_token& stop) {
     } else if (link_->polls_when_idle() && now_ns - last_send_ns_ >= options_.poll_period_ns) {
       send({crtp::null_packet(), now_ns}, Kind::kQueued, now_ns);
     } else if (crtp::Packet down; !link_->needs_polling() && link_->receive(down, 0)) {
+      local_.alive_ns = now_ns;
       if (!downlink_.try_push(down)) {
         ++local_.downlink_overflow;
       }

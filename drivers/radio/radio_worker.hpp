@@ -78,6 +78,11 @@ struct LinkStatus {
   // The last setpoint's age when it was handed to the link (publish t_ns to the send).
   std::int64_t setpoint_age_ns = 0;
   std::int64_t pose_age_ns = 0;  // the same for the last pose
+  // The last time the link delivered (CLOCK_MONOTONIC): an exchange without error (acked on a
+  // radio link; over UDP, taken by the socket: a weak proof, a peer gone shows only as socket
+  // errors) or a downlink packet. 0 until then. The lost-link failsafe (core/control
+  // FailsafeParams::link_lost_ns) counts from it.
+  std::int64_t alive_ns = 0;
   bool running = false;
 };
 

@@ -183,6 +183,29 @@ TEST_F(RadioWorkerTest, FailingSetpointIsDroppedOnceOlderThanItsMaxAge) {
   EXPECT_EQ(accepted(fake_), (Accepted{{'S', 2}}));
 }
 
+// The lost-link failsafe's clock: alive_ns follows the acks, stands still while the vehicle
+// hears nothing (the controller lands after link_lost_ms of that), and moves again once it is
+// back.
+TEST_F(RadioWorkerTest, AliveFollowsTheAcksAndStandsStillWhileNothingGetsThrough) {
+  auto worker = start({});
+  ASSERT_TRUE(worker);
+  LinkStatus s = wait_for(*worker, [](const LinkStatus& l) { return l.alive_ns != 0; });
+  ASSERT_NE(s.alive_ns, 0) << "null polls acked";
+  vehicle_away();
+  const std::uint64_t no_ack = s.counters.no_ack;
+  s = wait_for(*worker, [no_ack](const LinkStatus& l) { return l.counters.no_ack >= no_ack + 3; });
+  ASSERT_GE(s.counters.no_ack, no_ack + 3);
+  const std::int64_t last_alive = s.alive_ns;
+  // Three more failures: none of them moves it.
+  const std::uint64_t failed = s.counters.no_ack;
+  s = wait_for(*worker, [failed](const LinkStatus& l) { return l.counters.no_ack >= failed + 3; });
+  EXPECT_EQ(s.alive_ns, last_alive);
+  EXPECT_GT(s.t_ns, s.alive_ns);
+  vehicle_back();
+  s = stop_when(*worker, [last_alive](const LinkStatus& l) { return l.alive_ns > last_alive; });
+  EXPECT_GT(s.alive_ns, last_alive);
+}
+
 // The URI's autoping (crazyflie-link-cpp's key): on by default, an idle worker polls the downlink
 // with null packets; `autoping=0` sends nothing while there is nothing to send, and a publish
 // still goes out at once.

@@ -34,9 +34,9 @@ inline world::LiveWorldOptions world_options(const SocketDir& dir) {
 inline std::string flight_config(const std::string& radio, const std::string& mocap,
                                  const std::string& camera, const SocketDir& dir,
                                  const std::string& socket = "fbpfd.sock") {
-  return "[radio]\nuri = \"" + radio + "\"\n[mocap]\nuri = \"" + mocap +
-         "\"\nup_axis = \"y\"\n[camera]\nuri = \"" + camera + "\"\n[vision]\ncalibration = \"" +
-         kCalibration +
+  return "[radio]\nuri = \"" + radio + "\"\ntoc_cache_dir = \"" + (dir.path() / "toc").string() +
+         "\"\n[mocap]\nuri = \"" + mocap + "\"\nup_axis = \"y\"\n[camera]\nuri = \"" + camera +
+         "\"\n[vision]\ncalibration = \"" + kCalibration +
          "\"\n[control]\noutput_mode = \"rpyt\"\n[control.geofence]\nx_min_m = -0.3\n"
          "y_min_m = -0.3\nx_max_m = 4.3\ny_max_m = 3.3\n" +
          test_daemon_table(dir.path() / socket, "");

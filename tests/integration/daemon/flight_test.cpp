@@ -261,6 +261,74 @@ TEST(LiveFlightStartup, DevicesLostInTheAirTriggerTheFailsafesAndAreReopened) {
   land(client, **second);
 }
 
+// The battery failsafe, live: a small, part-charged simulated battery drains under hover
+// thrust until the firmware's pm.state says low power; the daemon lands (sub-state
+// battery_landing), and at rest, below the configured take-off voltage, refuses a take-off and
+// says why. Status shows the battery and the onboard estimate against mocap all along.
+TEST(LiveFlightBattery, LowBatteryLandsAndTakeOffIsRefusedBelowTheVoltage) {
+  SocketDir dir;
+  world::LiveWorldOptions o = world_options(dir);
+  // ~3.73 V at rest (above the 3.7 V below), ~3.3 V at hover: low power after some seconds of
+  // hover, ~3.65 V at rest after it.
+  o.battery_capacity_mah = 60.0;
+  o.battery_charge = 0.3;
+  auto started = world::LiveWorld::start(o);
+  ASSERT_TRUE(started) << started.error().message;
+  world::LiveWorld& w = **started;
+  InProcessDaemon d(flight_config(w.radio_uri(), w.mocap_uri(), w.camera_uri(), dir) +
+                    "[control.failsafe]\nmin_takeoff_voltage_v = 3.7\n");
+  ASSERT_TRUE(d.daemon);
+  Client client(d.socket());
+  json s;
+  ASSERT_TRUE(wait_until(
+      [&] {
+        s = status(client);
+        return s["flight"].value("pose_valid", false) && s["flight"]["battery"].is_object() &&
+               s["flight"]["estimate_error"].is_object();
+      },
+      30.0))
+      << s.dump(2);
+  EXPECT_EQ(s["vehicle"].value("state", ""), "ok") << s["vehicle"].dump(2);
+  EXPECT_GT(s["flight"]["battery"].value("v", 0.0), 3.7);
+  EXPECT_EQ(s["flight"]["battery"].value("state", ""), "battery");
+  // The simulated estimator is the truth; mocap is the truth plus its noise and latency.
+  EXPECT_LT(s["flight"]["estimate_error"].value("position_m", 1.0), 0.05) << s["flight"].dump(2);
+  const json params = s["vehicle"]["params_set"];
+  EXPECT_EQ(params.size(), 3U) << s["vehicle"].dump(2);
+
+  take_off(client, w);
+  bool raised = false;
+  bool battery_landing = false;
+  EXPECT_TRUE(wait_until(
+      [&] {
+        s = status(client);
+        for (const auto& f : s.value("failsafes", json::array())) {
+          raised = raised || f == "battery_low";
+        }
+        battery_landing = battery_landing || s.value("sub_state", "") == "battery_landing";
+        return battery_landing && raised;
+      },
+      90.0))
+      << s.dump(2);
+  EXPECT_TRUE(wait_state(client, "idle", 30.0)) << status(client).dump(2);
+  EXPECT_TRUE(wait_until([&] { return w.truth().position_m.z() < 0.05; }, 3.0));
+  EXPECT_TRUE(wait_until([&] { return !w.truth().motors_on; }, 2.0));
+
+  // At rest the cell recovers above pm.lowVoltage but stays below 3.7 V: refused, with the reason.
+  ASSERT_TRUE(wait_until(
+      [&] {
+        s = status(client);
+        return s["failsafes"].empty() && s["flight"]["battery"].value("v", 9.0) < 3.7;
+      },
+      10.0))
+      << s.dump(2);
+  const json refused = command(client, {{"cmd", "takeoff"}, {"height", 0.5}});
+  EXPECT_FALSE(refused.value("ok", true)) << refused.dump();
+  EXPECT_NE(refused.dump().find("battery below the take-off voltage"), std::string::npos)
+      << refused.dump();
+  EXPECT_EQ(status(client).value("state", ""), "idle");
+}
+
 // fbpfd as its executable, flying the live world in the air: the test sends it signals.
 struct DaemonProcess {
   SocketDir dir;

@@ -155,6 +155,25 @@ TEST(LogParamService, ParamRepliesAsTheFirmware) {
   EXPECT_EQ(*s.param("stabilizer.estimator"), 1);
 }
 
+// pm.state as the firmware judges it: below pm.lowVoltage for 5 s before low power (a take-off's
+// sag does not count), back to battery as soon as the voltage recovers.
+TEST(Battery, LowPowerOnlyAfterFiveSecondsBelowTheThreshold) {
+  sim::Battery b({.capacity_mah = 0.0, .initial_charge = 0.3});  // no drain: the sag alone
+  b.drain(1.0, 0.1);                                             // full thrust: deep sag
+  ASSERT_LT(b.voltage(), 3.0);
+  EXPECT_EQ(b.state(3.2, 3.0), sim::kPmShutDown) << "the instant's verdict";
+  for (int i = 0; i < 49; ++i) {
+    EXPECT_EQ(b.judge_state(3.2, 3.0, 0.1), sim::kPmBattery) << i;  // 4.9 s below
+  }
+  EXPECT_EQ(b.judge_state(3.2, 3.0, 0.2), sim::kPmShutDown);  // 5.1 s below critical too
+  b.drain(0.0, 0.1);                                          // at rest: recovers
+  EXPECT_EQ(b.judge_state(3.2, 3.0, 0.1), sim::kPmBattery);
+  b.drain(0.65, 0.1);  // between the thresholds: low power only
+  ASSERT_LT(b.voltage(), 3.2);
+  ASSERT_GT(b.voltage(), 3.0);
+  EXPECT_EQ(b.judge_state(3.2, 3.0, 5.5), sim::kPmLowPower);
+}
+
 TEST(Battery, DrainsWithThrustSagsUnderLoadAndGoesLowBeforeShutdown) {
   sim::Battery b;
   b.drain(0.0, 1.0);
