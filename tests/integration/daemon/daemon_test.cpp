@@ -90,7 +90,8 @@ struct AbsentDevices {
   std::string camera_uri = "sim://" + (dir.path() / "camera.sock").string();
 
   std::string config(const std::string& radio_uri, const std::string& group) const {
-    return "[radio]\nuri = \"" + radio_uri + "\"\n[mocap]\nuri = \"" + mocap_uri +
+    return "[radio]\nuri = \"" + radio_uri + "\"\ntoc_cache_dir = \"" +
+           (dir.path() / "toc").string() + "\"\n[mocap]\nuri = \"" + mocap_uri +
            "\"\nserver_info_timeout_ms = 100\nserver_info_attempts = 1\n[camera]\nuri = \"" +
            camera_uri + "\"\n" + test_daemon_table(dir.path() / "fbpfd.sock", group);
   }

@@ -44,7 +44,8 @@ TEST(FbpfdRadio, ThroughTheFakeCrazyradioTheSetpointsArriveAt100HzWithTheFirmwar
   tests::FakeCrazyradio fake({.bridge_udp_port = port_of(w.radio_uri())});
 
   const std::string config =
-      "[radio]\nuri = \"radio://0/80/2M/E7E7E7E7E7\"\n[mocap]\nuri = \"" + w.mocap_uri() +
+      "[radio]\nuri = \"radio://0/80/2M/E7E7E7E7E7\"\ntoc_cache_dir = \"" +
+      (dir.path() / "toc").string() + "\"\n[mocap]\nuri = \"" + w.mocap_uri() +
       "\"\nup_axis = \"y\"\n[camera]\nuri = \"" + w.camera_uri() +
       "\"\n[vision]\ncalibration = \"" + o.calibration.string() +
       "\"\n[control.geofence]\nx_min_m = -0.3\ny_min_m = -0.3\nx_max_m = 4.3\ny_max_m = 3.3\n" +
@@ -111,6 +112,82 @@ TEST(FbpfdRadio, ThroughTheFakeCrazyradioTheSetpointsArriveAt100HzWithTheFirmwar
   reply = request(client, {{"id", ++id}, {"cmd", "land"}});
   EXPECT_TRUE(reply.value("ok", false)) << reply.dump();
   EXPECT_TRUE(wait_until([&] { return status().value("state", "") == "idle"; }, 30.0));
+}
+
+// The lost-link failsafe, live on the libusb path: in the air, the vehicle moves to another
+// channel (nothing is acked any more, as with a vehicle out of range); after [control.failsafe]
+// link_lost_ms fbpfd goes to a landing (sub-state link_lost_landing), and when the vehicle is
+// back the link carries that landing down to the floor, not the mission.
+TEST(FbpfdRadio, ALostLinkLandsWhenItComesBack) {
+  if (!tests::FakeCrazyradio::available()) {
+    GTEST_SKIP() << "needs the umockdev preload: run under umockdev-wrapper (ctest does)";
+  }
+  SocketDir dir;
+  world::LiveWorldOptions o;
+  o.arena = kSource / "config/arenas/paper.toml";
+  o.calibration = kSource / "config/calibration/sim_fisheye_120.yaml";
+  o.crtp_port = 0;
+  o.natnet_command_port = 0;
+  o.natnet_data_port = free_udp_port();
+  o.camera_socket = dir.path() / "camera.sock";
+  auto started = world::LiveWorld::start(o);
+  ASSERT_TRUE(started) << started.error().message;
+  world::LiveWorld& w = **started;
+  tests::FakeCrazyradio fake({.bridge_udp_port = port_of(w.radio_uri())});
+  const std::string config =
+      "[radio]\nuri = \"radio://0/80/2M/E7E7E7E7E7\"\ntoc_cache_dir = \"" +
+      (dir.path() / "toc").string() + "\"\n[mocap]\nuri = \"" + w.mocap_uri() +
+      "\"\nup_axis = \"y\"\n[camera]\nuri = \"" + w.camera_uri() +
+      "\"\n[vision]\ncalibration = \"" + o.calibration.string() +
+      "\"\n[control.geofence]\nx_min_m = -0.3\ny_min_m = -0.3\nx_max_m = 4.3\ny_max_m = 3.3\n" +
+      test_daemon_table(dir.path() / "fbpfd.sock", "");
+  InProcessDaemon d(config);
+  ASSERT_TRUE(d.daemon);
+  Client client(d.socket());
+  std::uint64_t id = 0;
+  auto status = [&] { return request(client, {{"id", ++id}, {"cmd", "status"}}); };
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const json s = status();
+        return s["flight"].value("pose_valid", false) &&
+               device(s, "radio").value("state", "") == "streaming";
+      },
+      30.0))
+      << status().dump(2);
+  json reply = request(client, {{"id", ++id}, {"cmd", "takeoff"}, {"height", 0.4}});
+  ASSERT_TRUE(reply.value("ok", false)) << reply.dump();
+  ASSERT_TRUE(wait_until([&] { return status().value("state", "") == "hovering"; }, 30.0))
+      << status().dump(2);
+
+  fake.set_vehicle({.channel = 81});  // out of reach: no ack
+  json s;
+  bool lost = false;
+  EXPECT_TRUE(wait_until(
+      [&] {
+        s = status();
+        for (const auto& f : s.value("failsafes", json::array())) {
+          lost = lost || f == "link_lost";
+        }
+        return lost && s.value("sub_state", "") == "link_lost_landing";
+      },
+      10.0))
+      << s.dump(2);
+  EXPECT_FALSE(s["link"]["silent_ms"].is_null());
+  fake.set_vehicle({});  // back
+  EXPECT_TRUE(wait_until([&] { return status().value("state", "") == "idle"; }, 30.0))
+      << status().dump(2);
+  EXPECT_TRUE(wait_until([&] { return w.truth().position_m.z() < 0.05; }, 5.0))
+      << w.truth().position_m.z();
+  EXPECT_TRUE(wait_until([&] { return !w.truth().motors_on; }, 5.0));
+  // Once the link delivers again the failsafe clears (the landing stood).
+  EXPECT_TRUE(wait_until(
+      [&] {
+        for (const auto& f : status().value("failsafes", json::array())) {
+          if (f == "link_lost") return false;
+        }
+        return true;
+      },
+      5.0));
 }
 
 }  // namespace
