@@ -282,6 +282,7 @@ void FlightStateMachine::conditions() {
   // Pose failsafe first: it decides whether anything below can use the pose.
   if (now_->pose_lost && airborne(state_) && !blind_.active) {
     start_blind_descent();
+    blind_.was_landing = state_ == FlightState::kLanding;
     if (state_ != FlightState::kLanding) {
       change_state(FlightState::kLanding, Reason::kPoseLost);
     }
@@ -289,6 +290,13 @@ void FlightStateMachine::conditions() {
   if (blind_.active) {
     if (state_ != FlightState::kLanding) {
       blind_.active = false;  // left by a command (Stop)
+    } else if (!now_->pose_lost && blind_.was_landing) {
+      // Pose back during a landing (the operator's, the geofence's, the battery's, the link's):
+      // the landing goes on from where the vehicle is, as what it was.
+      // (The pose failsafe's own cleared event says the pose is back; the state stays Landing.)
+      blind_.active = false;
+      hold_m_ = Eigen::Vector3d(position.x(), position.y(), ground_z_m_);
+      z_sp_m_ = std::min(z_sp_m_, position.z());
     } else if (!now_->pose_lost) {
       blind_.active = false;
       hold_here();

@@ -136,8 +136,9 @@ class FlightStateMachine {
   struct BlindDescent {
     bool active = false;
     std::int64_t since_ns = 0;
-    double accel_s = 0.0;  // duration of the accelerating phase
-    double total_s = 0.0;  // then motors off
+    double accel_s = 0.0;      // duration of the accelerating phase
+    double total_s = 0.0;      // then motors off
+    bool was_landing = false;  // started during a landing: pose back resumes the landing
   } blind_;
   // Landing started by the battery or the link failsafe (kNone for any other landing).
   FlightSubState failsafe_landing_ = FlightSubState::kNone;

@@ -318,7 +318,10 @@ TEST(LiveFlightBattery, LowBatteryLandsAndTakeOffIsRefusedBelowTheVoltage) {
   ASSERT_TRUE(wait_until(
       [&] {
         s = status(client);
-        return s["failsafes"].empty() && s["flight"]["battery"].value("v", 9.0) < 3.7;
+        for (const auto& f : s.value("failsafes", json::array())) {
+          if (f == "battery_low") return false;  // (vision_lost may stand on the ground)
+        }
+        return s["flight"]["battery"].value("v", 9.0) < 3.7;
       },
       10.0))
       << s.dump(2);

@@ -769,5 +769,27 @@ TEST(Link, SilentLinkLandsAndTheLandingGoesOnWhenItComesBack) {
   EXPECT_EQ(off.last.state, S::kHovering);
 }
 
+// A pose lost during a failsafe landing (here the link's) and back: the blind descent ends and
+// the landing goes on, as what it was; it does not turn into a hover.
+TEST(Link, PoseBackDuringTheLandingResumesTheLandingNotAHover) {
+  Rig rig;
+  rig.vehicle.has_link = true;
+  rig.link_live = true;
+  ASSERT_TRUE(rig.take_off());
+  rig.link_live = false;
+  ASSERT_TRUE(rig.run_until_state(S::kLanding, 2.0));
+  ASSERT_EQ(rig.last.sub_state, FlightSubState::kLinkLostLanding);
+  rig.link_live = true;
+  rig.pose_enabled = false;  // and the pose goes stale on the way down
+  ASSERT_TRUE(rig.run_until(
+      [](const StepOutput& o) { return o.sub_state == FlightSubState::kBlindDescent; }, 1.0));
+  rig.pose_enabled = true;
+  rig.run_for(0.5);
+  EXPECT_EQ(rig.last.state, S::kLanding);
+  EXPECT_EQ(rig.last.sub_state, FlightSubState::kLinkLostLanding);
+  ASSERT_TRUE(rig.run_until_state(S::kIdle, 10.0));
+  EXPECT_EQ(rig.find(EventKind::kStateChanged, Reason::kPoseRecovered), nullptr);
+}
+
 }  // namespace
 }  // namespace fbpf::core::control
