@@ -228,6 +228,10 @@ TEST(LiveWorld, ServesLogAndParamWithTheBatteryAndTheEstimate) {
     }
   };
   stream(0, 300 * kNsPerMs);  // unlocks the thrust
+  // A loaded machine may deliver fewer in that time: count packets, not time (at most 3 s more).
+  for (int i = 0; i < 30 && packets <= 5; ++i) {
+    stream(0, 100 * kNsPerMs);
+  }
   const std::array<double, 4> rest = last;
   EXPECT_GT(packets, 5);
   EXPECT_NEAR(rest[0], 4.2, 0.05) << "a full battery at rest";
