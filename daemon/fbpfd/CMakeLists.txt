@@ -8,7 +8,7 @@ fbpf_library(NAME command_server
 
 fbpf_library(NAME daemon
   SOURCES daemon.cpp control_loop.cpp devices.cpp command_handler.cpp status.cpp notify.cpp
-          journal_sink.cpp flight_log.cpp profiler.cpp telemetry_sender.cpp
+          journal_sink.cpp flight_log.cpp profiler.cpp telemetry_sender.cpp vehicle.cpp
   PUBLIC fbpf::app_config fbpf::command_server
   PRIVATE fbpf::core_adapters fbpf::core_log fbpf::flight_log_topics fbpf::platform fbpf::opencv
           spdlog::spdlog PkgConfig::SYSTEMD)

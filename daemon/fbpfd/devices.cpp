@@ -73,6 +73,8 @@ void open_radio(DaemonCore& d, std::int64_t now) {
     failed(d, d.radio_slot, d.radio_uri + ": " + link.error().message, now);
     return;
   }
+  // The vehicle's log and param first, while this thread still owns the link (vehicle.cpp).
+  setup_vehicle(d, **link);
   drivers::radio::WorkerOptions options = drivers::radio::worker_options(d.config.radio);
   options.thread = d.config.daemon.radio;
   options.profile = &d.profiler.radio;
@@ -227,6 +229,7 @@ void run_log(DaemonCore& d, const std::stop_token& stop) {
       open_mocap(d, platform::now_ns());
     }
     log_mocap_events(d);
+    read_vehicle_downlink(d, platform::now_ns());
     measure_rates(d, platform::now_ns());
     flight_log_turn(d, platform::now_ns());
     d.profiler.drain();

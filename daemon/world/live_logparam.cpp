@@ -3,8 +3,9 @@
 // blocks sent at their periods to the last peer that spoke to them, parameters read and
 // written. The values come from the physics thread's latest truth: the onboard estimate is the
 // true pose (an ideal estimator), the battery drains with the motors' thrust
-// (core/sim/battery.hpp) and pm.state follows pm.lowVoltage / pm.criticalLowVoltage. Nothing
-// here allocates (the CRTP thread is an RT thread).
+// (core/sim/battery.hpp) when it has a capacity, and pm.state follows pm.lowVoltage /
+// pm.criticalLowVoltage with the firmware's 5 s debounce. Nothing here allocates (the CRTP
+// thread is an RT thread).
 #include <cmath>
 
 #include "daemon/world/live_world_impl.hpp"
@@ -41,18 +42,20 @@ void LiveWorld::Impl::refresh_log_values(Vehicle& v, std::int64_t t_ns) {
   if (v.truth.read(w) == 0) {
     return;  // no physics step yet
   }
+  double dt_s = 0.0;
   if (v.battery_t_ns != 0 && t_ns > v.battery_t_ns) {
-    v.battery.drain(static_cast<double>(w.scalars.thrust) / kMaxThrust,
-                    static_cast<double>(t_ns - v.battery_t_ns) * 1e-9);
+    dt_s = static_cast<double>(t_ns - v.battery_t_ns) * 1e-9;
+    v.battery.drain(static_cast<double>(w.scalars.thrust) / kMaxThrust, dt_s);
   }
   v.battery_t_ns = t_ns;
   const double vbat = v.battery.voltage();
   v.log_param.set_log("pm.vbat", vbat);
   v.log_param.set_log("pm.vbatMV", std::round(vbat * 1000.0));
   v.log_param.set_log("pm.batteryLevel", v.battery.level_pct());
-  v.log_param.set_log("pm.state",
-                      v.battery.state(v.log_param.param("pm.lowVoltage").value_or(0.0),
-                                      v.log_param.param("pm.criticalLowVoltage").value_or(0.0)));
+  v.log_param.set_log(
+      "pm.state",
+      v.battery.judge_state(v.log_param.param("pm.lowVoltage").value_or(0.0),
+                            v.log_param.param("pm.criticalLowVoltage").value_or(0.0), dt_s));
   // Full names spelled out: set_log() compares views, so nothing here allocates.
   constexpr const char* kPosition[] = {"stateEstimate.x", "stateEstimate.y", "stateEstimate.z"};
   constexpr const char* kVelocity[] = {"stateEstimate.vx", "stateEstimate.vy", "stateEstimate.vz"};
