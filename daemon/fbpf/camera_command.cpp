@@ -140,6 +140,15 @@ void print_probe_text(const cam::V4l2Probe& p) {
 // `exit_code` (2: the URI or its options are wrong, 1: the camera would not start).
 std::unique_ptr<cam::Camera> open_started(const std::string& uri, const cam::Options& options,
                                           const char* subcommand, int& exit_code) {
+  // Without the card the finding is that there is none: said on stdout (as probe says it), and
+  // it is a failure (1), not a usage error.
+  if (auto parsed = cam::parse_uri(uri);
+      parsed && parsed->scheme == "v4l2" && !std::filesystem::exists(parsed->path)) {
+    std::cout << "no " << parsed->path << '\n';
+    std::cerr << "fbpf camera " << subcommand << ": no " << parsed->path << " (" << uri << ")\n";
+    exit_code = 1;
+    return nullptr;
+  }
   auto camera = cam::open_camera(uri, options);
   if (!camera) {
     std::cerr << "fbpf camera " << subcommand << ": " << camera.error().message << '\n';

@@ -76,10 +76,28 @@ Expected<radio::RadioConfig> radio_config(const CommonOptions& o,
   return c;
 }
 
+// How drivers/radio/crazyradio.cpp's errors begin when the dongle the URI names is absent ("no
+// Crazyradio (1915:7777) found", "no Crazyradio number 1 (1 found)", "... with serial ...").
+constexpr std::string_view kNoCrazyradio = "no Crazyradio";
+
+// Without the dongle a command's finding is that there is none: said on stdout as well (as
+// `scan` says it), as text or, with --json, as one object.
+void print_no_dongle(const std::string& error, bool json) {
+  if (!error.starts_with(kNoCrazyradio)) {
+    return;
+  }
+  if (json) {
+    std::printf("%s\n", nlohmann::json{{"device", nullptr}, {"error", error}}.dump().c_str());
+  } else {
+    std::printf("%s\n", error.c_str());
+  }
+}
+
 // The link the options name, and in `config` the [radio] settings it was opened with (and in
 // `daemon`, when given, the [daemon] thread settings); null
 // (after logging why) when the configuration or the link cannot be opened.
-std::unique_ptr<radio::Link> open_from(const CommonOptions& o, radio::RadioConfig& config,
+std::unique_ptr<radio::Link> open_from(const CommonOptions& o, bool json,
+                                       radio::RadioConfig& config,
                                        config::DaemonConfig* daemon = nullptr) {
   auto c = radio_config(o, daemon);
   if (!c) {
@@ -89,15 +107,16 @@ std::unique_ptr<radio::Link> open_from(const CommonOptions& o, radio::RadioConfi
   config = *c;
   auto link = radio::open_link(c->uri, radio::link_options(*c), drivers::platform::now_ns());
   if (!link) {
+    print_no_dongle(link.error().message, json);
     spdlog::error("{}", link.error().message);
     return nullptr;
   }
   return std::move(*link);
 }
 
-std::unique_ptr<radio::Link> open_from(const CommonOptions& o) {
+std::unique_ptr<radio::Link> open_from(const CommonOptions& o, bool json) {
   radio::RadioConfig config;
-  return open_from(o, config);
+  return open_from(o, json, config);
 }
 
 // Console text that came while waiting for a reply, at debug level.
@@ -263,7 +282,7 @@ struct PingOptions {
 };
 
 int run_ping(const PingOptions& o) {
-  const auto link = open_from(o.common);
+  const auto link = open_from(o.common, o.json);
   if (!link) {
     return 1;
   }
@@ -326,7 +345,7 @@ struct VersionOptions {
 };
 
 int run_version(const VersionOptions& o) {
-  const auto link = open_from(o.common);
+  const auto link = open_from(o.common, o.json);
   if (!link) {
     return 1;
   }
@@ -381,7 +400,7 @@ int run_setpoint(const SetpointOptions& o) {
   const std::stop_token interrupted = stop.token();
   config::DaemonConfig daemon;
   radio::RadioConfig config;
-  auto link = open_from(o.common, config, &daemon);
+  auto link = open_from(o.common, o.json, config, &daemon);
   if (!link) {
     return 1;
   }
@@ -541,8 +560,8 @@ struct LinkWithToc {
   std::unique_ptr<radio::Link> link;
   crtp::Toc toc;
 };
-std::optional<LinkWithToc> open_with_toc(const TocOptions& o, crtp::Port port) {
-  LinkWithToc out{open_from(o.common), {}};
+std::optional<LinkWithToc> open_with_toc(const TocOptions& o, crtp::Port port, bool as_json) {
+  LinkWithToc out{open_from(o.common, as_json), {}};
   if (!out.link) {
     return std::nullopt;
   }
@@ -590,7 +609,7 @@ bool next_downlink(radio::Link& link, crtp::Packet& out, std::int64_t wait_ns) {
 
 int run_log(const LogOptions& o) {
   const common::StopSignals signals;
-  auto connected = open_with_toc(o.toc, crtp::Port::kLog);
+  auto connected = open_with_toc(o.toc, crtp::Port::kLog, o.json);
   if (!connected) {
     return 1;
   }
@@ -665,7 +684,7 @@ struct ParamOptions {
 };
 
 int run_param(const ParamOptions& o) {
-  auto connected = open_with_toc(o.toc, crtp::Port::kParam);
+  auto connected = open_with_toc(o.toc, crtp::Port::kParam, o.json);
   if (!connected) {
     return 1;
   }

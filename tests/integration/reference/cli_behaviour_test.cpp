@@ -105,16 +105,36 @@ TEST(CliBehaviour, ConfigFillsTheUriLeftOff) {
   std::remove(config.c_str());
 }
 
-// Without a dongle every radio:// form says there is none (not "number -1" for radio://*).
+// Without a dongle every radio:// form says there is none (not "number -1" for radio://*): the
+// finding on stdout (one JSON object with --json), the error on stderr, exit 1; every command
+// that opens a link.
 TEST(CliBehaviour, WithoutADongleTheRadioCommandsSaySo) {
   for (const char* uri :
        {"radio://*/80/2M/E7E7E7E7E7", "radio://0", "radio://0/80/2m/e7e7e7e7e7"}) {
-    const Outcome o = run(tool("fbpf") + " radio version '" + uri + "'");
+    const Outcome o =
+        run("(" + tool("fbpf") + " radio version '" + uri + "' 2>&1 >/dev/null)", false);
     if (o.status == 0) {
       continue;  // a Crazyradio is plugged in
     }
     EXPECT_EQ(o.status, 1) << uri << "\n" << o.out;
     EXPECT_EQ(o.out, "fbpf radio: error: no Crazyradio (1915:7777) found\n") << uri;
+  }
+  const std::string uri = " radio://0/80/2M/E7E7E7E7E7";
+  for (const std::string command :
+       {"radio version", "radio ping --count 1", "radio setpoint --thrust 0 --duration 0.1",
+        "radio log", "radio param list"}) {
+    const std::string line =
+        tool("fbpf") + " " + command + uri + (command == "radio log" ? " pm.vbat" : "");
+    const Outcome text = run(line, false);
+    if (text.status == 0) {
+      continue;  // a Crazyradio is plugged in
+    }
+    EXPECT_EQ(text.status, 1) << line << "\n" << text.out;
+    EXPECT_EQ(text.out, "no Crazyradio (1915:7777) found\n") << line;
+    const Outcome json = run(line + " --json", false);
+    EXPECT_EQ(json.status, 1) << line;
+    const auto object = nlohmann::json::parse(json.out, nullptr, false);
+    EXPECT_TRUE(object.is_object() && object["device"].is_null()) << line << "\n" << json.out;
   }
 }
 
@@ -124,6 +144,12 @@ TEST(CliBehaviour, WithoutHardwareTheFindingIsOnStdout) {
   const Outcome probe = run(tool("fbpf") + " camera probe v4l2:///dev/fbpf-no-such-video", false);
   EXPECT_EQ(probe.status, 1);
   EXPECT_EQ(probe.out, "no /dev/fbpf-no-such-video\n");
+  const Outcome record = run(tool("fbpf") +
+                                 " camera record v4l2:///dev/fbpf-no-such-video "
+                                 "--frames 1 --out /tmp/fbpf-no-such-video-record",
+                             false);
+  EXPECT_EQ(record.status, 1);
+  EXPECT_EQ(record.out, "no /dev/fbpf-no-such-video\n");
   const Outcome scan = run(tool("fbpf") + " radio scan --no-udp --json", false);
   EXPECT_EQ(scan.status, 0);
   for (std::size_t at = 0; at < scan.out.size();) {
