@@ -55,6 +55,24 @@ TEST(CliBehaviour, EveryOptionErrorExitsTwoNamingTheCommand) {
   }
 }
 
+// A word where a command is expected that names none is named, with the commands there are.
+TEST(CliBehaviour, AnUnknownCommandIsNamed) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {tool("fbpf") + " bogus", "fbpf: unknown command 'bogus'; the commands: "},
+      {tool("fbpf") + " radio bogus udp://127.0.0.1:1", "fbpf radio: unknown command 'bogus'"},
+      {tool("fbpf") + " -v natnet bogus", ""},  // an option first: CLI11's own message
+  };
+  for (const auto& [command, prefix] : cases) {
+    const Outcome o = run(command);
+    EXPECT_EQ(o.status, 2) << command << "\n" << o.out;
+    if (!prefix.empty()) {
+      EXPECT_EQ(o.out.rfind(prefix, 0), 0U) << command << "\n" << o.out;
+      EXPECT_NE(o.out.find("radio"), std::string::npos) << o.out;
+    }
+    EXPECT_NE(o.out.find("--help"), std::string::npos) << command << "\n" << o.out;
+  }
+}
+
 TEST(CliBehaviour, HelpAndVersionExitZeroOnStdout) {
   for (const std::string name : {"fbpf", "fbpfd", "fbpfctl"}) {
     const Outcome version = run(tool(name) + " --version", false);
