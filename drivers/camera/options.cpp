@@ -6,11 +6,9 @@
 #include <system_error>
 #include <type_traits>
 
-#include "core/common/uri_query.hpp"
-
-#include "core/common/range_error.hpp"
-
 #include "core/common/enum_names.hpp"
+#include "core/common/range_error.hpp"
+#include "core/common/uri_query.hpp"
 
 namespace fbpf::drivers::camera {
 

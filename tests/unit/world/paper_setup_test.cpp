@@ -40,7 +40,8 @@ TEST(World, LoadsTheArenaTheFloorAndThePapersSetupThatPointsIntoThem) {
 TEST(World, MissingFilesAreClearErrors) {
   auto no_arena = load_world(kSource / "no/such/arena.toml", kCalibration, 10.0);
   ASSERT_FALSE(no_arena);
-  EXPECT_NE(no_arena.error().message.find("arena.toml: cannot read: No such file or directory"), std::string::npos)
+  EXPECT_NE(no_arena.error().message.find("arena.toml: cannot read: No such file or directory"),
+            std::string::npos)
       << no_arena.error().message;
   auto no_camera = load_world(kArena, kSource / "no/such/camera.yaml", 10.0);
   ASSERT_FALSE(no_camera);
