@@ -10,10 +10,11 @@ fbpf_test(NAME test_fbpfd_flight SOURCES flight_test.cpp
   LABELS integration threads
   DEPENDS fbpfd TIMEOUT 600)
 # The latency profile (profile start|report|stop, --profile DIR on SIGTERM) and the PlotJuggler
-# telemetry datagrams, on a daemon flying the live world (docs/profiling.md).
+# telemetry datagrams, on a daemon flying the live world (docs/profiling.md). Labelled threads:
+# the TSan suite runs the profile's rings and drains too (tests/tsan.supp: GDAL inside imwrite).
 fbpf_test(NAME test_fbpfd_profile SOURCES profile_test.cpp
   LIBS fbpf::daemon fbpf::world_live
-  LABELS integration
+  LABELS integration threads
   DEPENDS fbpfd TIMEOUT 300)
 # Two fbpfd, one per vehicle, in one live world of two vehicles (fbpfd@.service): each flies its
 # own, both on the one NatNet multicast stream.
@@ -42,8 +43,9 @@ fbpf_test(NAME test_fbpfd_journal SOURCES journal_test.cpp
   DEPENDS fbpfd TIMEOUT 60)
 # The flight log, flown (docs/flight-log.md): a flight's MCAP file read by the project's reader
 # and the reference one (@mcap/core, installed by scripts/setup.sh; skipped without it), and
-# what a SIGKILL in the air leaves.
+# what a SIGKILL in the air leaves. Labelled threads: the TSan suite runs the control → log and
+# command → log rings of the flight log.
 fbpf_test(NAME test_fbpfd_flight_log SOURCES flight_log_test.cpp
   LIBS fbpf::daemon fbpf::world_live fbpf::core_log
-  LABELS integration
+  LABELS integration threads
   DEPENDS fbpfd fbpf TIMEOUT 240)
