@@ -325,9 +325,14 @@ void run_command(DaemonCore& d, const std::stop_token& stop);
 
 // The vehicle's log and param (vehicle.cpp), on the log thread. On connect, before the radio
 // worker owns the link: the TOCs, the parameters, the log block; failures are recorded in
-// vehicle_setup and logged, never fatal. Then each turn: the worker's downlink (the log thread
-// is its one consumer) decoded into vehicle_cell.
-void setup_vehicle(DaemonCore& d, drivers::radio::Link& link);
+// vehicle_setup and logged, never fatal, but a Crazyflie that answers nothing keeps the radio
+// waiting (reopened with back-off), so that its setup happens when it is there. Then each turn: the
+// worker's downlink (the log thread is its one consumer) decoded into vehicle_cell. How long the
+// first request (the log reset, resent every 50 ms) waits for the Crazyflie.
+inline constexpr std::int64_t kVehicleProbeNs = 300'000'000;
+// Returns false when the Crazyflie does not answer at all (no reply to the log reset within
+// kVehicleProbeNs): the caller leaves the radio waiting and tries again when it reopens.
+[[nodiscard]] bool setup_vehicle(DaemonCore& d, drivers::radio::Link& link);
 void read_vehicle_downlink(DaemonCore& d, std::int64_t now_ns);
 [[nodiscard]] nlohmann::json vehicle_status(const DaemonCore& d);
 

@@ -145,13 +145,25 @@ void report(const std::string& uri, const VehicleSetup& s) {
 
 }  // namespace
 
-void setup_vehicle(DaemonCore& d, radio::Link& link) {
+bool setup_vehicle(DaemonCore& d, radio::Link& link) {
   VehicleSetup s;
   VehicleLog& log = d.vehicle_log;
   log.running = false;
   if (!d.config.radio.telemetry) {
     s.state = "off";
   } else {
+    // First a short question: a Crazyflie that is off, out of range or not started yet (a
+    // simulator) answers nothing, and the log thread must not wait the whole setup out for it.
+    radio::LogParamOptions probe;
+    probe.request.timeout_ns = kVehicleProbeNs;
+    if (auto reset = radio::reset_log(link, probe); !reset) {
+      s.state = "waiting";
+      s.errors.push_back(d.radio_uri + ": the Crazyflie does not answer (" + reset.error().message +
+                         ")");
+      const std::scoped_lock lock(d.devices_mutex);
+      d.vehicle_setup = std::move(s);
+      return false;
+    }
     const auto dir = cache_dir(d.config);
     std::optional<radio::TocCache> cache;
     if (dir) {
@@ -159,10 +171,8 @@ void setup_vehicle(DaemonCore& d, radio::Link& link) {
       s.cache_dir = dir->string();
     }
     const radio::TocCache* cache_ptr = cache ? &*cache : nullptr;
-    // Blocks another host (or an earlier run) left behind would take ids and bandwidth.
-    if (auto reset = radio::reset_log(link); !reset) {
-      s.errors.push_back(d.radio_uri + ": log reset: " + reset.error().message);
-    }
+    // (The reset also frees the blocks another host, or an earlier run, left behind: they would
+    // take ids and bandwidth.)
     auto log_toc = radio::fetch_toc(link, crtp::Port::kLog, cache_ptr);
     if (!log_toc) {
       s.errors.push_back(d.radio_uri + ": " + log_toc.error().message);
@@ -188,6 +198,7 @@ void setup_vehicle(DaemonCore& d, radio::Link& link) {
   report(d.radio_uri, s);
   const std::scoped_lock lock(d.devices_mutex);
   d.vehicle_setup = std::move(s);
+  return true;
 }
 
 void read_vehicle_downlink(DaemonCore& d, std::int64_t now_ns) {

@@ -77,7 +77,7 @@ void UdpCrazyflie::serve() {
     }
     peer = from;
     auto packet = crtp::packet_from_frame({in.data(), got});
-    if (!packet) {
+    if (!packet || silent_.load(std::memory_order_acquire)) {
       continue;
     }
     std::vector<std::uint8_t> reply;

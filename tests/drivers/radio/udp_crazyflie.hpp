@@ -42,6 +42,8 @@ class UdpCrazyflie {
 
   // The next `n` requests get no answer.
   void ignore_requests(int n) { ignore_.store(n, std::memory_order_release); }
+  // While silent it takes in nothing and answers nothing, as a Crazyflie switched off.
+  void set_silent(bool silent) { silent_.store(silent, std::memory_order_release); }
   // Each answer is preceded by a console packet with this text (empty: none).
   void console_before_answers(const std::string& text);
 
@@ -61,6 +63,7 @@ class UdpCrazyflie {
   std::atomic<int> stops_{0};
   std::atomic<int> requests_{0};
   std::atomic<int> ignore_{0};
+  std::atomic<bool> silent_{false};
   std::thread thread_;
 };
 

@@ -168,6 +168,47 @@ TEST(Fbpfd, StartsWithoutItsDevicesReportsEachWaitingWithItsUriAndOpensMocapWhen
   serve.join();
 }
 
+// A Crazyflie that answers nothing when the link opens (switched on after the dongle was
+// plugged in, or a simulator not started yet): the radio waits for it and says why, and once it
+// answers, its log and param are set up (battery, parameters) and the setpoints flow.
+TEST(Fbpfd, ACrazyflieThatDoesNotAnswerYetIsWaitedForAndSetUpWhenItDoes) {
+  AbsentDevices a;
+  tests::UdpCrazyflie crazyflie;
+  crazyflie.set_silent(true);
+  InProcessDaemon d(a.config(crazyflie.uri(), ""));
+  ASSERT_TRUE(d.daemon);
+  Client client(d.socket());
+  ASSERT_TRUE(client.connected());
+  std::uint64_t id = 0;
+  json status;
+  ASSERT_TRUE(wait_until(
+      [&] {
+        status = request(client, {{"id", ++id}, {"cmd", "status"}});
+        return device(status, "radio").value("open_attempts", 0) >= 2;
+      },
+      15.0))
+      << status.dump(2);
+  const json radio = device(status, "radio");
+  EXPECT_EQ(radio.value("state", ""), "waiting") << radio.dump();
+  const std::string error = radio.value("last_error", "");
+  EXPECT_NE(error.find(crazyflie.uri()), std::string::npos) << error;
+  EXPECT_NE(error.find("the Crazyflie does not answer"), std::string::npos) << error;
+  EXPECT_EQ(status["vehicle"].value("state", ""), "waiting") << status["vehicle"].dump();
+  EXPECT_EQ(crazyflie.setpoints(), 0);
+
+  crazyflie.set_silent(false);  // switched on
+  EXPECT_TRUE(wait_until(
+      [&] {
+        status = request(client, {{"id", ++id}, {"cmd", "status"}});
+        return device(status, "radio").value("state", "") == "streaming" &&
+               status["vehicle"].value("state", "") == "ok";
+      },
+      15.0))
+      << status.dump(2);
+  EXPECT_EQ(status["vehicle"]["params_set"].size(), 3U) << status["vehicle"].dump();
+  EXPECT_TRUE(wait_until([&] { return crazyflie.setpoints() > 20; }, 10.0));
+}
+
 TEST(Fbpfd, FlightCommandsAreAnsweredByTheStateTableAndStopAlwaysGoesThrough) {
   AbsentDevices a;
   tests::UdpCrazyflie crazyflie;
