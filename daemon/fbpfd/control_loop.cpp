@@ -126,29 +126,9 @@ void note_navigation(ControlLocal& c, const control::StepOutput& out,
 void push_flight_sample(DaemonCore& d, const ControlSnapshot& s, const control::StepOutput& out,
                         const ControlLocal& c, bool new_pose, bool new_vision) {
   FlightSample& f = d.flight_sample;
-  f.t_ns = s.t_ns;
-  f.state = s.state;
-  f.sub_state = s.sub_state;
-  f.failsafes = s.failsafes;
-  f.pose_valid = s.pose_valid;
-  std::copy_n(s.position_m, 3, f.position_m);
-  std::copy_n(s.velocity_mps, 3, f.velocity_mps);
-  f.yaw_rad = s.yaw_rad;
-  std::copy_n(s.position_sp_m, 3, f.position_sp_m);
-  std::copy_n(s.velocity_sp_mps, 3, f.velocity_sp_mps);
-  std::copy_n(s.goal_velocity_mps, 2, f.goal_velocity_mps);
+  f.snapshot = s;
   copy2(out.telemetry.feature_action, f.feature_action);
   f.feature_present = out.telemetry.feature_present;
-  std::copy_n(s.blended, 2, f.blended);
-  f.lambda = s.lambda;
-  f.goal_distance_m = s.goal_distance_m;
-  f.step_ns = s.step_ns;
-  f.setpoint_kind = s.setpoint_kind;
-  f.roll_rad = s.roll_rad;
-  f.pitch_rad = s.pitch_rad;
-  f.yaw_rate_rad_s = s.yaw_rate_rad_s;
-  f.thrust = s.thrust;
-  std::copy_n(s.velocity_cmd_mps, 3, f.velocity_cmd_mps);
   f.new_pose = new_pose;
   if (new_pose) {
     f.pose = c.pose_raw;

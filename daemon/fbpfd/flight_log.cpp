@@ -169,17 +169,18 @@ class FlightLog {
       takeoff = takeoff || (e.kind == control::EventKind::kCommandAccepted &&
                             e.command == control::CommandKind::kTakeOff);
     }
-    if (!open() && (takeoff || control::airborne(s.state))) {
-      start(s.t_ns);
+    if (!open() && (takeoff || control::airborne(s.snapshot.state))) {
+      start(s.snapshot.t_ns);
     }
     if (!open()) {
       return;
     }
     write_sample(s);
-    if (s.state != control::FlightState::kIdle && s.state != control::FlightState::kEmergency) {
+    if (s.snapshot.state != control::FlightState::kIdle &&
+        s.snapshot.state != control::FlightState::kEmergency) {
       active_ = true;
     } else if (active_ || !takeoff) {
-      finish(s.t_ns, control::to_string(s.state), last_reason_);
+      finish(s.snapshot.t_ns, control::to_string(s.snapshot.state), last_reason_);
     }
   }
 
@@ -340,18 +341,18 @@ class FlightLog {
     if (s.new_pose) {
       const core::MocapPose& p = s.pose;
       json_.begin();
-      json_.integer("t_ns", s.t_ns);
+      json_.integer("t_ns", s.snapshot.t_ns);
       json_.integer("frame", p.frame_number);
       json_.boolean("tracking_valid", p.tracking_valid);
       json_.vec("position_m", p.p_world_m, 3);
       json_.vec("orientation_xyzw", p.q_world_body, 4);
       json_.integer("t_receive_ns", p.t_receive_ns);
       json_.num("mean_error_m", p.mean_error_m);
-      put(kPose, s.t_ns);
+      put(kPose, s.snapshot.t_ns);
     }
     if (s.new_vision) {
       json_.begin();
-      json_.integer("t_ns", s.t_ns);
+      json_.integer("t_ns", s.snapshot.t_ns);
       json_.integer("stamp_ns", s.vision_stamp_ns);
       json_.uinteger("frame_index", s.vision_frame_index);
       json_.uinteger("sequence", s.vision_sequence);
@@ -360,40 +361,41 @@ class FlightLog {
       json_.integer("detected", s.detected);
       json_.boolean("lost", s.vision_lost);
       json_.integer("process_ns", s.vision_process_ns);
-      json_.integer("age_ns", s.t_ns - s.vision_stamp_ns);
-      put(kVision, s.t_ns);
+      json_.integer("age_ns", s.snapshot.t_ns - s.vision_stamp_ns);
+      put(kVision, s.snapshot.t_ns);
     }
     json_.begin();
-    json_.integer("t_ns", s.t_ns);
-    json_.str("state", control::to_string(s.state));
-    json_.str("sub_state", control::to_string(s.sub_state));
-    json_.failsafes("failsafes", s.failsafes);
-    json_.boolean("pose_valid", s.pose_valid);
-    json_.vec("position_m", s.position_m, 3);
-    json_.vec("velocity_mps", s.velocity_mps, 3);
-    json_.num("yaw_rad", s.yaw_rad);
-    json_.vec("position_sp_m", s.position_sp_m, 3);
-    json_.vec("velocity_sp_mps", s.velocity_sp_mps, 3);
-    json_.vec("v_g_mps", s.goal_velocity_mps, 2);
+    json_.integer("t_ns", s.snapshot.t_ns);
+    json_.str("state", control::to_string(s.snapshot.state));
+    json_.str("sub_state", control::to_string(s.snapshot.sub_state));
+    json_.failsafes("failsafes", s.snapshot.failsafes);
+    json_.boolean("pose_valid", s.snapshot.pose_valid);
+    json_.vec("position_m", s.snapshot.position_m, 3);
+    json_.vec("velocity_mps", s.snapshot.velocity_mps, 3);
+    json_.num("yaw_rad", s.snapshot.yaw_rad);
+    json_.vec("position_sp_m", s.snapshot.position_sp_m, 3);
+    json_.vec("velocity_sp_mps", s.snapshot.velocity_sp_mps, 3);
+    json_.vec("v_g_mps", s.snapshot.goal_velocity_mps, 2);
     json_.vec("v_f", s.feature_action, 2);
     json_.boolean("v_f_present", s.feature_present);
-    json_.vec("v_bar", s.blended, 2);
-    json_.num("lambda", s.lambda);
-    json_.num("goal_distance_m", s.goal_distance_m);
-    json_.integer("step_ns", s.step_ns);
-    put(kControl, s.t_ns);
+    json_.vec("v_bar", s.snapshot.blended, 2);
+    json_.num("lambda", s.snapshot.lambda);
+    json_.num("goal_distance_m", s.snapshot.goal_distance_m);
+    json_.integer("step_ns", s.snapshot.step_ns);
+    put(kControl, s.snapshot.t_ns);
 
     json_.begin();
-    json_.integer("t_ns", s.t_ns);
-    json_.str("kind", s.setpoint_kind == control::SetpointKind::kRpyt            ? "rpyt"
-                      : s.setpoint_kind == control::SetpointKind::kVelocityWorld ? "velocity"
-                                                                                 : "stop");
-    json_.num("roll_rad", s.roll_rad);
-    json_.num("pitch_rad", s.pitch_rad);
-    json_.num("yaw_rate_rad_s", s.yaw_rate_rad_s);
-    json_.integer("thrust", s.thrust);
-    json_.vec("velocity_mps", s.velocity_cmd_mps, 3);
-    put(kSetpoint, s.t_ns);
+    json_.integer("t_ns", s.snapshot.t_ns);
+    json_.str("kind", s.snapshot.setpoint_kind == control::SetpointKind::kRpyt ? "rpyt"
+                      : s.snapshot.setpoint_kind == control::SetpointKind::kVelocityWorld
+                          ? "velocity"
+                          : "stop");
+    json_.num("roll_rad", s.snapshot.roll_rad);
+    json_.num("pitch_rad", s.snapshot.pitch_rad);
+    json_.num("yaw_rate_rad_s", s.snapshot.yaw_rate_rad_s);
+    json_.integer("thrust", s.snapshot.thrust);
+    json_.vec("velocity_mps", s.snapshot.velocity_cmd_mps, 3);
+    put(kSetpoint, s.snapshot.t_ns);
   }
 
   void event(const control::Event& e) {

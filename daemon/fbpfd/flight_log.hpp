@@ -22,6 +22,7 @@
 #include "core/control/flight_state.hpp"
 #include "core/control/setpoint.hpp"
 #include "core/proto/command/command.hpp"
+#include "daemon/fbpfd/control_snapshot.hpp"
 
 namespace fbpf::daemon {
 
@@ -33,29 +34,9 @@ inline constexpr std::size_t kSampleEvents = 8;
 
 // One control step, as the control thread saw it (plain data: the ring copies it).
 struct FlightSample {
-  std::int64_t t_ns = 0;  // the step's wake-up time (CLOCK_MONOTONIC)
-  core::control::FlightState state = core::control::FlightState::kIdle;
-  core::control::FlightSubState sub_state = core::control::FlightSubState::kNone;
-  std::uint32_t failsafes = 0;
-  // The controller's telemetry (core/control/flight_controller.hpp, Telemetry).
-  bool pose_valid = false;
-  double position_m[3] = {0.0, 0.0, 0.0};
-  double velocity_mps[3] = {0.0, 0.0, 0.0};
-  double yaw_rad = 0.0;
-  double position_sp_m[3] = {0.0, 0.0, 0.0};
-  double velocity_sp_mps[3] = {0.0, 0.0, 0.0};
-  double goal_velocity_mps[2] = {0.0, 0.0};  // v_g
-  double feature_action[2] = {0.0, 0.0};     // v̄_f (world, unit or zero)
+  ControlSnapshot snapshot;               // the step's, as published (t_ns: its wake-up time)
+  double feature_action[2] = {0.0, 0.0};  // v̄_f (world, unit or zero)
   bool feature_present = false;
-  double blended[2] = {0.0, 0.0};  // v̄
-  double lambda = 0.0;
-  double goal_distance_m = 0.0;
-  std::int64_t step_ns = 0;
-  // The setpoint sent this step.
-  core::control::SetpointKind setpoint_kind = core::control::SetpointKind::kRpyt;
-  double roll_rad = 0.0, pitch_rad = 0.0, yaw_rate_rad_s = 0.0;
-  std::uint16_t thrust = 0;
-  double velocity_cmd_mps[3] = {0.0, 0.0, 0.0};
   // A mocap pose new this step.
   bool new_pose = false;
   core::MocapPose pose;
