@@ -270,9 +270,9 @@ void run_command(DaemonCore& d, const std::stop_token& stop);
 // worker's downlink (the log thread is its one consumer) decoded into vehicle_cell. How long the
 // first request (the log reset, resent every 50 ms) waits for the Crazyflie.
 inline constexpr std::int64_t kVehicleProbeNs = 300'000'000;
-// Returns false when the Crazyflie does not answer at all (no reply to the log reset within
-// kVehicleProbeNs): the caller leaves the radio waiting and tries again when it reopens.
-[[nodiscard]] bool setup_vehicle(DaemonCore& d, drivers::radio::Link& link);
+// An error (naming the URI) when the Crazyflie does not answer at all (no reply to the log reset
+// within kVehicleProbeNs): the caller leaves the radio waiting and tries again when it reopens.
+[[nodiscard]] Expected<void> setup_vehicle(DaemonCore& d, drivers::radio::Link& link);
 void read_vehicle_downlink(DaemonCore& d, std::int64_t now_ns);
 [[nodiscard]] nlohmann::json vehicle_status(const DaemonCore& d);
 

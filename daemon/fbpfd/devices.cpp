@@ -76,14 +76,8 @@ void open_radio(DaemonCore& d, std::int64_t now) {
   // The vehicle's log and param first, while this thread still owns the link (vehicle.cpp). A
   // Crazyflie that answers nothing (off, out of range, a simulator not up yet) is waited for:
   // the link closes and reopens with back-off, and the setup is done when it answers.
-  if (!setup_vehicle(d, **link)) {
-    std::string why;
-    {
-      const std::scoped_lock lock(d.devices_mutex);
-      why = d.vehicle_setup.errors.empty() ? d.radio_uri + ": the Crazyflie does not answer"
-                                           : d.vehicle_setup.errors.front();
-    }
-    failed(d, d.radio_slot, why, now);
+  if (auto answered = setup_vehicle(d, **link); !answered) {
+    failed(d, d.radio_slot, answered.error().message, now);
     return;
   }
   drivers::radio::WorkerOptions options = drivers::radio::worker_options(d.config.radio);

@@ -145,7 +145,7 @@ void report(const std::string& uri, const VehicleSetup& s) {
 
 }  // namespace
 
-bool setup_vehicle(DaemonCore& d, radio::Link& link) {
+Expected<void> setup_vehicle(DaemonCore& d, radio::Link& link) {
   VehicleSetup s;
   VehicleLog& log = d.vehicle_log;
   log.running = false;
@@ -157,12 +157,13 @@ bool setup_vehicle(DaemonCore& d, radio::Link& link) {
     radio::LogParamOptions probe;
     probe.request.timeout_ns = kVehicleProbeNs;
     if (auto reset = radio::reset_log(link, probe); !reset) {
+      const std::string why =
+          d.radio_uri + ": the Crazyflie does not answer (" + reset.error().message + ")";
       s.state = "waiting";
-      s.errors.push_back(d.radio_uri + ": the Crazyflie does not answer (" + reset.error().message +
-                         ")");
+      s.errors.push_back(why);
       const std::scoped_lock lock(d.devices_mutex);
       d.vehicle_setup = std::move(s);
-      return false;
+      return make_error(why);
     }
     const auto dir = cache_dir(d.config);
     std::optional<radio::TocCache> cache;
@@ -198,7 +199,7 @@ bool setup_vehicle(DaemonCore& d, radio::Link& link) {
   report(d.radio_uri, s);
   const std::scoped_lock lock(d.devices_mutex);
   d.vehicle_setup = std::move(s);
-  return true;
+  return {};
 }
 
 void read_vehicle_downlink(DaemonCore& d, std::int64_t now_ns) {
